@@ -1,0 +1,61 @@
+//! The command line: clap types, one file per command, and the two kinds of failure.
+
+use clap::{Parser, Subcommand};
+
+mod simulate;
+
+/// How much heat a truck's powertrain mounts take from vibration.
+#[derive(Debug, Parser)]
+#[command(name = "mountsweep", version, about, max_term_width = 100)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one job: the powertrain on its four mounts, and the heat they take.
+    Simulate(simulate::Args),
+}
+
+/// Why a command failed, and so its exit status.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input or usage: exit 2, nothing written.
+    BadInput(anyhow::Error),
+    /// A run that could not finish (I/O): exit 1.
+    Failed(anyhow::Error),
+}
+
+impl Failure {
+    pub fn code(&self) -> u8 {
+        match self {
+            Failure::BadInput(_) => 2,
+            Failure::Failed(_) => 1,
+        }
+    }
+
+    pub fn message(&self) -> String {
+        let e = match self {
+            Failure::BadInput(e) | Failure::Failed(e) => e,
+        };
+        // The whole chain, each cause once, on one line per cause.
+        let mut text = e.to_string();
+        for cause in e.chain().skip(1) {
+            text.push_str(&format!("\n  caused by: {cause}"));
+        }
+        text
+    }
+}
+
+impl From<mountsweep::model::ModelError> for Failure {
+    fn from(e: mountsweep::model::ModelError) -> Self {
+        Failure::BadInput(e.into())
+    }
+}
+
+pub fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+    }
+}

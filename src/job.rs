@@ -1,0 +1,234 @@
+//! One job: a checked model and a seed in, a result out — the heat ledger, the flux
+//! statistics, the motion statistics, the modes and the energy audit.
+
+use std::time::Instant;
+
+use serde_json::{Value, json};
+
+use crate::integrate::{Divergence, Ending, HeatLedger, Observer, Run, Sample};
+use crate::modal::{self, Modes};
+use crate::model::Model;
+use crate::observe::{FluxStats, MotionStats, Trace};
+use crate::physics::AXES;
+use crate::physics::eom::Dynamics;
+use crate::physics::excitation::{Frame, RandomStream};
+
+/// What a job is asked to record besides its result.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct JobOptions {
+    /// Keep every K-th sample of the time series (`--trace-every`), or none.
+    pub trace_every: Option<u64>,
+}
+
+/// How a job ended (CONTRACT.md `status`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Status {
+    Ok,
+    /// Stopped at `t_fail_s`: the state turned non-finite or a deformation passed the limit.
+    Diverged {
+        t_fail_s: f64,
+        why: Divergence,
+    },
+}
+
+/// The energy balance at the end of a job (J): what went in against where it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergyAudit {
+    /// ½ q̇ᵀ M q̇ at T.
+    pub kinetic_j: f64,
+    /// Σ ∫₀ᵈ f_el at T: the elastic energy stored in the mounts.
+    pub elastic_j: f64,
+    /// Work done by the frame and by the engine's loads.
+    pub input_j: f64,
+}
+
+/// The result of one job.
+#[derive(Debug, Clone)]
+pub struct JobResult {
+    pub status: Status,
+    pub seed: u64,
+    /// Steps asked for (N) and step (s).
+    pub steps: u64,
+    pub dt_s: f64,
+    /// Wall time of the integration (s).
+    pub elapsed_s: f64,
+    pub ledger: HeatLedger,
+    pub flux: FluxStats,
+    pub motion: MotionStats,
+    pub modes: Modes,
+    pub energy: EnergyAudit,
+    /// Steady temperature rise per mount P_av,i/(αᵢSᵢ) (K), when the model has `[thermal]`.
+    pub temperature_rise_k: Option<[f64; 4]>,
+    pub warnings: Vec<String>,
+    pub trace: Option<Trace>,
+}
+
+struct Observers {
+    flux: FluxStats,
+    motion: MotionStats,
+    trace: Option<Trace>,
+}
+
+impl Observer for Observers {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_>) {
+        self.flux.observe(s);
+        self.motion.observe(s);
+        if let Some(t) = &mut self.trace {
+            t.observe(s);
+        }
+    }
+}
+
+/// The dynamics of a checked model.
+pub fn dynamics(model: &Model) -> Dynamics {
+    let inv = nalgebra::Matrix3::from_fn(|r, c| model.inertia_kg_m2[r][c])
+        .try_inverse()
+        .expect("a validated inertia tensor is positive definite");
+    Dynamics {
+        mounts: model.mounts,
+        inv_mass: 1.0 / model.mass_kg,
+        inv_inertia: [0, 1, 2].map(|r| [inv[(r, 0)], inv[(r, 1)], inv[(r, 2)]]),
+        engine: model.engine,
+        torque: model.torque,
+    }
+}
+
+/// Runs one job of `model` with the random stream seeded by `seed`.
+pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
+    let started = Instant::now();
+    let run = Run {
+        dynamics: dynamics(model),
+        frame: Frame::new(model.frame.clone(), model.dt_s),
+        rng: RandomStream::new(seed),
+        dt_s: model.dt_s,
+        steps: model.steps,
+        divergence_limit_m: model.divergence_limit_m,
+    };
+    let mut observers = Observers {
+        flux: FluxStats::default(),
+        motion: MotionStats::default(),
+        trace: options.trace_every.map(|k| Trace::new(k, model.steps)),
+    };
+    let outcome = run.integrate(&mut observers);
+    let elapsed_s = started.elapsed().as_secs_f64();
+
+    let mut warnings = model.warnings.clone();
+    let status = match outcome.ending {
+        Ending::Completed => Status::Ok,
+        Ending::Diverged { t_s, reason } => {
+            warnings.push(match reason {
+                Divergence::NonFinite => format!("diverged at t = {t_s} s: the state is not finite"),
+                Divergence::Deformation { m } => format!(
+                    "diverged at t = {t_s} s: a mount deformation of {m:.3e} m passed the limit of {} m",
+                    model.divergence_limit_m
+                ),
+            });
+            Status::Diverged {
+                t_fail_s: t_s,
+                why: reason,
+            }
+        }
+    };
+
+    let mass = modal::mass_matrix(model);
+    let qd = nalgebra::Vector6::from_row_slice(&outcome.qd);
+    let kinetic_j = 0.5 * qd.dot(&(mass * qd));
+    let mut dq = [0.0; 6];
+    for k in 0..6 {
+        dq[k] = outcome.q[k] - outcome.frame.q0[k];
+    }
+    let elastic_j = model
+        .mounts
+        .iter()
+        .map(|m| {
+            let d = m.deformation(&dq);
+            (0..3).map(|j| m.axes[j].elastic_energy(d[j])).sum::<f64>()
+        })
+        .sum();
+    let energy = EnergyAudit {
+        kinetic_j,
+        elastic_j,
+        input_j: outcome.ledger.frame_work_j + outcome.ledger.load_work_j,
+    };
+
+    let t_total = model.steps as f64 * model.dt_s;
+    let temperature_rise_k = model.thermal.as_ref().map(|th| {
+        let by_mount = outcome.ledger.by_mount_j();
+        [0, 1, 2, 3].map(|i| by_mount[i] / t_total / (th.alpha_w_m2k[i] * th.area_m2[i]))
+    });
+
+    JobResult {
+        status,
+        seed,
+        steps: model.steps,
+        dt_s: model.dt_s,
+        elapsed_s,
+        ledger: outcome.ledger,
+        flux: observers.flux,
+        motion: observers.motion,
+        modes: modal::modes(model),
+        energy,
+        temperature_rise_k,
+        warnings,
+        trace: observers.trace,
+    }
+}
+
+impl JobResult {
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+
+    /// The `simulate --json` object, with exactly CONTRACT.md's keys (and
+    /// `temperature_rise_k` when the model has `[thermal]`). A diverged job's results are null:
+    /// numbers from a run that did not finish are not results.
+    pub fn json(&self) -> Value {
+        let ok = self.is_ok();
+        let num = |x: f64| {
+            if ok && x.is_finite() {
+                json!(x)
+            } else {
+                Value::Null
+            }
+        };
+        let by_axis = |v: [f64; 3]| {
+            let mut m = serde_json::Map::new();
+            for (j, name) in AXES.iter().enumerate() {
+                m.insert(name.to_string(), num(v[j]));
+            }
+            Value::Object(m)
+        };
+        let (status, t_fail) = match self.status {
+            Status::Ok => ("ok", Value::Null),
+            Status::Diverged { t_fail_s, .. } => ("diverged", json!(t_fail_s)),
+        };
+        let l = &self.ledger;
+        let mut out = json!({
+            "status": status,
+            "t_fail_s": t_fail,
+            "seed": self.seed,
+            "steps": self.steps,
+            "dt_s": self.dt_s,
+            "elapsed_s": self.elapsed_s,
+            "work_total_j": num(l.work_j),
+            "heat_j": num(l.heat_j()),
+            "heat_by_mount_j": l.by_mount_j().map(num),
+            "heat_by_axis_j": by_axis(l.by_axis_j()),
+            "flux_min_w": num(self.flux.min_w),
+            "flux_max_w": num(self.flux.max_w),
+            "flux_mean_w": num(self.flux.mean_w()),
+            "flux_rms_w": num(self.flux.rms_w()),
+            "natural_frequencies_hz": self.modes.frequencies_hz,
+            "modal_energy_pct": self.modes.energy_pct,
+            "deformation_peak_m": by_axis(self.motion.deformation_peak_m()),
+            "deformation_rms_m": by_axis(self.motion.deformation_rms_m()),
+            "transmitted_force_rms_n": by_axis(self.motion.force_rms_n()),
+            "warnings": self.warnings,
+        });
+        if let Some(t) = self.temperature_rise_k {
+            out["temperature_rise_k"] = json!(t.map(num));
+        }
+        out
+    }
+}

@@ -1,0 +1,354 @@
+//! The model file: the serde tree of CONTRACT.md's "Model file" section, as a user writes it.
+//!
+//! Every struct defaults to the `paper-classic` preset, so a model file (or a `[set]` table)
+//! states only what differs from it. Nothing here is checked beyond its TOML type: the only way
+//! to a model that can run is [`ModelFile::check`](super::check), which validates every number.
+
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// The whole description of one job (a preset is a built-in one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelFile {
+    pub body: BodyFile,
+    pub mounts: MountsFile,
+    pub engine: EngineFile,
+    pub torque: TorqueFile,
+    pub excitation: ExcitationFile,
+    pub solver: SolverFile,
+    pub spectral: SpectralFile,
+    /// Convection of each mount (MODEL.md §5); absent: no temperature is reported.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thermal: Option<ThermalFile>,
+}
+
+/// The powertrain as a rigid body (MODEL.md §1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodyFile {
+    /// Mass M (default: 1680 kg).
+    pub mass: f64,
+    /// Principal moments Iₓ, I_y, I_z (default: [85, 35, 72] kg m²).
+    pub inertia: Vec<f64>,
+    /// Products of inertia [I_xy, I_xz, I_yz] = [∫xy dm, ∫xz dm, ∫yz dm] (default: 0 kg m²);
+    /// they enter the inertia tensor with a minus sign.
+    pub products: Vec<f64>,
+}
+
+impl Default for BodyFile {
+    fn default() -> Self {
+        Self {
+            mass: 1680.0,
+            inertia: vec![85.0, 35.0, 72.0],
+            products: vec![0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The four mounts: positions and Kelvin coefficients (MODEL.md §2).
+///
+/// A coefficient is looked up from the most specific table that gives it: `mounts.1.z`,
+/// then `mounts.1`, then `mounts.z`, then `mounts`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MountsFile {
+    /// Mount points rᵢ = (aᵢ, bᵢ, cᵢ) from the centre of gravity, mounts 1–4 (m).
+    pub positions: Vec<Vec<f64>>,
+    /// Linear stiffness c₁ (default: 1.2e6 N/m).
+    pub c1: f64,
+    /// Quadratic stiffness c₂ (default: 2.5e5 N/m²).
+    pub c2: f64,
+    /// Cubic stiffness c₃ (default: 6.0e4 N/m³).
+    pub c3: f64,
+    /// Linear damping k₁ (default: 620 N s/m, `paper-classic`).
+    pub k1: f64,
+    /// Quadratic damping k₂ (default: 1 N s²/m², `paper-classic`).
+    pub k2: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<Coefficients>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<Coefficients>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z: Option<Coefficients>,
+    #[serde(rename = "1", skip_serializing_if = "Option::is_none")]
+    pub m1: Option<MountOverride>,
+    #[serde(rename = "2", skip_serializing_if = "Option::is_none")]
+    pub m2: Option<MountOverride>,
+    #[serde(rename = "3", skip_serializing_if = "Option::is_none")]
+    pub m3: Option<MountOverride>,
+    #[serde(rename = "4", skip_serializing_if = "Option::is_none")]
+    pub m4: Option<MountOverride>,
+}
+
+impl Default for MountsFile {
+    fn default() -> Self {
+        Self {
+            positions: vec![
+                vec![0.5, 0.4, 0.1],
+                vec![0.5, -0.4, 0.1],
+                vec![-0.5, 0.4, 0.1],
+                vec![-0.5, -0.4, 0.1],
+            ],
+            c1: 1.2e6,
+            c2: 2.5e5,
+            c3: 6.0e4,
+            k1: 620.0,
+            k2: 1.0,
+            x: None,
+            y: None,
+            z: None,
+            m1: None,
+            m2: None,
+            m3: None,
+            m4: None,
+        }
+    }
+}
+
+impl MountsFile {
+    /// The per-mount override tables, mounts 1–4.
+    pub fn per_mount(&self) -> [&Option<MountOverride>; 4] {
+        [&self.m1, &self.m2, &self.m3, &self.m4]
+    }
+}
+
+/// Kelvin coefficients that override a wider table; absent ones are inherited.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Coefficients {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c1: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c3: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k1: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k2: Option<f64>,
+}
+
+/// One mount's overrides: for all its axes, or for one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MountOverride {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c1: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c3: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k1: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<Coefficients>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<Coefficients>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z: Option<Coefficients>,
+}
+
+/// The engine's second-order inertial force (MODEL.md §3, paper eqs 28–29).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineFile {
+    /// Whether the inertial force acts (default: true).
+    pub enabled: bool,
+    /// Engine speed n (default: 1300 rpm, the speed of maximum torque).
+    pub speed_rpm: f64,
+    /// Reduced reciprocating mass m_r per cylinder (default: 2.6 kg).
+    pub reciprocating_mass: f64,
+    /// Crank radius r (default: 0.065 m).
+    pub crank_radius: f64,
+    /// Connecting-rod ratio λ = r/l (default: 0.283).
+    pub rod_ratio: f64,
+    /// Point E where the force acts, from the centre of gravity (default: [0.3, 0, 0.1] m).
+    pub force_point: Vec<f64>,
+    /// Cylinder axis angle γ from vertical, about y (default: 0°).
+    pub mounting_angle_deg: f64,
+}
+
+impl Default for EngineFile {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            speed_rpm: 1300.0,
+            reciprocating_mass: 2.6,
+            crank_radius: 0.065,
+            rod_ratio: 0.283,
+            force_point: vec![0.3, 0.0, 0.1],
+            mounting_angle_deg: 0.0,
+        }
+    }
+}
+
+/// The drive-torque reaction on the roll coordinate (MODEL.md §3, paper eq 30).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TorqueFile {
+    /// Whether the torque acts (default: true).
+    pub enabled: bool,
+    /// Engine torque Mₑ (default: 428 N m).
+    pub engine_torque: f64,
+    /// Final drive ratio i₀ (default: 3.83).
+    pub final_drive: f64,
+    /// Gear ratio i_m (default: 1, direct gear).
+    pub gear_ratio: f64,
+    /// Random modulation: the factor is 1 − modulation/2 + modulation·U (default: 0.1).
+    pub modulation: f64,
+}
+
+impl Default for TorqueFile {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            engine_torque: 428.0,
+            final_drive: 3.83,
+            gear_ratio: 1.0,
+            modulation: 0.1,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExcitationFile {
+    pub frame: FrameFile,
+}
+
+/// How the chassis frame moves (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameKind {
+    /// A new uniform random sample per channel every `sample_interval`, linearly interpolated.
+    Uniform,
+    /// A sine per channel with exact velocity.
+    Sine,
+    /// The frame is still.
+    None,
+}
+
+/// The frame-motion table `[excitation.frame]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrameFile {
+    /// Kind of motion (default: `uniform`).
+    pub kind: FrameKind,
+    /// Amplitude of all six channels (default: 0.01; m or rad; uniform: peak-to-peak).
+    pub amplitude: f64,
+    /// Per-channel amplitudes x0 y0 z0 roll0 pitch0 yaw0; wins over `amplitude`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplitudes: Option<Vec<f64>>,
+    /// Uniform: interval between samples Δtₑ, a whole multiple of `solver.dt`
+    /// (default: `solver.dt`, s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_interval: Option<f64>,
+    /// Sine: frequency per channel (Hz); required for `sine`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frequencies_hz: Option<Vec<f64>>,
+    /// Sine: phase per channel (default: 0 rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phases_rad: Option<Vec<f64>>,
+}
+
+impl Default for FrameFile {
+    fn default() -> Self {
+        Self {
+            kind: FrameKind::Uniform,
+            amplitude: 0.01,
+            amplitudes: None,
+            sample_interval: None,
+            frequencies_hz: None,
+            phases_rad: None,
+        }
+    }
+}
+
+/// The fixed-step integrator (MODEL.md §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverFile {
+    /// Integration step Δt (default: 1e-4 s).
+    pub dt: f64,
+    /// Number of steps N (default: 524288).
+    #[serde(deserialize_with = "whole_number")]
+    pub steps: u64,
+    /// Largest mount deformation before a job counts as diverged (default: 0.5 m).
+    pub divergence_limit: f64,
+}
+
+impl Default for SolverFile {
+    fn default() -> Self {
+        Self {
+            dt: 1e-4,
+            steps: 524_288,
+            divergence_limit: 0.5,
+        }
+    }
+}
+
+/// Spectral analysis of the run (MODEL.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpectralFile {
+    /// Whether the partial-coherence analysis runs (default: true).
+    pub enabled: bool,
+    /// Welch segment length (default: 4096 samples).
+    #[serde(deserialize_with = "whole_number")]
+    pub nperseg: u64,
+}
+
+impl Default for SpectralFile {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            nperseg: 4096,
+        }
+    }
+}
+
+/// Convection of each mount (MODEL.md §5, paper eq 41): one number for all four or four.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalFile {
+    /// Heat-transfer coefficient α (W/(m² K)).
+    pub alpha: PerMount,
+    /// Convection area S (m²).
+    pub area: PerMount,
+    /// Heat capacity (J/K); used by the transient temperature model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heat_capacity: Option<PerMount>,
+    /// Ambient temperature (°C; default: 20).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ambient_c: Option<f64>,
+}
+
+/// A per-mount parameter given once for all mounts or as four values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerMount {
+    All(f64),
+    Each(Vec<f64>),
+}
+
+/// Accepts an integer, or a float with no fractional part (sweep axes carry floats).
+fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Num {
+        Int(i64),
+        Float(f64),
+    }
+    match Num::deserialize(d)? {
+        Num::Int(i) if i >= 0 => Ok(i as u64),
+        Num::Float(f) if f >= 0.0 && f.fract() == 0.0 && f < 2f64.powi(63) => Ok(f as u64),
+        Num::Int(i) => Err(serde::de::Error::custom(format!(
+            "expected a whole number ≥ 0, got {i}"
+        ))),
+        Num::Float(f) => Err(serde::de::Error::custom(format!(
+            "expected a whole number ≥ 0, got {f}"
+        ))),
+    }
+}

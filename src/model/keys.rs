@@ -1,0 +1,282 @@
+//! Dotted parameter keys (`mounts.1.z.k1`): the list of valid ones, nearest-key hints for a
+//! typo, setting a key in a TOML tree, and finding the line a key stands on in a file.
+//!
+//! The same keys serve `--set`, model files and sweep axes (CONTRACT.md), so they live here once.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+use toml::{Table, Value};
+
+use super::file::{
+    Coefficients, FrameFile, ModelFile, MountOverride, MountsFile, PerMount, ThermalFile,
+};
+
+/// Every valid leaf key of a model file, sorted.
+pub fn valid_keys() -> &'static [String] {
+    static KEYS: OnceLock<Vec<String>> = OnceLock::new();
+    KEYS.get_or_init(|| {
+        let mut keys = Vec::new();
+        let full = Value::try_from(full_example()).expect("the model tree serialises to TOML");
+        leaves("", &full, &mut keys);
+        keys.sort();
+        keys
+    })
+}
+
+/// Whether `key` names a value in a model file (a leaf, not a table).
+pub fn is_valid_key(key: &str) -> bool {
+    valid_keys()
+        .binary_search_by(|k| k.as_str().cmp(key))
+        .is_ok()
+}
+
+/// Up to three valid keys nearest to `key`, best first, for "did you mean" hints.
+pub fn nearest_keys(key: &str) -> Vec<&'static str> {
+    let mut scored: Vec<(f64, &str)> = valid_keys()
+        .iter()
+        .map(|k| (strsim::jaro_winkler(key, k), k.as_str()))
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+    scored.into_iter().take(3).map(|(_, k)| k).collect()
+}
+
+/// The problem text for an unknown key, with the nearest valid ones.
+pub fn unknown_key_problem(key: &str) -> String {
+    let hints: Vec<String> = nearest_keys(key)
+        .into_iter()
+        .map(|k| format!("`{k}`"))
+        .collect();
+    format!(
+        "unknown key; the nearest valid keys are {}",
+        hints.join(", ")
+    )
+}
+
+/// A model tree with every optional part present, so that its leaves are all the valid keys.
+fn full_example() -> ModelFile {
+    let all = Coefficients {
+        c1: Some(0.0),
+        c2: Some(0.0),
+        c3: Some(0.0),
+        k1: Some(0.0),
+        k2: Some(0.0),
+    };
+    let mount = MountOverride {
+        c1: Some(0.0),
+        c2: Some(0.0),
+        c3: Some(0.0),
+        k1: Some(0.0),
+        k2: Some(0.0),
+        x: Some(all.clone()),
+        y: Some(all.clone()),
+        z: Some(all.clone()),
+    };
+    ModelFile {
+        mounts: MountsFile {
+            x: Some(all.clone()),
+            y: Some(all.clone()),
+            z: Some(all),
+            m1: Some(mount.clone()),
+            m2: Some(mount.clone()),
+            m3: Some(mount.clone()),
+            m4: Some(mount),
+            ..MountsFile::default()
+        },
+        excitation: super::file::ExcitationFile {
+            frame: FrameFile {
+                amplitudes: Some(vec![0.0; 6]),
+                sample_interval: Some(0.0),
+                frequencies_hz: Some(vec![0.0; 6]),
+                phases_rad: Some(vec![0.0; 6]),
+                ..FrameFile::default()
+            },
+        },
+        thermal: Some(ThermalFile {
+            alpha: PerMount::All(0.0),
+            area: PerMount::All(0.0),
+            heat_capacity: Some(PerMount::All(0.0)),
+            ambient_c: Some(0.0),
+        }),
+        ..ModelFile::default()
+    }
+}
+
+fn leaves(prefix: &str, value: &Value, out: &mut Vec<String>) {
+    match value {
+        Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                leaves(&key, v, out);
+            }
+        }
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+/// Every leaf key present in a TOML tree, as dotted paths (arrays are leaves).
+pub fn present_keys(table: &Table) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, v) in table {
+        leaves(k, v, &mut out);
+    }
+    out
+}
+
+/// Why a `--set` or axis assignment could not be made.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SetProblem {
+    /// The key names no value of a model file.
+    Unknown,
+    /// The key passes through something that is not a table (e.g. `body.mass.x`).
+    NotATable(String),
+}
+
+/// Sets the leaf `key` (dotted) of `table` to `value`, creating the tables on the way.
+pub fn set_key(table: &mut Table, key: &str, value: Value) -> Result<(), SetProblem> {
+    if !is_valid_key(key) {
+        return Err(SetProblem::Unknown);
+    }
+    let parts: Vec<&str> = key.split('.').collect();
+    let (leaf, path) = parts.split_last().expect("split yields at least one part");
+    let mut here = table;
+    let mut walked = String::new();
+    for part in path {
+        if !walked.is_empty() {
+            walked.push('.');
+        }
+        walked.push_str(part);
+        let entry = here
+            .entry(part.to_string())
+            .or_insert_with(|| Value::Table(Table::new()));
+        here = match entry {
+            Value::Table(t) => t,
+            _ => return Err(SetProblem::NotATable(walked)),
+        };
+    }
+    here.insert(leaf.to_string(), value);
+    Ok(())
+}
+
+/// Parses the value of a `--set KEY=VALUE` as TOML; a bare word that is not TOML (`sine`)
+/// is taken as a string, as a user typing it on a shell line means.
+pub fn parse_value(text: &str) -> Result<Value, String> {
+    let wrapped = format!("v = {text}");
+    match wrapped.parse::<Table>() {
+        Ok(mut t) => Ok(t.remove("v").expect("the wrapper defines v")),
+        Err(e) => {
+            let bare = !text.is_empty()
+                && text
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || c == '-' || c == '_');
+            if bare {
+                Ok(Value::String(text.to_string()))
+            } else {
+                Err(format!(
+                    "`{text}` is not a TOML value: {}",
+                    e.message().trim()
+                ))
+            }
+        }
+    }
+}
+
+/// The 1-based line of every key (tables and leaves) in a TOML text, by dotted path.
+pub fn key_lines(text: &str) -> BTreeMap<String, usize> {
+    let mut out = BTreeMap::new();
+    if let Ok(doc) = toml::de::DeTable::parse(text) {
+        walk_lines(text, "", doc.get_ref(), &mut out);
+    }
+    out
+}
+
+fn walk_lines(
+    text: &str,
+    prefix: &str,
+    table: &toml::de::DeTable<'_>,
+    out: &mut BTreeMap<String, usize>,
+) {
+    for (k, v) in table.iter() {
+        let key = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        out.entry(key.clone())
+            .or_insert_with(|| line_of(text, k.span().start));
+        if let toml::de::DeValue::Table(t) = v.get_ref() {
+            walk_lines(text, &key, t, out);
+        }
+    }
+}
+
+/// The 1-based line holding byte `offset` of `text`.
+pub fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contract_keys_are_valid() {
+        for key in [
+            "mounts.k1",
+            "mounts.z.k1",
+            "mounts.1.z.k1",
+            "engine.speed_rpm",
+            "excitation.frame.amplitude",
+            "excitation.frame.amplitudes",
+            "solver.dt",
+            "solver.steps",
+            "spectral.nperseg",
+            "thermal.alpha",
+            "body.products",
+        ] {
+            assert!(is_valid_key(key), "{key}");
+        }
+        assert!(!is_valid_key("mounts"));
+        assert!(!is_valid_key("mounts.5.z.k1"));
+    }
+
+    #[test]
+    fn typo_suggests_the_key_meant() {
+        assert_eq!(nearest_keys("mounts.k11")[0], "mounts.k1");
+        assert_eq!(nearest_keys("engine.speed")[0], "engine.speed_rpm");
+    }
+
+    #[test]
+    fn set_creates_nested_tables() {
+        let mut t = Table::new();
+        set_key(&mut t, "mounts.1.z.k1", Value::Float(5.0)).unwrap();
+        assert_eq!(t["mounts"]["1"]["z"]["k1"].as_float(), Some(5.0));
+        assert_eq!(
+            set_key(&mut t, "mounts.k", Value::Float(1.0)),
+            Err(SetProblem::Unknown)
+        );
+    }
+
+    #[test]
+    fn values_parse_as_toml_or_bare_words() {
+        assert_eq!(parse_value("3").unwrap(), Value::Integer(3));
+        assert_eq!(parse_value("sine").unwrap(), Value::String("sine".into()));
+        assert!(parse_value("[1, 2").is_err());
+    }
+
+    #[test]
+    fn lines_of_keys() {
+        let text = "[body]\nmass = 3\n\n[mounts.1.z]\nk1 = 2\n";
+        let lines = key_lines(text);
+        assert_eq!(lines["body.mass"], 2);
+        assert_eq!(lines["mounts.1.z.k1"], 5);
+    }
+}

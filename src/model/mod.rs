@@ -1,0 +1,280 @@
+//! The model: a model file or preset, with `--set` overrides, checked into a [`Model`] that can
+//! run.
+//!
+//! Loading goes text → TOML tree → overrides → serde tree ([`ModelFile`]) → validation
+//! ([`Model`]); every failure names where the offending key came from (file and line, a
+//! `--set` argument, or a preset) and what was expected.
+
+mod check;
+pub mod file;
+pub mod keys;
+mod presets;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use toml::{Table, Value};
+
+pub use check::{Model, Thermal};
+pub use file::ModelFile;
+pub use presets::{PRESETS, preset};
+
+/// Where a key's value came from, for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Place {
+    /// A file, at a line when the key stands in it.
+    File { path: PathBuf, line: Option<usize> },
+    /// A `--set KEY=VALUE` argument.
+    Set(String),
+    /// A built-in preset.
+    Preset(String),
+}
+
+impl fmt::Display for Place {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Place::File {
+                path,
+                line: Some(l),
+            } => write!(f, "{}:{l}", path.display()),
+            Place::File { path, line: None } => write!(f, "{}", path.display()),
+            Place::Set(arg) => write!(f, "--set {arg}"),
+            Place::Preset(name) => write!(f, "preset `{name}`"),
+        }
+    }
+}
+
+/// One thing wrong with a model, at one key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub place: Place,
+    pub key: String,
+    pub message: String,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.key.is_empty() {
+            write!(f, "{}: {}", self.place, self.message)
+        } else {
+            write!(f, "{}: `{}`: {}", self.place, self.key, self.message)
+        }
+    }
+}
+
+/// Why a model could not be loaded: bad input, reported to the user with exit status 2.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("cannot read model file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{place}: TOML syntax error: {message}")]
+    Syntax { place: Place, message: String },
+    #[error("unknown preset `{name}`; the presets are {}", PRESETS.join(", "))]
+    UnknownPreset { name: String },
+    #[error("`{arg}`: expected KEY=VALUE, e.g. --set mounts.k1=620")]
+    SetSyntax { arg: String },
+    #[error("{}", .0.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n"))]
+    Invalid(Vec<Problem>),
+}
+
+/// A model description on its way to a [`Model`]: the TOML tree and where each key came from.
+#[derive(Debug, Clone)]
+pub struct ModelSource {
+    table: Table,
+    origin: Origin,
+    /// Keys overridden after loading, with the place of each.
+    overrides: Vec<(String, Place)>,
+}
+
+#[derive(Debug, Clone)]
+enum Origin {
+    File {
+        path: PathBuf,
+        lines: std::collections::BTreeMap<String, usize>,
+    },
+    Preset(String),
+}
+
+impl ModelSource {
+    /// A built-in preset (`paper-classic`, `paper-hydraulic`).
+    pub fn preset(name: &str) -> Result<Self, ModelError> {
+        let file = preset(name).ok_or_else(|| ModelError::UnknownPreset {
+            name: name.to_string(),
+        })?;
+        let table = Table::try_from(file).expect("a preset serialises to a TOML table");
+        Ok(Self {
+            table,
+            origin: Origin::Preset(name.to_string()),
+            overrides: Vec::new(),
+        })
+    }
+
+    /// A model file on disk.
+    pub fn file(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::text(path, &text)
+    }
+
+    /// A model file's text, named `path` in messages.
+    pub fn text(path: &Path, text: &str) -> Result<Self, ModelError> {
+        let table: Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e.span().map(|s| keys::line_of(text, s.start));
+            ModelError::Syntax {
+                place: Place::File {
+                    path: path.to_path_buf(),
+                    line,
+                },
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        Ok(Self {
+            table,
+            origin: Origin::File {
+                path: path.to_path_buf(),
+                lines: keys::key_lines(text),
+            },
+            overrides: Vec::new(),
+        })
+    }
+
+    /// Applies one `--set KEY=VALUE` argument.
+    pub fn set_arg(&mut self, arg: &str) -> Result<(), ModelError> {
+        let (key, value) = arg
+            .split_once('=')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .filter(|(k, _)| !k.is_empty())
+            .ok_or_else(|| ModelError::SetSyntax {
+                arg: arg.to_string(),
+            })?;
+        let place = Place::Set(arg.to_string());
+        let value = keys::parse_value(value).map_err(|message| {
+            ModelError::Invalid(vec![Problem {
+                place: place.clone(),
+                key: key.to_string(),
+                message,
+            }])
+        })?;
+        self.set(key, value, place)
+    }
+
+    /// Sets `key` to `value`, remembering `place` for messages about it.
+    pub fn set(&mut self, key: &str, value: Value, place: Place) -> Result<(), ModelError> {
+        keys::set_key(&mut self.table, key, value).map_err(|problem| {
+            let message = match problem {
+                keys::SetProblem::Unknown => keys::unknown_key_problem(key),
+                keys::SetProblem::NotATable(at) => {
+                    format!("`{at}` is a value, not a table")
+                }
+            };
+            ModelError::Invalid(vec![Problem {
+                place: place.clone(),
+                key: key.to_string(),
+                message,
+            }])
+        })?;
+        self.overrides.push((key.to_string(), place));
+        Ok(())
+    }
+
+    /// The place a key's value came from: the last override of it (or of a table holding
+    /// it), else its line in the file, else the file or preset itself.
+    pub fn place_of(&self, key: &str) -> Place {
+        let covers = |k: &str| key == k || key.starts_with(&format!("{k}."));
+        if let Some((_, place)) = self.overrides.iter().rev().find(|(k, _)| covers(k)) {
+            return place.clone();
+        }
+        match &self.origin {
+            Origin::Preset(name) => Place::Preset(name.clone()),
+            Origin::File { path, lines } => {
+                // The key itself, or the nearest table above it that stands in the file.
+                let mut probe = key.to_string();
+                let line = loop {
+                    if let Some(l) = lines.get(&probe) {
+                        break Some(*l);
+                    }
+                    match probe.rfind('.') {
+                        Some(i) => probe.truncate(i),
+                        None => break None,
+                    }
+                };
+                Place::File {
+                    path: path.clone(),
+                    line,
+                }
+            }
+        }
+    }
+
+    /// The TOML tree as it stands.
+    pub fn table(&self) -> &Table {
+        &self.table
+    }
+
+    /// The serde tree, with every unknown key and wrongly typed value reported.
+    pub fn model_file(&self) -> Result<ModelFile, ModelError> {
+        let unknown: Vec<Problem> = keys::present_keys(&self.table)
+            .into_iter()
+            .filter(|k| !keys::is_valid_key(k) && !is_inside_leaf(k))
+            .map(|k| Problem {
+                place: self.place_of(&k),
+                message: keys::unknown_key_problem(&k),
+                key: k,
+            })
+            .collect();
+        if !unknown.is_empty() {
+            return Err(ModelError::Invalid(unknown));
+        }
+        let value = Value::Table(self.table.clone());
+        serde_path_to_error::deserialize::<_, ModelFile>(value).map_err(|e| {
+            let key = dotted(&e.path().to_string());
+            let message = e.inner().message().trim().to_string();
+            ModelError::Invalid(vec![Problem {
+                place: self.place_of(&key),
+                key,
+                message: message.replace("invalid type: ", "wrong type: "),
+            }])
+        })
+    }
+
+    /// Loads and validates: the model, ready to run.
+    pub fn build(&self) -> Result<Model, ModelError> {
+        let file = self.model_file()?;
+        file.check().map_err(|problems| {
+            ModelError::Invalid(
+                problems
+                    .into_iter()
+                    .map(|(key, message)| Problem {
+                        place: self.place_of(&key),
+                        key,
+                        message,
+                    })
+                    .collect(),
+            )
+        })
+    }
+}
+
+/// A key below a leaf that is a table of its own making (none today; keeps the check exact).
+fn is_inside_leaf(key: &str) -> bool {
+    keys::valid_keys()
+        .iter()
+        .any(|k| key.starts_with(&format!("{k}.")))
+}
+
+/// `mounts.positions[2][0]` → `mounts.positions`: the dotted key of a serde path.
+fn dotted(path: &str) -> String {
+    let mut out = String::new();
+    for c in path.chars() {
+        if c == '[' {
+            break;
+        }
+        out.push(c);
+    }
+    if out == "." { String::new() } else { out }
+}

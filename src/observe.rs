@@ -1,0 +1,160 @@
+//! The observers of a job: statistics of the heat flux P(tₙ) (the paper's Table 5), mount
+//! deformation and transmitted force (MODEL.md §6), and a thinned time-series trace.
+
+use crate::integrate::{Observer, Sample};
+
+/// Min, max, mean and RMS of the heat flux over the samples P(tₙ), n = 0 … N−1 (W).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FluxStats {
+    pub min_w: f64,
+    pub max_w: f64,
+    sum: f64,
+    sum_sq: f64,
+    count: u64,
+}
+
+impl Default for FluxStats {
+    fn default() -> Self {
+        Self {
+            min_w: f64::INFINITY,
+            max_w: f64::NEG_INFINITY,
+            sum: 0.0,
+            sum_sq: 0.0,
+            count: 0,
+        }
+    }
+}
+
+impl FluxStats {
+    pub fn mean_w(&self) -> f64 {
+        self.sum / self.count as f64
+    }
+
+    pub fn rms_w(&self) -> f64 {
+        (self.sum_sq / self.count as f64).sqrt()
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+}
+
+impl Observer for FluxStats {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_>) {
+        let p = s.rates.power_w;
+        self.min_w = self.min_w.min(p);
+        self.max_w = self.max_w.max(p);
+        self.sum += p;
+        self.sum_sq += p * p;
+        self.count += 1;
+    }
+}
+
+/// Peak and mean-square deformation of each mount axis, and the mean square of the total
+/// force the frame receives along each axis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MotionStats {
+    peak_m: [[f64; 3]; 4],
+    sum_sq_m2: [[f64; 3]; 4],
+    force_sum_sq_n2: [f64; 3],
+    count: u64,
+}
+
+impl MotionStats {
+    /// Largest |dᵢⱼ| over mounts and samples, per axis x, y, z (m).
+    pub fn deformation_peak_m(&self) -> [f64; 3] {
+        [0, 1, 2].map(|j| self.peak_m.iter().fold(0.0f64, |m, p| m.max(p[j])))
+    }
+
+    /// RMS of dᵢⱼ over samples, the largest over mounts, per axis (m).
+    pub fn deformation_rms_m(&self) -> [f64; 3] {
+        let n = self.count as f64;
+        [0, 1, 2].map(|j| {
+            self.sum_sq_m2
+                .iter()
+                .fold(0.0f64, |m, s| m.max((s[j] / n).sqrt()))
+        })
+    }
+
+    /// RMS of Σᵢ fᵢⱼ, the total force transmitted to the frame along each axis (N).
+    pub fn force_rms_n(&self) -> [f64; 3] {
+        let n = self.count as f64;
+        self.force_sum_sq_n2.map(|s| (s / n).sqrt())
+    }
+}
+
+impl Observer for MotionStats {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_>) {
+        let d = &s.rates.deformation_m;
+        let f = &s.rates.force_n;
+        for i in 0..4 {
+            for j in 0..3 {
+                self.peak_m[i][j] = self.peak_m[i][j].max(d[i][j].abs());
+                self.sum_sq_m2[i][j] += d[i][j] * d[i][j];
+            }
+        }
+        for j in 0..3 {
+            let total = f[0][j] + f[1][j] + f[2][j] + f[3][j];
+            self.force_sum_sq_n2[j] += total * total;
+        }
+        self.count += 1;
+    }
+}
+
+/// The columns of a trace, in order: time, q, q₀, F_in, M and P.
+pub const TRACE_COLUMNS: [&str; 16] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "z_m",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "x0_m",
+    "y0_m",
+    "z0_m",
+    "roll0_rad",
+    "pitch0_rad",
+    "yaw0_rad",
+    "f_in_n",
+    "torque_nm",
+    "flux_w",
+];
+
+/// Every `every`-th sample of the time series, column by column, for plotting elsewhere.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    every: u64,
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// Keeps samples n = 0, every, 2·every, …; `capacity` is the number of steps expected.
+    pub fn new(every: u64, steps: u64) -> Self {
+        let rows = steps.div_ceil(every.max(1)) as usize;
+        Self {
+            every: every.max(1),
+            columns: (0..TRACE_COLUMNS.len())
+                .map(|_| Vec::with_capacity(rows))
+                .collect(),
+        }
+    }
+}
+
+impl Observer for Trace {
+    fn observe(&mut self, s: &Sample<'_>) {
+        if s.n % self.every != 0 {
+            return;
+        }
+        let row = [s.t_s]
+            .into_iter()
+            .chain(s.q.iter().copied())
+            .chain(s.frame.q0.iter().copied())
+            .chain([s.loads.f_in_n, s.loads.torque_nm, s.rates.power_w]);
+        for (col, v) in self.columns.iter_mut().zip(row) {
+            col.push(v);
+        }
+    }
+}

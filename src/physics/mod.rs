@@ -1,0 +1,16 @@
+//! The physics of MODEL.md §1–4: mount kinematics and forces, the engine's loads, the frame's
+//! motion, and the equations of motion they make together.
+
+pub mod engine;
+pub mod eom;
+pub mod excitation;
+pub mod mounts;
+
+/// Names of the six generalised coordinates, in order (MODEL.md §1).
+pub const COORDINATES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// Names of the three mount axes.
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Names of the six frame channels, in order (CONTRACT.md).
+pub const FRAME_CHANNELS: [&str; 6] = ["x0", "y0", "z0", "roll0", "pitch0", "yaw0"];
