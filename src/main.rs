@@ -13,7 +13,9 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
-            eprintln!("error: {}", failure.message());
+            for line in failure.message().lines() {
+                eprintln!("error: {line}");
+            }
             ExitCode::from(failure.code())
         }
     }

@@ -70,9 +70,9 @@ pub fn modes(model: &Model) -> Modes {
     let l_inv = l
         .try_inverse()
         .expect("a Cholesky factor of a positive definite matrix is invertible");
-    let a = &l_inv * k * l_inv.transpose();
+    let a = l_inv * k * l_inv.transpose();
     // Symmetrise what rounding left unsymmetric.
-    let a = (&a + a.transpose()) * 0.5;
+    let a = (a + a.transpose()) * 0.5;
     let eig = SymmetricEigen::new(a);
     let mut order: Vec<usize> = (0..6).collect();
     order.sort_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]));

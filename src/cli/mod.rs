@@ -35,14 +35,18 @@ impl Failure {
         }
     }
 
+    /// The error as lines for stderr, each cause once: a cause whose text the message
+    /// already holds is not repeated.
     pub fn message(&self) -> String {
         let e = match self {
             Failure::BadInput(e) | Failure::Failed(e) => e,
         };
-        // The whole chain, each cause once, on one line per cause.
         let mut text = e.to_string();
         for cause in e.chain().skip(1) {
-            text.push_str(&format!("\n  caused by: {cause}"));
+            let cause = cause.to_string();
+            if !text.contains(&cause) {
+                text.push_str(&format!("\n  caused by: {cause}"));
+            }
         }
         text
     }

@@ -65,7 +65,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if args.print_model {
         let file = source.model_file()?;
         let text = toml::to_string(&file).map_err(|e| Failure::Failed(e.into()))?;
-        print!("{text}");
+        println!("# mountsweep {} model: {name}", mountsweep::VERSION);
+        println!("{}", text.trim_end());
         return Ok(());
     }
     if let Some(path) = &args.trace {

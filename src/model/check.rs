@@ -183,8 +183,9 @@ impl ModelFile {
                 c.fail(
                     "spectral.nperseg",
                     format!(
-                        "a segment of {n} samples is longer than the record of {steps} steps; \
-                         lower it or raise solver.steps"
+                        "a segment of {n} samples is longer than the record of {steps} steps \
+                         (solver.steps); lower spectral.nperseg, raise solver.steps or set \
+                         spectral.enabled = false"
                     ),
                 );
             }

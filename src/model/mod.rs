@@ -237,7 +237,7 @@ impl ModelSource {
             ModelError::Invalid(vec![Problem {
                 place: self.place_of(&key),
                 key,
-                message: message.replace("invalid type: ", "wrong type: "),
+                message: plain_types(&message),
             }])
         })
     }
@@ -265,6 +265,15 @@ fn is_inside_leaf(key: &str) -> bool {
     keys::valid_keys()
         .iter()
         .any(|k| key.starts_with(&format!("{k}.")))
+}
+
+/// serde's type names in words a model-file author uses.
+fn plain_types(message: &str) -> String {
+    message
+        .replace("invalid type: ", "wrong type: ")
+        .replace("expected f64", "expected a number")
+        .replace("expected u64", "expected a whole number")
+        .replace("expected a boolean", "expected true or false")
 }
 
 /// `mounts.positions[2][0]` → `mounts.positions`: the dotted key of a serde path.

@@ -64,9 +64,9 @@ mod tests {
 
     #[test]
     fn paper_defaults_give_the_hand_computed_amplitude() {
-        // 4 · 2.6 kg · 0.065 m · (2π·1300/60 s⁻¹)² · 0.283, worked by hand: 3546.0 N.
+        // 4 · 2.6 kg · 0.065 m · (136.136 s⁻¹)² · 0.283 = 0.676 · 18532.9 · 0.283 = 3545.5 N.
         let f = InertialForce::new(1300.0, 2.6, 0.065, 0.283, [0.3, 0.0, 0.1], 0.0);
-        assert!((f.amplitude_n - 3546.0).abs() < 0.5, "{}", f.amplitude_n);
+        assert!((f.amplitude_n - 3545.5).abs() < 0.1, "{}", f.amplitude_n);
         // Vertical force at E = (0.3, 0, 0.1): heave 1 and pitch moment a_E = 0.3.
         assert_eq!(f.unit_generalised, [0.0, 0.0, 1.0, 0.0, 0.3, 0.0]);
     }

@@ -1,0 +1,281 @@
+//! Physics against closed forms and conservation laws, each computed here independently of
+//! the code under test.
+
+use mountsweep::job::{self, JobOptions, JobResult, Status};
+use mountsweep::modal;
+use mountsweep::model::{Model, ModelSource};
+
+fn model(preset: &str, sets: &[&str]) -> Model {
+    let mut source = ModelSource::preset(preset).unwrap();
+    for s in sets {
+        source.set_arg(s).unwrap();
+    }
+    source.build().unwrap()
+}
+
+fn run(m: &Model, seed: u64) -> JobResult {
+    job::run(m, seed, JobOptions::default())
+}
+
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
+
+/// Eigenvalues of the 2×2 coupled problem [[k11, k12], [k12, k22]] φ = ω² diag(m1, m2) φ,
+/// by the quadratic formula; returns the frequencies in Hz, ascending.
+fn two_by_two(k11: f64, k12: f64, k22: f64, m1: f64, m2: f64) -> [f64; 2] {
+    let a = m1 * m2;
+    let b = -(k11 * m2 + k22 * m1);
+    let c = k11 * k22 - k12 * k12;
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let lo = (-b - disc) / (2.0 * a);
+    let hi = (-b + disc) / (2.0 * a);
+    [lo.sqrt() / TWO_PI, hi.sqrt() / TWO_PI]
+}
+
+#[test]
+fn natural_frequencies_match_the_closed_forms_of_the_symmetric_layout() {
+    let m = model("paper-classic", &[]);
+    let modes = modal::modes(&m);
+    let (c1, mass) = (1.2e6f64, 1680.0f64);
+    let (a, b, c) = (0.5f64, 0.4f64, 0.1f64);
+    let (ix, iy, iz) = (85.0f64, 35.0f64, 72.0f64);
+
+    // Bounce: √(Σc₁/M)/2π, decoupled by symmetry.
+    let bounce = (4.0 * c1 / mass).sqrt() / TWO_PI;
+    // Yaw: √(Σc₁(a²+b²)/I_z)/2π.
+    let yaw = (4.0 * c1 * (a * a + b * b) / iz).sqrt() / TWO_PI;
+    // x couples with pitch through the mount height c, y with roll.
+    let x_pitch = two_by_two(
+        4.0 * c1,
+        -4.0 * c1 * c,
+        4.0 * c1 * (c * c + a * a),
+        mass,
+        iy,
+    );
+    let y_roll = two_by_two(4.0 * c1, 4.0 * c1 * c, 4.0 * c1 * (c * c + b * b), mass, ix);
+
+    let mut expected = vec![bounce, yaw, x_pitch[0], x_pitch[1], y_roll[0], y_roll[1]];
+    expected.sort_by(f64::total_cmp);
+    for (got, want) in modes.frequencies_hz.iter().zip(&expected) {
+        assert!((got - want).abs() < 1e-9 * want, "{got} Hz vs {want} Hz");
+    }
+
+    // The bounce and yaw modes are pure: all their kinetic energy in one coordinate.
+    let bounce_mode = (0..6)
+        .position(|k| (modes.frequencies_hz[k] - bounce).abs() < 1e-9)
+        .unwrap();
+    assert!((modes.energy_pct[bounce_mode][2] - 100.0).abs() < 1e-9);
+    let yaw_mode = (0..6)
+        .position(|k| (modes.frequencies_hz[k] - yaw).abs() < 1e-9)
+        .unwrap();
+    assert!((modes.energy_pct[yaw_mode][5] - 100.0).abs() < 1e-9);
+    // x–pitch modes hold no y, z, roll or yaw energy.
+    for k in 0..6 {
+        let row = modes.energy_pct[k];
+        assert!((row.iter().sum::<f64>() - 100.0).abs() < 1e-9);
+        if modes.dominant(k) == 0 || modes.dominant(k) == 4 {
+            for coord in [1, 2, 3, 5] {
+                assert!(row[coord].abs() < 1e-9, "mode {k}: {row:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn modes_with_products_of_inertia_solve_the_generalised_problem() {
+    let m = model("paper-classic", &["body.products=[3.0, -5.0, 2.0]"]);
+    let modes = modal::modes(&m);
+    let k = modal::stiffness_matrix(&m);
+    let mm = modal::mass_matrix(&m);
+    for (f, phi) in modes.frequencies_hz.iter().zip(&modes.shapes) {
+        let w2 = (TWO_PI * f).powi(2);
+        // ‖Kφ − ω²Mφ‖ relative to ‖Kφ‖, computed with plain loops.
+        let mut res = 0.0;
+        let mut norm = 0.0;
+        for r in 0..6 {
+            let kphi: f64 = (0..6).map(|c| k[(r, c)] * phi[c]).sum();
+            let mphi: f64 = (0..6).map(|c| mm[(r, c)] * phi[c]).sum();
+            res += (kphi - w2 * mphi).powi(2);
+            norm += kphi * kphi;
+        }
+        assert!(res.sqrt() < 1e-9 * norm.sqrt(), "{f} Hz");
+    }
+    // The products couple the rotations with each other, so the yaw mode is no longer pure;
+    // translations of the centre of gravity stay uncoupled in M, so bounce still is.
+    let pure = |coord: usize| (0..6).any(|k| (modes.energy_pct[k][coord] - 100.0).abs() < 1e-6);
+    assert!(!pure(5));
+    assert!(pure(2));
+}
+
+/// Dissipated power of a base-excited one-degree-of-freedom oscillator,
+/// M ẅ + C ẇ + K w = M X ω² sin ωt: P = ½ C ω² W², W = M X ω² / √((K − Mω²)² + (Cω)²).
+fn base_excited_power(mass: f64, c: f64, k: f64, x: f64, f_hz: f64) -> f64 {
+    let w = TWO_PI * f_hz;
+    let rel = mass * x * w * w / ((k - mass * w * w).powi(2) + (c * w).powi(2)).sqrt();
+    0.5 * c * w * w * rel * rel
+}
+
+#[test]
+fn linear_mounts_under_vertical_sine_dissipate_the_closed_form_power() {
+    let (k1, c1, x) = (6200.0, 1.2e6, 0.002);
+    for f in [5.0, 8.5, 20.0] {
+        let sets = |steps: u64| {
+            vec![
+                "mounts.c2=0".to_string(),
+                "mounts.c3=0".to_string(),
+                "mounts.k2=0".to_string(),
+                format!("mounts.k1={k1}"),
+                "engine.enabled=false".to_string(),
+                "torque.enabled=false".to_string(),
+                "excitation.frame.kind=\"sine\"".to_string(),
+                format!("excitation.frame.amplitudes=[0, 0, {x}, 0, 0, 0]"),
+                format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
+                "spectral.enabled=false".to_string(),
+                format!("solver.steps={steps}"),
+            ]
+        };
+        // Both lengths are whole numbers of periods of 5, 8.5 and 20 Hz at Δt = 1e-4 s:
+        // their difference cancels the transient and the start-up.
+        let heat = |steps: u64| {
+            let s = sets(steps);
+            let refs: Vec<&str> = s.iter().map(String::as_str).collect();
+            let r = run(&model("paper-classic", &refs), 0);
+            assert_eq!(r.status, Status::Ok);
+            r.ledger.heat_j()
+        };
+        let (n1, n2) = (100_000u64, 200_000u64);
+        let power = (heat(n2) - heat(n1)) / ((n2 - n1) as f64 * 1e-4);
+        let want = base_excited_power(1680.0, 4.0 * k1, 4.0 * c1, x, f);
+        eprintln!(
+            "{f} Hz: {power} W, closed form {want} W, relative error {:.2e}",
+            (power - want) / want
+        );
+        assert!(
+            (power - want).abs() < 1e-3 * want,
+            "{f} Hz: {power} W vs closed form {want} W"
+        );
+    }
+}
+
+#[test]
+fn energy_balances_on_a_nonlinear_damped_fully_excited_run() {
+    let m = model(
+        "paper-classic",
+        &[
+            "solver.steps=100000",
+            "excitation.frame.sample_interval=1e-3",
+            "spectral.enabled=false",
+        ],
+    );
+    let r = run(&m, 11);
+    assert_eq!(r.status, Status::Ok);
+    let e = r.energy;
+    let heat = r.ledger.heat_j();
+    // Work in (frame + engine + torque) = kinetic + stored elastic + dissipated.
+    let residual = e.input_j - (e.kinetic_j + e.elastic_j + heat);
+    eprintln!(
+        "energy residual {residual:.3e} J of heat {heat:.3e} J: {:.2e}",
+        residual / heat
+    );
+    assert!(
+        residual.abs() < 1e-6 * heat,
+        "residual {residual} J of heat {heat} J"
+    );
+    // And the mounts' work A(T) is dissipated + stored (the frame starts at rest).
+    let stored = r.ledger.work_j - heat;
+    assert!((stored - e.elastic_j).abs() < 1e-6 * heat);
+    // The engine and torque do work: the check is not only about the frame.
+    assert!(r.ledger.load_work_j.abs() > 0.0);
+}
+
+#[test]
+fn without_damping_there_is_no_heat_and_the_work_is_stored() {
+    let m = model(
+        "paper-classic",
+        &[
+            "mounts.k1=0",
+            "mounts.k2=0",
+            "solver.steps=50000",
+            "excitation.frame.sample_interval=1e-3",
+            "spectral.enabled=false",
+        ],
+    );
+    let r = run(&m, 5);
+    assert_eq!(r.status, Status::Ok);
+    assert_eq!(r.ledger.heat_j(), 0.0);
+    let stored = r.energy.elastic_j;
+    assert!(stored > 0.0);
+    eprintln!("undamped: work {} J, stored {stored} J", r.ledger.work_j);
+    assert!(
+        (r.ledger.work_j - stored).abs() < 1e-6 * stored,
+        "{} vs {stored}",
+        r.ledger.work_j
+    );
+}
+
+#[test]
+fn with_every_excitation_off_everything_is_exactly_zero() {
+    let m = model(
+        "paper-hydraulic",
+        &[
+            "engine.enabled=false",
+            "torque.enabled=false",
+            "excitation.frame.kind=\"none\"",
+            "solver.steps=20000",
+            "spectral.enabled=false",
+        ],
+    );
+    let r = run(&m, 3);
+    assert_eq!(r.status, Status::Ok);
+    let l = r.ledger;
+    assert_eq!(l.work_j, 0.0);
+    assert_eq!(l.heat_j(), 0.0);
+    assert_eq!(l.frame_work_j + l.load_work_j, 0.0);
+    assert_eq!((r.flux.min_w, r.flux.max_w), (0.0, 0.0));
+    assert_eq!((r.flux.mean_w(), r.flux.rms_w()), (0.0, 0.0));
+    assert_eq!(r.motion.deformation_peak_m(), [0.0; 3]);
+    assert_eq!(r.motion.force_rms_n(), [0.0; 3]);
+    assert_eq!(r.energy.kinetic_j + r.energy.elastic_j, 0.0);
+}
+
+#[test]
+fn a_seed_reproduces_its_job_bit_for_bit_and_another_seed_differs() {
+    let m = model(
+        "paper-classic",
+        &["solver.steps=20000", "spectral.enabled=false"],
+    );
+    let strip = |r: JobResult| {
+        let mut j = r.json();
+        j.as_object_mut().unwrap().remove("elapsed_s");
+        j.to_string()
+    };
+    let a = strip(run(&m, 42));
+    let b = strip(run(&m, 42));
+    let c = strip(run(&m, 43));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    // serde_json prints the shortest string that reads back as the same f64, so equal
+    // strings are equal bits.
+}
+
+#[test]
+fn a_step_far_too_large_diverges() {
+    let m = model(
+        "paper-classic",
+        &[
+            "solver.dt=1.0",
+            "solver.steps=1000",
+            "spectral.enabled=false",
+        ],
+    );
+    let r = run(&m, 0);
+    match r.status {
+        Status::Diverged { t_fail_s, .. } => assert!(t_fail_s > 0.0 && t_fail_s < 1000.0),
+        Status::Ok => panic!("dt = 1 s must diverge"),
+    }
+    let j = r.json();
+    assert_eq!(j["status"], "diverged");
+    assert!(
+        j["heat_j"].is_null(),
+        "no numbers from a run that did not finish"
+    );
+}
