@@ -1,5 +1,6 @@
-//! One paper-length job (524 288 RK4 steps) of each preset, spectral analysis off, seeded.
-//! Target (issue 2): ≤ 0.17 s per job on one core of the reference machine.
+//! One paper-length job (524 288 RK4 steps) of each preset, seeded, with spectral analysis off
+//! and on. Targets: ≤ 0.17 s per job off on one core of the reference machine (issue 2);
+//! on costs at most 10 % more (issue 3).
 
 use mountsweep::job::{self, JobOptions};
 use mountsweep::model::{Model, ModelSource};
@@ -8,16 +9,22 @@ fn main() {
     divan::main();
 }
 
-fn paper(preset: &str) -> Model {
+fn paper(preset: &str, spectral: bool) -> Model {
     let mut source = ModelSource::preset(preset).expect("a built-in preset");
     source
-        .set_arg("spectral.enabled=false")
+        .set_arg(&format!("spectral.enabled={spectral}"))
         .expect("a valid key");
     source.build().expect("the presets are valid")
 }
 
 #[divan::bench(args = ["paper-classic", "paper-hydraulic"], sample_count = 10, sample_size = 1)]
 fn paper_job(bencher: divan::Bencher, preset: &str) {
-    let model = paper(preset);
+    let model = paper(preset, false);
+    bencher.bench(|| job::run(divan::black_box(&model), 2026, JobOptions::default()));
+}
+
+#[divan::bench(args = ["paper-classic", "paper-hydraulic"], sample_count = 10, sample_size = 1)]
+fn paper_job_with_spectra(bencher: divan::Bencher, preset: &str) {
+    let model = paper(preset, true);
     bencher.bench(|| job::run(divan::black_box(&model), 2026, JobOptions::default()));
 }

@@ -12,6 +12,7 @@ use crate::observe::{FluxStats, MotionStats, Trace};
 use crate::physics::AXES;
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, RandomStream};
+use crate::spectral::{CoherenceSummary, HeatCoherence};
 
 /// What a job is asked to record besides its result.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -59,6 +60,9 @@ pub struct JobResult {
     pub energy: EnergyAudit,
     /// Steady temperature rise per mount P_av,i/(αᵢSᵢ) (K), when the model has `[thermal]`.
     pub temperature_rise_k: Option<[f64; 4]>,
+    /// Partial coherence of the heat flux with the inputs, when spectral analysis is on and
+    /// the job finished.
+    pub coherence: Option<CoherenceSummary>,
     pub warnings: Vec<String>,
     pub trace: Option<Trace>,
 }
@@ -67,6 +71,7 @@ struct Observers {
     flux: FluxStats,
     motion: MotionStats,
     trace: Option<Trace>,
+    spectral: Option<HeatCoherence>,
 }
 
 impl Observer for Observers {
@@ -74,6 +79,9 @@ impl Observer for Observers {
     fn observe(&mut self, s: &Sample<'_>) {
         self.flux.observe(s);
         self.motion.observe(s);
+        if let Some(c) = &mut self.spectral {
+            c.observe(s);
+        }
         if let Some(t) = &mut self.trace {
             t.observe(s);
         }
@@ -109,8 +117,13 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         flux: FluxStats::default(),
         motion: MotionStats::default(),
         trace: options.trace_every.map(|k| Trace::new(k, model.steps)),
+        spectral: model.nperseg.map(|n| HeatCoherence::new(n, model.dt_s)),
     };
     let outcome = run.integrate(&mut observers);
+    let coherence = match (&outcome.ending, &observers.spectral) {
+        (Ending::Completed, Some(c)) => Some(c.summary()),
+        _ => None,
+    };
     let elapsed_s = started.elapsed().as_secs_f64();
 
     let mut warnings = model.warnings.clone();
@@ -170,6 +183,7 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         modes: modal::modes(model),
         energy,
         temperature_rise_k,
+        coherence,
         warnings,
         trace: observers.trace,
     }
@@ -182,7 +196,8 @@ impl JobResult {
 
     /// The `simulate --json` object, with exactly CONTRACT.md's keys (and
     /// `temperature_rise_k` when the model has `[thermal]`). A diverged job's results are null:
-    /// numbers from a run that did not finish are not results.
+    /// numbers from a run that did not finish are not results; so is `coherence` when spectral
+    /// analysis is off.
     pub fn json(&self) -> Value {
         let ok = self.is_ok();
         let num = |x: f64| {
@@ -224,6 +239,7 @@ impl JobResult {
             "deformation_peak_m": by_axis(self.motion.deformation_peak_m()),
             "deformation_rms_m": by_axis(self.motion.deformation_rms_m()),
             "transmitted_force_rms_n": by_axis(self.motion.force_rms_n()),
+            "coherence": self.coherence.as_ref().map_or(Value::Null, |c| c.json()),
             "warnings": self.warnings,
         });
         if let Some(t) = self.temperature_rise_k {

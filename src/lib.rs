@@ -6,7 +6,8 @@
 //! model file / preset + --set ─▶ model::Model (checked)
 //!   ─▶ physics (mounts, engine, frame excitation, equations of motion)
 //!   ─▶ integrate (RK4 with the heat integrals as states, observers at every step)
-//!   ─▶ observe (flux statistics, deformation, transmitted force, trace) + modal
+//!   ─▶ observe (flux statistics, deformation, transmitted force, trace), spectral
+//!      (streaming Welch matrix, ordered conditioning) + modal
 //!   ─▶ job::JobResult ─▶ JSON / table / Parquet trace
 //! ```
 //!
@@ -23,6 +24,8 @@ pub mod modal;
 pub mod model;
 pub mod observe;
 pub mod physics;
+pub mod signals;
+pub mod spectral;
 pub mod trace;
 
 /// The version users see and results carry.

@@ -195,7 +195,7 @@ fn model_file_errors_name_the_file_and_the_line() {
     );
 }
 
-const CONTRACT_KEYS: [&str; 20] = [
+const CONTRACT_KEYS: [&str; 21] = [
     "status",
     "t_fail_s",
     "seed",
@@ -215,6 +215,7 @@ const CONTRACT_KEYS: [&str; 20] = [
     "deformation_peak_m",
     "deformation_rms_m",
     "transmitted_force_rms_n",
+    "coherence",
     "warnings",
 ];
 
@@ -358,4 +359,215 @@ fn the_summary_is_a_readable_table() {
         assert!(s.contains(needle), "{needle} in:\n{s}");
     }
     assert!(text(&out.stderr).contains("warning:"));
+}
+
+/// A CSV of two white inputs and y = x₁ + 0.5·x₂ + noise, from a fixed xorshift stream.
+fn write_signals_csv(path: &Path, rows: usize) {
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut body = String::from("a,b,y\n");
+    for _ in 0..rows {
+        let (a, b, e) = (next(), next(), next());
+        body.push_str(&format!("{a},{b},{}\n", a + 0.5 * b + e));
+    }
+    std::fs::write(path, body).unwrap();
+}
+
+#[test]
+fn analyze_reports_partial_coherence_of_a_csv_and_of_the_same_parquet() {
+    let dir = tempfile::tempdir().unwrap();
+    write_signals_csv(&dir.path().join("s.csv"), 8192);
+    let out = mountsweep(
+        &[
+            "analyze",
+            "s.csv",
+            "--fs",
+            "1000",
+            "--nperseg",
+            "256",
+            "--json",
+        ],
+        dir.path(),
+    );
+    let j = json_of(&out);
+    assert_eq!(j["inputs"], serde_json::json!(["a", "b"]));
+    assert_eq!(j["nperseg"], 256);
+    assert_eq!(j["averages"], 63);
+    // Uniform inputs of equal variance: γ²(a) = 1/(1 + 0.25 + 1) = 0.444 and
+    // γ²(b·a) = 0.25/1.25 = 0.2; RMS over bins sits a little above the mean.
+    let rms_a = j["partial"]["a"]["rms"].as_f64().unwrap();
+    let rms_b = j["partial"]["b"]["rms"].as_f64().unwrap();
+    assert!((0.42..0.50).contains(&rms_a), "{rms_a}");
+    assert!((0.18..0.25).contains(&rms_b), "{rms_b}");
+
+    // The same columns with the output first, named by --output.
+    let text = std::fs::read_to_string(dir.path().join("s.csv")).unwrap();
+    let moved: String = text
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            format!("{},{},{}\n", f[2], f[0], f[1])
+        })
+        .collect();
+    std::fs::write(dir.path().join("moved.csv"), moved).unwrap();
+    let j2 = json_of(&mountsweep(
+        &[
+            "analyze",
+            "moved.csv",
+            "--fs",
+            "1000",
+            "--nperseg",
+            "256",
+            "--output",
+            "y",
+            "--json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(j, j2);
+
+    // Parquet with the same values gives the same answer.
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 3];
+    for line in text.lines().skip(1) {
+        for (c, v) in line.split(',').enumerate() {
+            cols[c].push(v.parse().unwrap());
+        }
+    }
+    let columns = ["a", "b", "y"]
+        .iter()
+        .zip(&cols)
+        .map(|(n, v)| polars::prelude::Column::new((*n).into(), v.as_slice()))
+        .collect();
+    let mut df = polars::prelude::DataFrame::new(8192, columns).unwrap();
+    let file = std::fs::File::create(dir.path().join("s.parquet")).unwrap();
+    polars_io::parquet::write::ParquetWriter::new(file)
+        .finish(&mut df)
+        .unwrap();
+    let j3 = json_of(&mountsweep(
+        &[
+            "analyze",
+            "s.parquet",
+            "--fs",
+            "1000",
+            "--nperseg",
+            "256",
+            "--json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(j, j3);
+
+    let human = mountsweep(
+        &["analyze", "s.csv", "--fs", "1000", "--nperseg", "256"],
+        dir.path(),
+    );
+    assert_eq!(human.status.code(), Some(0));
+    assert!(text_of(&human).contains("multiple"));
+}
+
+fn text_of(out: &Output) -> String {
+    text(&out.stdout)
+}
+
+#[test]
+fn analyze_rejects_bad_signals_with_the_row_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, body: &str| std::fs::write(dir.path().join(name), body).unwrap();
+    let rows =
+        |f: &dyn Fn(usize) -> String| -> String { (0..40).map(f).collect::<Vec<_>>().join("\n") };
+    write(
+        "cell.csv",
+        &format!("a,y\n{}\n1.0,oops\n", rows(&|i| format!("{i},{i}"))),
+    );
+    write(
+        "nan.csv",
+        &format!("a,y\n1.0,NaN\n{}\n", rows(&|i| format!("{i},{i}"))),
+    );
+    write(
+        "inf.csv",
+        &format!("a,y\n{}\ninf,1\n", rows(&|i| format!("{i},{i}"))),
+    );
+    write("one.csv", &format!("a\n{}\n", rows(&|i| format!("{i}"))));
+    write("short.csv", "a,y\n1,2\n3,4\n");
+    write("ragged.csv", "a,y\n1,2\n3\n");
+    let analyze = |args: &[&str]| {
+        let mut all = vec!["analyze"];
+        all.extend(args);
+        all.extend(["--fs", "100", "--nperseg", "16"]);
+        mountsweep(&all, dir.path())
+    };
+    assert_bad_input(
+        &analyze(&["cell.csv"]),
+        &["cell.csv:42", "column `y`", "`oops` is not a number"],
+    );
+    assert_bad_input(
+        &analyze(&["nan.csv"]),
+        &["nan.csv:2", "column `y`", "not a finite number"],
+    );
+    assert_bad_input(
+        &analyze(&["inf.csv"]),
+        &["inf.csv:42", "column `a`", "not a finite"],
+    );
+    assert_bad_input(&analyze(&["one.csv"]), &["at least two columns", "got 1"]);
+    assert_bad_input(
+        &analyze(&["short.csv"]),
+        &["2 samples", "shorter than one segment"],
+    );
+    assert_bad_input(&analyze(&["ragged.csv"]), &["ragged.csv:3"]);
+    assert_bad_input(&analyze(&["absent.csv"]), &["cannot read absent.csv"]);
+    assert_bad_input(&analyze(&["nan.csv", "--output", "zz"]), &["nan.csv:2"]);
+    write(
+        "good.csv",
+        &format!("a,y\n{}\n", rows(&|i| format!("{i},{}", i * i % 7))),
+    );
+    assert_bad_input(
+        &analyze(&["good.csv", "--output", "zz"]),
+        &["--output zz", "no such column", "a, y"],
+    );
+    assert_bad_input(
+        &mountsweep(&["analyze", "good.csv", "--fs", "0"], dir.path()),
+        &["--fs", "got 0"],
+    );
+    assert_bad_input(
+        &mountsweep(
+            &["analyze", "good.csv", "--fs", "10", "--nperseg", "8"],
+            dir.path(),
+        ),
+        &["--nperseg", "at least 16"],
+    );
+}
+
+#[test]
+fn simulate_reports_coherence_of_the_eight_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json_of(&mountsweep(
+        &[
+            "simulate",
+            "--set",
+            "solver.steps=8192",
+            "--set",
+            "spectral.nperseg=1024",
+            "--json",
+        ],
+        dir.path(),
+    ));
+    let c = &j["coherence"];
+    assert_eq!(
+        c["inputs"],
+        serde_json::json!([
+            "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "f_in", "torque"
+        ])
+    );
+    assert_eq!(c["nperseg"], 1024);
+    assert_eq!(c["averages"], 15);
+    assert_eq!(c["bins_used"]["x0"], 512);
+    for name in ["x0", "torque"] {
+        let rms = c["partial"][name]["rms"].as_f64().unwrap();
+        assert!(rms > 0.0 && rms < 1.0);
+    }
 }

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod analyze;
 mod simulate;
 
 /// How much heat a truck's powertrain mounts take from vibration.
@@ -16,6 +17,8 @@ pub struct Cli {
 enum Command {
     /// Run one job: the powertrain on its four mounts, and the heat they take.
     Simulate(simulate::Args),
+    /// Partial coherence of measured signals: which input drives the output.
+    Analyze(analyze::Args),
 }
 
 /// Why a command failed, and so its exit status.
@@ -61,5 +64,6 @@ impl From<mountsweep::model::ModelError> for Failure {
 pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Analyze(args) => analyze::run(args),
     }
 }

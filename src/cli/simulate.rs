@@ -223,6 +223,9 @@ fn summary(name: &str, r: &JobResult) -> String {
             );
         }
     }
+    if let Some(c) = &r.coherence {
+        s.push_str(&super::analyze::coherence_table(c));
+    }
     if !r.warnings.is_empty() {
         let _ = writeln!(s, "\n{} warning(s), printed on stderr", r.warnings.len());
     }

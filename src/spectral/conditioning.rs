@@ -1,0 +1,201 @@
+//! Ordered conditioning of a cross-spectral matrix (Bendat & Piersol; paper eqs 42–44,
+//! MODEL.md §7): each step is a Schur complement that removes one input from everything after
+//! it, leaving the partial coherence of each conditioned input with the output.
+//!
+//! With inputs 1 … q in order and the output y last, for r = 1 … q and i, j > r:
+//!
+//! ```text
+//! L_rj      = S_rj·(r−1)! / S_rr·(r−1)!
+//! S_ij·r!   = S_ij·(r−1)! − L_rj S_ir·(r−1)!
+//! γ²_iy·(i−1)! = |S_iy·(i−1)!|² / (S_ii·(i−1)! S_yy·(i−1)!)
+//! S_y:i     = |S_iy·(i−1)!|² / S_ii·(i−1)!          (conditioned coherent output spectrum)
+//! γ²_y:x    = 1 − S_yy·q! / S_yy                     (multiple coherence)
+//! ```
+//!
+//! and Σᵢ S_y:i + S_yy·q! = S_yy.
+
+use realfft::num_complex::Complex64;
+
+use super::welch::CrossSpectra;
+
+/// The conditioned spectra of every bin, inputs in conditioning order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conditioning {
+    /// Number of inputs q (the output is channel q).
+    pub inputs: usize,
+    /// γ²ᵢy·(i−1)!(f): `partial[i][bin]`. Bins with a zero denominator hold NaN.
+    pub partial: Vec<Vec<f64>>,
+    /// S_ii·(i−1)!(f), the conditioned input spectra (real, ≥ 0).
+    pub input_psd: Vec<Vec<f64>>,
+    /// S_yy·(i−1)!(f), the output spectrum with inputs 1 … i−1 removed.
+    pub output_psd: Vec<Vec<f64>>,
+    /// S_y:i(f), the conditioned coherent output spectra.
+    pub coherent_output: Vec<Vec<f64>>,
+    /// S_yy·q!(f), what no input explains.
+    pub residual: Vec<f64>,
+    /// S_yy(f).
+    pub output_total: Vec<f64>,
+    /// γ²_y:x(f), the multiple coherence.
+    pub multiple: Vec<f64>,
+    /// L_rj(f) for j > r (the output included): `frf[r][j][bin]`, zero where j ≤ r.
+    pub frf: Vec<Vec<Vec<Complex64>>>,
+}
+
+/// Conditions `s` with channels 0 … q−1 as inputs in that order and channel q as the output.
+pub fn condition(s: &CrossSpectra) -> Conditioning {
+    let c = s.channels;
+    assert!(c >= 2, "at least one input and the output");
+    let q = c - 1;
+    let bins = s.bins();
+    let mut out = Conditioning {
+        inputs: q,
+        partial: vec![vec![0.0; bins]; q],
+        input_psd: vec![vec![0.0; bins]; q],
+        output_psd: vec![vec![0.0; bins]; q],
+        coherent_output: vec![vec![0.0; bins]; q],
+        residual: vec![0.0; bins],
+        output_total: vec![0.0; bins],
+        multiple: vec![0.0; bins],
+        frf: vec![vec![vec![Complex64::new(0.0, 0.0); bins]; c]; q],
+    };
+    let mut g = vec![Complex64::new(0.0, 0.0); c * c];
+    for k in 0..bins {
+        g.copy_from_slice(&s.matrix[k]);
+        let syy = g[q * c + q].re;
+        out.output_total[k] = syy;
+        for r in 0..q {
+            let srr = g[r * c + r].re;
+            let syy_r = g[q * c + q].re;
+            let sry = g[r * c + q];
+            out.input_psd[r][k] = srr;
+            out.output_psd[r][k] = syy_r;
+            let denom = srr * syy_r;
+            out.partial[r][k] = if denom > 0.0 {
+                sry.norm_sqr() / denom
+            } else {
+                f64::NAN
+            };
+            out.coherent_output[r][k] = if srr > 0.0 { sry.norm_sqr() / srr } else { 0.0 };
+            if srr > 0.0 {
+                // Schur complement: remove input r from every later channel.
+                for j in r + 1..c {
+                    let l_rj = g[r * c + j] / srr;
+                    out.frf[r][j][k] = l_rj;
+                    for i in r + 1..c {
+                        let s_ir = g[i * c + r];
+                        g[i * c + j] -= l_rj * s_ir;
+                    }
+                }
+            }
+        }
+        let residual = g[q * c + q].re;
+        out.residual[k] = residual;
+        out.multiple[k] = if syy > 0.0 {
+            1.0 - residual / syy
+        } else {
+            f64::NAN
+        };
+    }
+    out
+}
+
+/// Min, max and RMS of a function over the bins used (MODEL.md §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reduction {
+    pub min: f64,
+    pub max: f64,
+    /// √(mean of γ² squared) over the bins used.
+    pub rms: f64,
+    pub bins_used: usize,
+}
+
+/// A bin is degenerate for a function when one of its denominators is at or below this
+/// fraction of that denominator's largest value over frequency.
+pub const DEGENERATE: f64 = 1e-12;
+
+/// Reduces `values` over bins 1 … nperseg/2 (DC left out), skipping bins where any of
+/// `denominators` is degenerate; `None` when no bin is left.
+pub fn reduce(values: &[f64], denominators: &[&[f64]]) -> Option<Reduction> {
+    let bins = values.len();
+    let limits: Vec<f64> = denominators
+        .iter()
+        .map(|d| DEGENERATE * d[1..].iter().copied().fold(0.0, f64::max))
+        .collect();
+    let (mut min, mut max, mut sum_sq, mut used) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
+    for k in 1..bins {
+        let degenerate = denominators
+            .iter()
+            .zip(&limits)
+            .any(|(d, &limit)| d[k] <= limit || d[k].is_nan());
+        if degenerate || !values[k].is_finite() {
+            continue;
+        }
+        min = min.min(values[k]);
+        max = max.max(values[k]);
+        sum_sq += values[k] * values[k];
+        used += 1;
+    }
+    (used > 0).then(|| Reduction {
+        min,
+        max,
+        rms: (sum_sq / used as f64).sqrt(),
+        bins_used: used,
+    })
+}
+
+/// The reductions of every partial coherence and of the multiple coherence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoherenceSummary {
+    /// Input names, in conditioning order.
+    pub inputs: Vec<String>,
+    /// One per input; `None` where every bin was degenerate (an input that never moved).
+    pub partial: Vec<Option<Reduction>>,
+    pub multiple: Option<Reduction>,
+    pub nperseg: usize,
+    pub averages: usize,
+}
+
+impl Conditioning {
+    /// The MODEL.md §7 reductions, with `names` for the inputs.
+    pub fn summary(&self, names: &[&str], nperseg: usize, averages: usize) -> CoherenceSummary {
+        let partial = (0..self.inputs)
+            .map(|i| reduce(&self.partial[i], &[&self.input_psd[i], &self.output_psd[i]]))
+            .collect();
+        CoherenceSummary {
+            inputs: names.iter().map(|s| s.to_string()).collect(),
+            partial,
+            multiple: reduce(&self.multiple, &[&self.output_total]),
+            nperseg,
+            averages,
+        }
+    }
+}
+
+impl CoherenceSummary {
+    /// The `coherence` object of CONTRACT.md; a function with no usable bin has null values.
+    pub fn json(&self) -> serde_json::Value {
+        use serde_json::{Map, Value, json};
+        let red = |r: &Option<Reduction>| match r {
+            Some(r) => json!({"min": r.min, "max": r.max, "rms": r.rms}),
+            None => json!({"min": null, "max": null, "rms": null}),
+        };
+        let mut partial = Map::new();
+        let mut bins = Map::new();
+        for (name, r) in self.inputs.iter().zip(&self.partial) {
+            partial.insert(name.clone(), red(r));
+            bins.insert(name.clone(), json!(r.map_or(0, |r| r.bins_used)));
+        }
+        bins.insert(
+            "multiple".into(),
+            json!(self.multiple.map_or(0, |r| r.bins_used)),
+        );
+        json!({
+            "inputs": self.inputs,
+            "partial": Value::Object(partial),
+            "multiple": red(&self.multiple),
+            "nperseg": self.nperseg,
+            "averages": self.averages,
+            "bins_used": Value::Object(bins),
+        })
+    }
+}

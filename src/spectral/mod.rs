@@ -1,0 +1,63 @@
+//! Spectral analysis (MODEL.md §7, paper eqs 42–44): which input drives the heat flux.
+//!
+//! [`welch`] estimates the cross-spectral matrix of the inputs and the output while a job runs;
+//! [`conditioning`] removes the inputs from one another in order and reduces the partial
+//! coherences to min, max and RMS; [`HeatCoherence`] is the job's observer that ties them to the
+//! model's channels.
+
+pub mod conditioning;
+pub mod welch;
+
+pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition};
+pub use welch::{CrossSpectra, WelchMatrix, welch_record};
+
+use crate::integrate::{Observer, Sample};
+
+/// The job's inputs in conditioning order (CONTRACT.md), the output (the heat flux P) after.
+pub const INPUTS: [&str; 8] = [
+    "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "f_in", "torque",
+];
+
+/// The observer that feeds x₀ … ψ₀, F_in, M and P at every tₙ into a Welch matrix.
+#[derive(Debug)]
+pub struct HeatCoherence {
+    welch: WelchMatrix,
+}
+
+impl HeatCoherence {
+    /// Segments of `nperseg` samples of a job with step `dt_s`.
+    pub fn new(nperseg: usize, dt_s: f64) -> Self {
+        Self {
+            welch: WelchMatrix::new(INPUTS.len() + 1, nperseg, 1.0 / dt_s),
+        }
+    }
+
+    /// The cross-spectral matrix of what was seen.
+    pub fn spectra(&self) -> CrossSpectra {
+        self.welch.finish()
+    }
+
+    /// The partial and multiple coherences of the heat flux with the eight inputs.
+    pub fn summary(&self) -> CoherenceSummary {
+        let s = self.welch.finish();
+        condition(&s).summary(&INPUTS, s.nperseg, s.averages)
+    }
+}
+
+impl Observer for HeatCoherence {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_>) {
+        let q0 = &s.frame.q0;
+        self.welch.push(&[
+            q0[0],
+            q0[1],
+            q0[2],
+            q0[3],
+            q0[4],
+            q0[5],
+            s.loads.f_in_n,
+            s.loads.torque_nm,
+            s.rates.power_w,
+        ]);
+    }
+}

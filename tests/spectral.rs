@@ -1,0 +1,286 @@
+//! The spectral estimator and ordered conditioning against scipy and against the theory of
+//! partial coherence for signals built here with known answers.
+
+use mountsweep::spectral::{CrossSpectra, WelchMatrix, condition, welch_record};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+
+/// Standard normal samples by Box–Muller, independent of the code under test.
+struct Gauss(ChaCha8Rng);
+
+impl Gauss {
+    fn new(seed: u64) -> Self {
+        Self(ChaCha8Rng::seed_from_u64(seed))
+    }
+    fn uniform(&mut self) -> f64 {
+        ((self.0.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn series(&mut self, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                let (u, v) = (self.uniform(), self.uniform());
+                (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+            })
+            .collect()
+    }
+}
+
+fn streamed(record: &[Vec<f64>], nperseg: usize, fs: f64) -> CrossSpectra {
+    let mut w = WelchMatrix::new(record.len(), nperseg, fs);
+    let mut sample = vec![0.0; record.len()];
+    for t in 0..record[0].len() {
+        for (c, series) in record.iter().enumerate() {
+            sample[c] = series[t];
+        }
+        w.push(&sample);
+    }
+    w.finish()
+}
+
+#[test]
+fn welch_spectra_equal_scipy_to_1e_12() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/welch_scipy.json"
+    ))
+    .unwrap();
+    let fixture: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let floats = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let fs = fixture["fs"].as_f64().unwrap();
+    let record: Vec<Vec<f64>> = fixture["record"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(floats)
+        .collect();
+    for case in fixture["cases"].as_array().unwrap() {
+        let nperseg = case["nperseg"].as_u64().unwrap() as usize;
+        let s = streamed(&record, nperseg, fs);
+        let f = floats(&case["f"]);
+        assert_eq!(s.bins(), f.len(), "nperseg {nperseg}");
+        for (k, fk) in f.iter().enumerate() {
+            assert!((s.frequency_hz(k) - fk).abs() < 1e-12);
+        }
+        let close = |got: &[f64], want: &[f64], what: &str| {
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (k, (g, w)) in got.iter().zip(want).enumerate() {
+                assert!(
+                    (g - w).abs() <= 1e-12 * scale,
+                    "{what}, nperseg {nperseg}, bin {k}: {g} vs scipy {w}"
+                );
+            }
+        };
+        for (c, psd) in case["psd"].as_array().unwrap().iter().enumerate() {
+            let got: Vec<f64> = (0..s.bins()).map(|k| s.get(k, c, c).re).collect();
+            close(&got, &floats(psd), &format!("psd {c}"));
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                let want = &case["csd"][format!("{i}{j}")];
+                let re: Vec<f64> = (0..s.bins()).map(|k| s.get(k, i, j).re).collect();
+                let im: Vec<f64> = (0..s.bins()).map(|k| s.get(k, i, j).im).collect();
+                let scale_ref = floats(&want["re"])
+                    .iter()
+                    .chain(&floats(&want["im"]))
+                    .fold(0.0f64, |m, x| m.max(x.abs()));
+                for (k, (g, w)) in re.iter().zip(floats(&want["re"])).enumerate() {
+                    assert!((g - w).abs() <= 1e-12 * scale_ref, "csd {i}{j} re bin {k}");
+                }
+                for (k, (g, w)) in im.iter().zip(floats(&want["im"])).enumerate() {
+                    assert!((g - w).abs() <= 1e-12 * scale_ref, "csd {i}{j} im bin {k}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn streaming_equals_the_whole_record_bit_for_bit() {
+    let mut g = Gauss::new(1);
+    let record: Vec<Vec<f64>> = (0..4).map(|_| g.series(10_000)).collect();
+    for nperseg in [64, 255, 1024] {
+        let a = streamed(&record, nperseg, 100.0);
+        let b = welch_record(&record, nperseg, 100.0);
+        assert_eq!(a.averages, (10_000 - nperseg) / (nperseg - nperseg / 2) + 1);
+        assert_eq!(a, b, "nperseg {nperseg}");
+    }
+}
+
+/// The mean of `v` over bins 1 … end.
+fn mean_over_bins(v: &[f64]) -> f64 {
+    v[1..].iter().sum::<f64>() / (v.len() - 1) as f64
+}
+
+/// Checks a partial coherence estimate against theory: its mean over bins is within the
+/// estimator's bias (1−γ²)²/n_d plus five standard errors of that mean, and its spread over
+/// bins is of the size √2·γ·(1−γ²)/√n_d the theory gives.
+fn assert_coherence(estimate: &[f64], gamma2: f64, averages: usize, what: &str) {
+    let nd = averages as f64;
+    let bias = (1.0 - gamma2).powi(2) / nd;
+    let sd = 2f64.sqrt() * gamma2.sqrt() * (1.0 - gamma2) / nd.sqrt();
+    let bins = (estimate.len() - 1) as f64;
+    let mean = mean_over_bins(estimate);
+    // Neighbouring Hann bins are correlated: count half of them as independent.
+    let tolerance = 5.0 * sd / (bins / 2.0).sqrt() + bias;
+    eprintln!("{what}: mean {mean:.4} theory {gamma2:.4} ± {tolerance:.4}, sd {sd:.4}");
+    assert!(
+        (mean - gamma2).abs() < tolerance,
+        "{what}: mean {mean} vs theory {gamma2} (tolerance {tolerance})"
+    );
+    let spread = (estimate[1..]
+        .iter()
+        .map(|x| (x - mean).powi(2))
+        .sum::<f64>()
+        / bins)
+        .sqrt();
+    assert!(
+        spread > 0.5 * sd && spread < 1.5 * sd,
+        "{what}: spread {spread} vs theory {sd}"
+    );
+}
+
+#[test]
+fn independent_inputs_have_their_theoretical_partial_coherence() {
+    // y = 2·x₁ + 1.5·x₂ delayed 3 samples + noise; unit-variance white inputs, σ_n = 2.
+    let n = 64 * 1024;
+    let mut g = Gauss::new(7);
+    let x1 = g.series(n);
+    let x2 = g.series(n);
+    let noise = g.series(n);
+    let y: Vec<f64> = (0..n)
+        .map(|t| {
+            let x2d = if t >= 3 { x2[t - 3] } else { 0.0 };
+            2.0 * x1[t] + 1.5 * x2d + 2.0 * noise[t]
+        })
+        .collect();
+    let s = streamed(&[x1, x2, y], 512, 1000.0);
+    let c = condition(&s);
+    // Flat spectra, so the coherences are the variance ratios.
+    let (p1, p2, pn) = (4.0, 2.25, 4.0);
+    assert_coherence(&c.partial[0], p1 / (p1 + p2 + pn), s.averages, "x1");
+    assert_coherence(&c.partial[1], p2 / (p2 + pn), s.averages, "x2 after x1");
+    let multiple = (p1 + p2) / (p1 + p2 + pn);
+    assert!((mean_over_bins(&c.multiple) - multiple).abs() < 0.02);
+}
+
+#[test]
+fn conditioning_removes_the_first_inputs_part_of_a_correlated_second() {
+    // x₂ = a·x₁ + n₂, y = x₁ + x₂ + n: L₁₂ estimates a, and the partial coherence of x₂·1
+    // is that of its independent part n₂.
+    let n = 64 * 1024;
+    let a = 0.8;
+    let mut g = Gauss::new(11);
+    let x1 = g.series(n);
+    let n2 = g.series(n);
+    let noise = g.series(n);
+    let x2: Vec<f64> = (0..n).map(|t| a * x1[t] + n2[t]).collect();
+    let y: Vec<f64> = (0..n).map(|t| x1[t] + x2[t] + 1.2 * noise[t]).collect();
+    let s = streamed(&[x1, x2, y], 512, 1000.0);
+    let c = condition(&s);
+    let l12 = &c.frf[0][1];
+    let mean_re = l12[1..].iter().map(|z| z.re).sum::<f64>() / (l12.len() - 1) as f64;
+    let mean_im = l12[1..].iter().map(|z| z.im).sum::<f64>() / (l12.len() - 1) as f64;
+    assert!((mean_re - a).abs() < 0.01, "L12 = {mean_re}");
+    assert!(mean_im.abs() < 0.01);
+    // y = (1 + a)·x₁ + n₂ + n: x₁ explains (1+a)² of (1+a)² + 1 + 1.44.
+    let (p1, p2, pn) = ((1.0 + a) * (1.0 + a), 1.0, 1.44);
+    assert_coherence(&c.partial[0], p1 / (p1 + p2 + pn), s.averages, "x1");
+    assert_coherence(&c.partial[1], p2 / (p2 + pn), s.averages, "x2 after x1");
+}
+
+#[test]
+fn multiple_coherence_is_one_minus_noise_over_output_and_ignores_the_order() {
+    let n = 32 * 1024;
+    let mut g = Gauss::new(3);
+    let x1 = g.series(n);
+    let x2 = g.series(n);
+    let x3: Vec<f64> = g
+        .series(n)
+        .iter()
+        .zip(&x1)
+        .map(|(e, x)| e + 0.5 * x)
+        .collect();
+    let noise: Vec<f64> = g.series(n).iter().map(|e| 1.5 * e).collect();
+    let y: Vec<f64> = (0..n)
+        .map(|t| x1[t] - 0.7 * x2[t] + 0.4 * x3[t] + noise[t])
+        .collect();
+    let nperseg = 256;
+    let s = streamed(
+        &[x1.clone(), x2.clone(), x3.clone(), y.clone()],
+        nperseg,
+        1.0,
+    );
+    let c = condition(&s);
+    let spectra_ny = streamed(&[noise, y.clone()], nperseg, 1.0);
+    let one_minus: Vec<f64> = (0..spectra_ny.bins())
+        .map(|k| 1.0 - spectra_ny.get(k, 0, 0).re / spectra_ny.get(k, 1, 1).re)
+        .collect();
+    let diff = mean_over_bins(&c.multiple) - mean_over_bins(&one_minus);
+    assert!(diff.abs() < 0.02, "multiple vs 1 − S_nn/S_yy: {diff}");
+
+    let reordered = streamed(&[x3, x1, x2, y], nperseg, 1.0);
+    let c2 = condition(&reordered);
+    for k in 1..c.multiple.len() {
+        assert!(
+            (c.multiple[k] - c2.multiple[k]).abs() < 1e-10,
+            "bin {k}: {} vs {}",
+            c.multiple[k],
+            c2.multiple[k]
+        );
+    }
+}
+
+#[test]
+fn coherent_output_spectra_and_the_residual_add_up_to_the_output() {
+    let n = 16 * 1024;
+    let mut g = Gauss::new(5);
+    let inputs: Vec<Vec<f64>> = (0..5).map(|_| g.series(n)).collect();
+    let noise = g.series(n);
+    let y: Vec<f64> = (0..n)
+        .map(|t| {
+            inputs
+                .iter()
+                .enumerate()
+                .map(|(i, x)| (i as f64 - 1.5) * x[t])
+                .sum::<f64>()
+                + 0.3 * noise[t]
+                + inputs[0][t] * inputs[1][t]
+        })
+        .collect();
+    let mut record = inputs;
+    record.push(y);
+    let s = streamed(&record, 128, 1.0);
+    let c = condition(&s);
+    for k in 0..s.bins() {
+        let total: f64 =
+            (0..c.inputs).map(|i| c.coherent_output[i][k]).sum::<f64>() + c.residual[k];
+        let syy = c.output_total[k];
+        assert!(
+            (total - syy).abs() <= 1e-10 * syy,
+            "bin {k}: {total} vs {syy}"
+        );
+    }
+}
+
+#[test]
+fn a_still_input_has_no_usable_bins() {
+    let n = 8192;
+    let mut g = Gauss::new(9);
+    let x1 = g.series(n);
+    let still = vec![0.25; n];
+    let y: Vec<f64> = x1.iter().zip(g.series(n)).map(|(x, e)| x + e).collect();
+    let s = streamed(&[x1, still, y], 256, 1.0);
+    let summary = condition(&s).summary(&["x1", "still"], 256, s.averages);
+    assert!(summary.partial[0].is_some());
+    assert_eq!(summary.partial[1], None);
+    let j = summary.json();
+    assert!(j["partial"]["still"]["rms"].is_null());
+    assert_eq!(j["bins_used"]["still"], 0);
+    assert_eq!(j["bins_used"]["x1"], 128);
+}
