@@ -9,6 +9,9 @@
 //!   ─▶ observe (flux statistics, deformation, transmitted force, trace), spectral
 //!      (streaming Welch matrix, ordered conditioning) + modal
 //!   ─▶ job::JobResult ─▶ JSON / table / Parquet trace
+//!
+//! sweep file ─▶ sweep::Plan (designs × replicates, seeds and keys from content)
+//!   ─▶ sweep::executor (rayon, one progress display) ─▶ sweep::store (Parquet parts, resume)
 //! ```
 //!
 //! The physics is `MODEL.md`'s; the names users see are `CONTRACT.md`'s.
@@ -26,6 +29,7 @@ pub mod observe;
 pub mod physics;
 pub mod signals;
 pub mod spectral;
+pub mod sweep;
 pub mod trace;
 
 /// The version users see and results carry.

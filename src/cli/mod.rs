@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod analyze;
 mod simulate;
+mod sweep;
 
 /// How much heat a truck's powertrain mounts take from vibration.
 #[derive(Debug, Parser)]
@@ -19,6 +20,10 @@ enum Command {
     Simulate(simulate::Args),
     /// Partial coherence of measured signals: which input drives the output.
     Analyze(analyze::Args),
+    /// Count a sweep's jobs and estimate its CPU time.
+    Plan(sweep::PlanArgs),
+    /// Run a sweep on all cores into one Parquet table; resumes by default.
+    Run(sweep::RunArgs),
 }
 
 /// Why a command failed, and so its exit status.
@@ -65,5 +70,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Analyze(args) => analyze::run(args),
+        Command::Plan(args) => sweep::plan(args),
+        Command::Run(args) => sweep::run(args),
     }
 }

@@ -208,8 +208,20 @@ fn walk_lines(
         };
         out.entry(key.clone())
             .or_insert_with(|| line_of(text, k.span().start));
-        if let toml::de::DeValue::Table(t) = v.get_ref() {
-            walk_lines(text, &key, t, out);
+        match v.get_ref() {
+            toml::de::DeValue::Table(t) => walk_lines(text, &key, t, out),
+            // Arrays of tables ([[axis]]) by index: `axis.0.key`.
+            toml::de::DeValue::Array(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    if let toml::de::DeValue::Table(t) = item.get_ref() {
+                        let at = format!("{key}.{i}");
+                        out.entry(at.clone())
+                            .or_insert_with(|| line_of(text, item.span().start));
+                        walk_lines(text, &at, t, out);
+                    }
+                }
+            }
+            _ => {}
         }
     }
 }

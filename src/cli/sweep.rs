@@ -1,0 +1,219 @@
+//! `mountsweep plan` and `mountsweep run`: a sweep file's jobs, counted or run.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::anyhow;
+use mountsweep::job::{self, JobOptions};
+use mountsweep::sweep::{self, Plan, RunOptions, SweepFile, store::StoreError};
+use serde_json::json;
+
+use super::Failure;
+
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// Sweep file (TOML).
+    sweep: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Print the `mountsweep simulate` command that reproduces job INDEX of the plan.
+    #[arg(long, value_name = "INDEX")]
+    job: Option<u64>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Sweep file (TOML).
+    sweep: PathBuf,
+    /// The results table (default: results/<name>.parquet).
+    #[arg(long, value_name = "FILE.parquet")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Start over: remove what the output already holds instead of resuming.
+    #[arg(long)]
+    fresh: bool,
+    /// Stop early, with exit status 1, once this many jobs have failed.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    max_fails: Option<u64>,
+    /// No progress display on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn load(path: &Path) -> Result<Plan, Failure> {
+    let file = SweepFile::load(path).map_err(|e| Failure::BadInput(e.into()))?;
+    Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))
+}
+
+/// Seconds of one job of the plan, from a run of at most 16 384 steps of its first design.
+fn calibrate(plan: &Plan) -> Result<f64, Failure> {
+    let first = plan.job(0);
+    let mut model = plan.model(&first)?;
+    let full = model.steps;
+    let short = full.min(16_384.max(model.nperseg.unwrap_or(0) as u64));
+    model.steps = short;
+    let t = Instant::now();
+    let _ = job::run(&model, first.seed, JobOptions::default());
+    Ok(t.elapsed().as_secs_f64() * full as f64 / short as f64)
+}
+
+fn threads_available() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+pub fn plan(args: PlanArgs) -> Result<(), Failure> {
+    let plan = load(&args.sweep)?;
+    if let Some(i) = args.job {
+        if i >= plan.jobs() {
+            return Err(Failure::BadInput(anyhow!(
+                "--job {i}: the plan has jobs 0 to {}",
+                plan.jobs().saturating_sub(1)
+            )));
+        }
+        println!("{}", plan.simulate_command(&plan.job(i)));
+        return Ok(());
+    }
+    let per_job = calibrate(&plan)?;
+    let cpu = per_job * plan.jobs() as f64;
+    let threads = threads_available();
+    let axes: Vec<serde_json::Value> = plan
+        .axes()
+        .iter()
+        .map(|a| json!({"keys": a.keys, "count": a.len(), "values": a.values}))
+        .collect();
+    if args.json {
+        println!(
+            "{}",
+            json!({
+                "name": plan.file.name,
+                "designs": plan.designs(),
+                "replicates": plan.replicates(),
+                "jobs": plan.jobs(),
+                "seed_scope": plan.file.seed_scope.name(),
+                "axes": axes,
+                "plan_hash": plan.plan_hash,
+                "model_fingerprint": plan.fingerprint,
+                "estimated_cpu_s": cpu,
+                "estimated_job_s": per_job,
+                "threads": threads,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "{}: {} designs × {} replicates = {} jobs (seeds: {})",
+        plan.file.name,
+        plan.designs(),
+        plan.replicates(),
+        plan.jobs(),
+        plan.file.seed_scope.name()
+    );
+    for (i, a) in plan.axes().iter().enumerate() {
+        let first = &a.values[0];
+        let last = &a.values[a.len() - 1];
+        println!(
+            "  axis {}: {} — {} values, {:?} … {:?}",
+            i + 1,
+            a.keys.join(" + "),
+            a.len(),
+            first,
+            last
+        );
+    }
+    println!(
+        "estimated CPU time: {} ({:.3} s a job), about {} on {threads} threads",
+        duration(cpu),
+        per_job,
+        duration(cpu / threads as f64)
+    );
+    println!("plan {} · model {}", plan.plan_hash, plan.fingerprint);
+    Ok(())
+}
+
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+pub fn run(args: RunArgs) -> Result<(), Failure> {
+    let plan = load(&args.sweep)?;
+    let out = match &args.out {
+        Some(path) => {
+            if path.extension().and_then(|e| e.to_str()) != Some("parquet") {
+                return Err(Failure::BadInput(anyhow!(
+                    "--out {}: expected a file name ending in .parquet",
+                    path.display()
+                )));
+            }
+            let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+            if parent.is_some_and(|p| !p.is_dir()) {
+                return Err(Failure::BadInput(anyhow!(
+                    "--out {}: folder {} does not exist",
+                    path.display(),
+                    parent.unwrap_or(Path::new(".")).display()
+                )));
+            }
+            path.clone()
+        }
+        None => {
+            let dir = PathBuf::from("results");
+            std::fs::create_dir_all(&dir).map_err(|e| Failure::Failed(e.into()))?;
+            dir.join(format!("{}.parquet", plan.file.name))
+        }
+    };
+    let options = RunOptions {
+        out,
+        threads: args.threads.map_or_else(threads_available, |t| t as usize),
+        fresh: args.fresh,
+        max_fails: args.max_fails,
+        quiet: args.quiet,
+    };
+    let summary = sweep::run(&plan, &options).map_err(|e| match e {
+        sweep::executor::RunError::Store(StoreError::Foreign { .. }) => Failure::BadInput(e.into()),
+        other => Failure::Failed(other.into()),
+    })?;
+    let s = &summary;
+    let share = if s.compute_s > 0.0 {
+        format!(" ({:.2} % of compute)", 100.0 * s.engine_s / s.compute_s)
+    } else {
+        String::new()
+    };
+    eprintln!(
+        "{}: {} jobs — ran {}, skipped {} (already done), failed {} ({} in the table); \
+         wall {:.1} s, compute {:.1} s on {} threads, engine {:.3} s{share}",
+        plan.file.name,
+        s.jobs,
+        s.ran,
+        s.skipped,
+        s.failed,
+        s.failed_total,
+        s.wall_s,
+        s.compute_s,
+        options.threads,
+        s.engine_s,
+    );
+    if s.reused_from_other_plans > 0 {
+        eprintln!(
+            "reused {} rows from an earlier plan of the same model (their keys are unchanged)",
+            s.reused_from_other_plans
+        );
+    }
+    if s.stopped_early {
+        return Err(Failure::Failed(anyhow!(
+            "stopped after {} failed jobs (--max-fails); the finished jobs are kept in {} — \
+             run again to resume",
+            s.failed,
+            sweep::store::parts_dir(&s.out).display()
+        )));
+    }
+    eprintln!("results: {}", s.out.display());
+    Ok(())
+}

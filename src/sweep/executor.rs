@@ -1,0 +1,304 @@
+//! The executor: runs a plan's pending jobs on a rayon pool of an explicit size, one progress
+//! display for the whole sweep, each finished job written to a part file as soon as it
+//! arrives, and the consolidated table at the end.
+//!
+//! Parallelism is over jobs only, never inside one; results are collected by plan index, so
+//! every column but `elapsed_s` is the same whatever the thread count.
+
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use super::plan::{JobSpec, Plan};
+use super::row::JobRow;
+use super::store::{self, StoreError, TableMeta};
+use crate::job::{self, JobOptions};
+
+/// The longest a finished job waits for others to share its part file.
+pub const PART_INTERVAL: Duration = Duration::from_millis(250);
+
+/// How to run a sweep.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The consolidated table; parts go beside it.
+    pub out: PathBuf,
+    /// Worker threads (≥ 1).
+    pub threads: usize,
+    /// Ignore and remove what the output already holds.
+    pub fresh: bool,
+    /// Stop once this many jobs of this run have failed (status other than ok).
+    pub max_fails: Option<u64>,
+    /// No progress display.
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    pub out: PathBuf,
+    /// Jobs in the plan.
+    pub jobs: u64,
+    /// Jobs run now.
+    pub ran: u64,
+    /// Jobs already in the output (resumed).
+    pub skipped: u64,
+    /// Jobs of this run that failed (diverged or error).
+    pub failed: u64,
+    /// Failed jobs in the whole table.
+    pub failed_total: u64,
+    pub wall_s: f64,
+    /// Sum of the jobs' own times (s).
+    pub compute_s: f64,
+    /// Time the engine spent on its own work: planning keys, writing parts and the table (s).
+    pub engine_s: f64,
+    /// Rows reused from results of an earlier plan of the same model.
+    pub reused_from_other_plans: usize,
+    /// Whether `--max-fails` stopped the run before every job ran.
+    pub stopped_early: bool,
+}
+
+/// Why a run could not finish (exit status 1), or found foreign results (exit status 2).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("cannot build a pool of {threads} threads: {message}")]
+    Pool { threads: usize, message: String },
+}
+
+/// Runs one job of the plan; an invalid model or a panic becomes an `error` row.
+pub fn run_job(plan: &Plan, spec: &JobSpec) -> JobRow {
+    let started = Instant::now();
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        plan.model(spec)
+            .map(|model| job::run(&model, spec.seed, JobOptions::default()))
+    }));
+    let elapsed = started.elapsed().as_secs_f64();
+    match outcome {
+        Ok(Ok(result)) => JobRow::from_result(spec, &result),
+        Ok(Err(e)) => JobRow::from_error(spec, e.to_string(), elapsed),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_string());
+            JobRow::from_error(spec, format!("the job panicked: {what}"), elapsed)
+        }
+    }
+}
+
+/// Progress for the whole sweep: an indicatif bar on a terminal, else a plain line about every
+/// 10 s.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: bool,
+    total: u64,
+    started: Instant,
+    last_line: Instant,
+}
+
+impl Progress {
+    fn new(total: u64, quiet: bool) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (!quiet && terminal).then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} jobs · {msg} · {per_sec} · ETA {eta}",
+                )
+                .expect("a valid template"),
+            );
+            bar.set_message("0 failed");
+            bar
+        });
+        Self {
+            bar,
+            plain: !quiet && !terminal,
+            total,
+            started: Instant::now(),
+            last_line: Instant::now(),
+        }
+    }
+
+    fn update(&mut self, done: u64, failed: u64, force: bool) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(done);
+            bar.set_message(format!("{failed} failed"));
+        }
+        if self.plain && (force || self.last_line.elapsed() >= Duration::from_secs(10)) {
+            let t = self.started.elapsed().as_secs_f64();
+            let rate = done as f64 / t.max(1e-9);
+            let eta = if done > 0 {
+                format!("{:.0} s", (self.total - done) as f64 / rate)
+            } else {
+                "?".into()
+            };
+            eprintln!(
+                "progress: {done}/{} jobs, {failed} failed, {rate:.2} jobs/s, ETA {eta}",
+                self.total
+            );
+            self.last_line = Instant::now();
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Runs every job of `plan` not already in `options.out`, and writes the consolidated table.
+pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let started = Instant::now();
+    let out = &options.out;
+    let parts = store::parts_dir(out);
+    let meta = TableMeta::of(plan, "0/1");
+    let keys = plan.param_keys();
+
+    let mut engine_s = 0.0;
+    let t = Instant::now();
+    let wanted: HashMap<String, u64> = plan.iter().map(|j| (j.job_key, j.index)).collect();
+    if options.fresh {
+        let _ = std::fs::remove_file(out);
+        let _ = std::fs::remove_dir_all(&parts);
+    }
+    let existing = store::existing(out, plan, &wanted)?;
+    let pending: Vec<u64> = (0..plan.jobs())
+        .filter(|&i| !existing.rows.contains_key(&plan.job(i).job_key))
+        .collect();
+    engine_s += t.elapsed().as_secs_f64();
+
+    let skipped = existing.rows.len() as u64;
+    let mut rows: Vec<JobRow> = existing.rows.into_values().collect();
+    let mut written_parts = existing.parts;
+    let mut ran = 0u64;
+    let mut failed = 0u64;
+    let mut compute_s = 0.0;
+    let stop = AtomicBool::new(false);
+
+    if !pending.is_empty() {
+        std::fs::create_dir_all(&parts).map_err(|source| StoreError::Io {
+            path: parts.clone(),
+            source,
+        })?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(options.threads)
+            .build()
+            .map_err(|e| RunError::Pool {
+                threads: options.threads,
+                message: e.to_string(),
+            })?;
+        let run_id = format!(
+            "{}-{}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos()),
+            std::process::id()
+        );
+        let mut progress = Progress::new(pending.len() as u64, options.quiet);
+        let (tx, rx) = mpsc::channel::<JobRow>();
+        let failures = AtomicU64::new(0);
+        let result: Result<(), RunError> = std::thread::scope(|scope| {
+            let (stop, failures, pending) = (&stop, &failures, &pending);
+            scope.spawn(move || {
+                pool.install(|| {
+                    pending.par_iter().for_each_with(tx, |tx, &index| {
+                        if stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let row = run_job(plan, &plan.job(index));
+                        if row.failed() {
+                            failures.fetch_add(1, Ordering::Relaxed);
+                        }
+                        // The receiver only goes away on a write error, which ends the run.
+                        let _ = tx.send(row);
+                    });
+                });
+            });
+            let mut seq = 0u64;
+            let mut last_part = Instant::now() - PART_INTERVAL;
+            loop {
+                let first = match rx.recv_timeout(Duration::from_secs(1)) {
+                    Ok(row) => row,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        progress.update(ran, failed, false);
+                        continue;
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                };
+                // Rows that arrive within PART_INTERVAL of the previous part join this one: a
+                // finished job is on disk within that interval (plus the write), and short
+                // jobs on many threads do not cost one file each.
+                let mut batch = vec![first];
+                let wait_until = last_part + PART_INTERVAL;
+                while let Some(left) = wait_until.checked_duration_since(Instant::now()) {
+                    match rx.recv_timeout(left) {
+                        Ok(row) => batch.push(row),
+                        Err(_) => break,
+                    }
+                }
+                batch.extend(rx.try_iter());
+                let t = Instant::now();
+                let part = parts.join(format!("part-{run_id}-{seq:06}.parquet"));
+                seq += 1;
+                if let Err(e) = store::write_table(&part, &batch, &keys, &meta, store::Kind::Part) {
+                    stop.store(true, Ordering::Relaxed);
+                    return Err(e.into());
+                }
+                written_parts.push(part);
+                last_part = Instant::now();
+                engine_s += t.elapsed().as_secs_f64();
+                for row in &batch {
+                    ran += 1;
+                    compute_s += row.elapsed_s;
+                    if row.failed() {
+                        failed += 1;
+                    }
+                }
+                rows.extend(batch);
+                if options.max_fails.is_some_and(|m| failed >= m) {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                progress.update(ran, failed, false);
+            }
+            Ok(())
+        });
+        progress.update(ran, failed, true);
+        progress.finish();
+        result?;
+    }
+
+    let stopped_early = stop.load(Ordering::Relaxed) && (rows.len() as u64) < plan.jobs();
+    if !stopped_early {
+        let t = Instant::now();
+        rows.sort_by_key(|r| r.plan_index);
+        store::write_table(out, &rows, &keys, &meta, store::Kind::Table)?;
+        // The table holds them all now.
+        for part in &written_parts {
+            let _ = std::fs::remove_file(part);
+        }
+        let _ = std::fs::remove_dir(&parts);
+        engine_s += t.elapsed().as_secs_f64();
+    }
+    Ok(RunSummary {
+        out: out.clone(),
+        jobs: plan.jobs(),
+        ran,
+        skipped,
+        failed,
+        failed_total: rows.iter().filter(|r| r.failed()).count() as u64,
+        wall_s: started.elapsed().as_secs_f64(),
+        compute_s,
+        engine_s,
+        reused_from_other_plans: existing.reused_from_other_plans,
+        stopped_early,
+    })
+}

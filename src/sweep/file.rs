@@ -1,0 +1,588 @@
+//! The sweep file (CONTRACT.md "Sweep file"): what to vary, how often, from which seed.
+//!
+//! Parsed by hand from the TOML tree rather than by serde, so that every problem names the
+//! file, the line and the key, and all problems are reported at once.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use toml::{Table, Value};
+
+use crate::model::keys;
+use crate::model::{Place, Problem};
+
+/// Where the base model comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Base {
+    Preset(String),
+    /// A model file, resolved against the sweep file's folder.
+    File(PathBuf),
+}
+
+/// How replicate seeds relate across designs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeedScope {
+    /// Replicate r has the same random excitation for every design (common random numbers):
+    /// comparisons between designs are paired.
+    Common,
+    /// Every design and replicate has its own excitation.
+    Independent,
+}
+
+impl SeedScope {
+    pub fn name(self) -> &'static str {
+        match self {
+            SeedScope::Common => "common",
+            SeedScope::Independent => "independent",
+        }
+    }
+}
+
+/// One axis of the grid: one key (values, linspace, logspace) or several moving together (zip).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// The dotted model keys this axis sets.
+    pub keys: Vec<String>,
+    /// `values[position][k]` is the value of `keys[k]` at that position.
+    pub values: Vec<Vec<f64>>,
+    /// Line of the axis in the sweep file.
+    pub line: Option<usize>,
+}
+
+impl Axis {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+/// A parsed sweep file. Its model keys are known to exist; whether their values make a valid
+/// model is checked by [`Plan::expand`](super::Plan::expand).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepFile {
+    pub path: PathBuf,
+    /// Default output name: `results/<name>.parquet`.
+    pub name: String,
+    pub base: Base,
+    /// Master seed.
+    pub seed: u64,
+    pub replicates: u32,
+    pub seed_scope: SeedScope,
+    /// `[set]`: fixed overrides of the base, in file order.
+    pub set: Vec<(String, Value)>,
+    pub axes: Vec<Axis>,
+    lines: BTreeMap<String, usize>,
+}
+
+/// Why a sweep could not be planned: bad input (exit status 2).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("cannot read sweep file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}", .0.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n"))]
+    Invalid(Vec<Problem>),
+}
+
+const TOP_KEYS: [&str; 7] = [
+    "name",
+    "base",
+    "seed",
+    "replicates",
+    "seed_scope",
+    "set",
+    "axis",
+];
+
+impl SweepFile {
+    /// Reads and checks a sweep file.
+    pub fn load(path: &Path) -> Result<Self, SweepError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(path, &text)
+    }
+
+    /// Checks the text of a sweep file, named `path` in messages.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, SweepError> {
+        let table: Table = text.parse().map_err(|e: toml::de::Error| {
+            SweepError::Invalid(vec![Problem {
+                place: Place::File {
+                    path: path.to_path_buf(),
+                    line: e.span().map(|s| keys::line_of(text, s.start)),
+                },
+                key: String::new(),
+                message: format!("TOML syntax error: {}", e.message().trim()),
+            }])
+        })?;
+        let mut p = Parser {
+            path: path.to_path_buf(),
+            lines: keys::key_lines(text),
+            problems: Vec::new(),
+        };
+        let file = p.sweep(&table);
+        if p.problems.is_empty() {
+            Ok(file)
+        } else {
+            Err(SweepError::Invalid(p.problems))
+        }
+    }
+
+    /// The place of a key of the sweep file (`axis.2.values`, `set`, `replicates`).
+    pub fn place(&self, key: &str) -> Place {
+        place_in(&self.path, &self.lines, key)
+    }
+
+    /// The folder relative paths in the sweep file are resolved against.
+    pub fn folder(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+}
+
+fn place_in(path: &Path, lines: &BTreeMap<String, usize>, key: &str) -> Place {
+    let mut probe = key.to_string();
+    let line = loop {
+        if let Some(l) = lines.get(&probe) {
+            break Some(*l);
+        }
+        match probe.rfind('.') {
+            Some(i) => probe.truncate(i),
+            None => break None,
+        }
+    };
+    Place::File {
+        path: path.to_path_buf(),
+        line,
+    }
+}
+
+struct Parser {
+    path: PathBuf,
+    lines: BTreeMap<String, usize>,
+    problems: Vec<Problem>,
+}
+
+impl Parser {
+    /// `at` is where in the sweep file (for the line), `key` what the message names.
+    fn fail(&mut self, at: &str, key: &str, message: impl Into<String>) {
+        self.problems.push(Problem {
+            place: place_in(&self.path, &self.lines, at),
+            key: key.to_string(),
+            message: message.into(),
+        });
+    }
+
+    fn sweep(&mut self, t: &Table) -> SweepFile {
+        for k in t.keys() {
+            if !TOP_KEYS.contains(&k.as_str()) {
+                let near = nearest(k, &TOP_KEYS);
+                self.fail(k, k, format!("unknown key; did you mean `{near}`?"));
+            }
+        }
+        let stem = self
+            .path
+            .file_stem()
+            .map_or("sweep".to_string(), |s| s.to_string_lossy().into_owned());
+        let name = match t.get("name") {
+            None => stem,
+            Some(Value::String(s)) if valid_name(s) => s.clone(),
+            Some(v) => {
+                self.fail(
+                    "name",
+                    "name",
+                    format!("expected a file name of letters, digits, `-`, `_` or `.`, got {v}"),
+                );
+                stem
+            }
+        };
+        let base = match t.get("base") {
+            None => Base::Preset("paper-classic".into()),
+            Some(Value::String(s)) if crate::model::PRESETS.contains(&s.as_str()) => {
+                Base::Preset(s.clone())
+            }
+            Some(Value::String(s)) if s.ends_with(".toml") => {
+                let dir = self.path.parent().unwrap_or(Path::new("."));
+                let file = dir.join(s);
+                if !file.is_file() {
+                    self.fail(
+                        "base",
+                        "base",
+                        format!("model file {} does not exist", file.display()),
+                    );
+                }
+                Base::File(file)
+            }
+            Some(v) => {
+                self.fail(
+                    "base",
+                    "base",
+                    format!(
+                        "expected a preset ({}) or a model file ending in .toml, got {v}",
+                        crate::model::PRESETS.join(", ")
+                    ),
+                );
+                Base::Preset("paper-classic".into())
+            }
+        };
+        let seed = match t.get("seed") {
+            None => 0,
+            Some(Value::Integer(i)) if *i >= 0 => *i as u64,
+            Some(v) => {
+                self.fail(
+                    "seed",
+                    "seed",
+                    format!("expected a whole number ≥ 0, got {v}"),
+                );
+                0
+            }
+        };
+        let replicates = match t.get("replicates") {
+            None => 1,
+            Some(Value::Integer(i)) if *i >= 1 && *i <= u32::MAX as i64 => *i as u32,
+            Some(v) => {
+                self.fail(
+                    "replicates",
+                    "replicates",
+                    format!("expected a whole number ≥ 1, got {v}"),
+                );
+                1
+            }
+        };
+        let seed_scope = match t.get("seed_scope") {
+            None => SeedScope::Common,
+            Some(Value::String(s)) if s == "common" => SeedScope::Common,
+            Some(Value::String(s)) if s == "independent" => SeedScope::Independent,
+            Some(v) => {
+                self.fail(
+                    "seed_scope",
+                    "seed_scope",
+                    format!("expected \"common\" or \"independent\", got {v}"),
+                );
+                SeedScope::Common
+            }
+        };
+        let mut set = Vec::new();
+        match t.get("set") {
+            None => {}
+            Some(Value::Table(s)) => {
+                for (k, v) in s {
+                    let at = format!("set.{k}");
+                    if !keys::is_valid_key(k) {
+                        self.fail(&at, k, keys::unknown_key_problem(k));
+                    } else {
+                        set.push((k.clone(), v.clone()));
+                    }
+                }
+            }
+            Some(v) => self.fail(
+                "set",
+                "set",
+                format!("expected a table of dotted keys, got {v}"),
+            ),
+        }
+        let mut axes = Vec::new();
+        match t.get("axis") {
+            None => {}
+            Some(Value::Array(items)) => {
+                for (i, item) in items.iter().enumerate() {
+                    if let Some(axis) = self.axis(i, item) {
+                        axes.push(axis);
+                    }
+                }
+            }
+            Some(v) => self.fail("axis", "axis", format!("expected [[axis]] tables, got {v}")),
+        }
+        self.check_repeats(&axes, &set);
+        SweepFile {
+            path: self.path.clone(),
+            name,
+            base,
+            seed,
+            replicates,
+            seed_scope,
+            set,
+            axes,
+            lines: self.lines.clone(),
+        }
+    }
+
+    fn axis(&mut self, i: usize, item: &Value) -> Option<Axis> {
+        let at = format!("axis.{i}");
+        let line = self.lines.get(&at).copied();
+        let Value::Table(t) = item else {
+            self.fail(&at, "axis", "expected a table");
+            return None;
+        };
+        const AXIS_KEYS: [&str; 5] = ["key", "values", "linspace", "logspace", "zip"];
+        for k in t.keys() {
+            if !AXIS_KEYS.contains(&k.as_str()) {
+                let near = nearest(k, &AXIS_KEYS);
+                self.fail(
+                    &format!("{at}.{k}"),
+                    &format!("axis.{k}"),
+                    format!("unknown key; did you mean `{near}`?"),
+                );
+            }
+        }
+        let kinds: Vec<&str> = ["values", "linspace", "logspace", "zip"]
+            .into_iter()
+            .filter(|k| t.contains_key(*k))
+            .collect();
+        if kinds.len() != 1 {
+            self.fail(
+                &at,
+                "axis",
+                format!(
+                    "expected exactly one of `values`, `linspace`, `logspace` or `zip`, got {}",
+                    if kinds.is_empty() {
+                        "none".to_string()
+                    } else {
+                        kinds.join(", ")
+                    }
+                ),
+            );
+            return None;
+        }
+        let kind = kinds[0];
+        let kind_at = format!("{at}.{kind}");
+        if kind == "zip" {
+            if t.contains_key("key") {
+                self.fail(&at, "axis.key", "a `zip` axis names its keys inside `zip`");
+            }
+            let Some(Value::Table(z)) = t.get("zip") else {
+                self.fail(
+                    &kind_at,
+                    "axis.zip",
+                    "expected a table of keys to lists of numbers",
+                );
+                return None;
+            };
+            if z.is_empty() {
+                self.fail(&kind_at, "axis.zip", "expected at least one key");
+                return None;
+            }
+            let mut keys_out = Vec::new();
+            let mut columns = Vec::new();
+            for (k, v) in z {
+                let at_k = format!("{kind_at}.{k}");
+                if !keys::is_valid_key(k) {
+                    self.fail(&at_k, k, keys::unknown_key_problem(k));
+                    continue;
+                }
+                if let Some(values) = self.numbers(&at_k, k, v) {
+                    keys_out.push(k.clone());
+                    columns.push(values);
+                }
+            }
+            if columns.len() != z.len() {
+                return None;
+            }
+            let n = columns[0].len();
+            if columns.iter().any(|c| c.len() != n) {
+                let lens: Vec<String> = keys_out
+                    .iter()
+                    .zip(&columns)
+                    .map(|(k, c)| format!("`{k}` has {}", c.len()))
+                    .collect();
+                self.fail(
+                    &kind_at,
+                    "axis.zip",
+                    format!("the lists must have the same length: {}", lens.join(", ")),
+                );
+                return None;
+            }
+            let values = (0..n)
+                .map(|p| columns.iter().map(|c| c[p]).collect())
+                .collect();
+            return Some(Axis {
+                keys: keys_out,
+                values,
+                line,
+            });
+        }
+        let key = match t.get("key") {
+            Some(Value::String(k)) if keys::is_valid_key(k) => k.clone(),
+            Some(Value::String(k)) => {
+                self.fail(&format!("{at}.key"), k, keys::unknown_key_problem(k));
+                return None;
+            }
+            Some(v) => {
+                self.fail(
+                    &format!("{at}.key"),
+                    "axis.key",
+                    format!("expected a dotted model key, got {v}"),
+                );
+                return None;
+            }
+            None => {
+                self.fail(
+                    &at,
+                    "axis.key",
+                    format!("an axis with `{kind}` needs `key`"),
+                );
+                return None;
+            }
+        };
+        let values = match kind {
+            "values" => self.numbers(&kind_at, &key, &t["values"])?,
+            _ => self.space(&kind_at, &key, kind, &t[kind])?,
+        };
+        Some(Axis {
+            keys: vec![key],
+            values: values.into_iter().map(|v| vec![v]).collect(),
+            line,
+        })
+    }
+
+    /// A non-empty list of finite numbers.
+    fn numbers(&mut self, at: &str, key: &str, v: &Value) -> Option<Vec<f64>> {
+        let Value::Array(items) = v else {
+            self.fail(at, key, format!("expected a list of numbers, got {v}"));
+            return None;
+        };
+        if items.is_empty() {
+            self.fail(at, key, "expected at least one value, got an empty list");
+            return None;
+        }
+        let mut out = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            match number(item) {
+                Some(x) if x.is_finite() => out.push(x),
+                Some(x) => {
+                    self.fail(
+                        at,
+                        key,
+                        format!("item {}: expected a finite number, got {x}", i + 1),
+                    );
+                    return None;
+                }
+                None => {
+                    self.fail(
+                        at,
+                        key,
+                        format!("item {}: expected a number, got {item}", i + 1),
+                    );
+                    return None;
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// `linspace` or `logspace` = [start, stop, count], both ends included.
+    fn space(&mut self, at: &str, key: &str, kind: &str, v: &Value) -> Option<Vec<f64>> {
+        let form = format!("expected `{kind} = [start, stop, count]`");
+        let Value::Array(items) = v else {
+            self.fail(at, key, format!("{form}, got {v}"));
+            return None;
+        };
+        if items.len() != 3 {
+            self.fail(at, key, format!("{form}, got {} items", items.len()));
+            return None;
+        }
+        let (Some(a), Some(b)) = (number(&items[0]), number(&items[1])) else {
+            self.fail(at, key, format!("{form}: start and stop must be numbers"));
+            return None;
+        };
+        if !a.is_finite() || !b.is_finite() {
+            self.fail(
+                at,
+                key,
+                format!("{form}: start and stop must be finite, got {a} and {b}"),
+            );
+            return None;
+        }
+        let count = match &items[2] {
+            Value::Integer(n) if *n >= 1 => *n as usize,
+            other => {
+                self.fail(
+                    at,
+                    key,
+                    format!("{form}: count must be a whole number ≥ 1, got {other}"),
+                );
+                return None;
+            }
+        };
+        if kind == "logspace" && (a <= 0.0 || b <= 0.0) {
+            self.fail(
+                at,
+                key,
+                format!("logspace bounds must be > 0, got {a} and {b}"),
+            );
+            return None;
+        }
+        Some(spaced(a, b, count, kind == "logspace"))
+    }
+
+    fn check_repeats(&mut self, axes: &[Axis], set: &[(String, Value)]) {
+        let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
+        for (i, axis) in axes.iter().enumerate() {
+            for k in &axis.keys {
+                if let Some(first) = seen.insert(k, i) {
+                    self.fail(
+                        &format!("axis.{i}"),
+                        k,
+                        format!("the same key is on axis {} and axis {}", first + 1, i + 1),
+                    );
+                }
+                if set.iter().any(|(s, _)| s == k) {
+                    self.fail(
+                        &format!("axis.{i}"),
+                        k,
+                        "the key is both in [set] and on an axis; the axis would override it",
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(x) => Some(*x),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// `count` values from `a` to `b` inclusive, evenly or geometrically spaced; the ends exact.
+pub fn spaced(a: f64, b: f64, count: usize, log: bool) -> Vec<f64> {
+    if count == 1 {
+        return vec![a];
+    }
+    let last = (count - 1) as f64;
+    (0..count)
+        .map(|i| {
+            if i == 0 {
+                a
+            } else if i == count - 1 {
+                b
+            } else if log {
+                (a.ln() + (b.ln() - a.ln()) * i as f64 / last).exp()
+            } else {
+                a + (b - a) * i as f64 / last
+            }
+        })
+        .collect()
+}
+
+fn valid_name(s: &str) -> bool {
+    !s.is_empty()
+        && !s.starts_with('.')
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+}
+
+fn nearest<'a>(key: &str, options: &[&'a str]) -> &'a str {
+    options
+        .iter()
+        .copied()
+        .max_by(|a, b| strsim::jaro_winkler(key, a).total_cmp(&strsim::jaro_winkler(key, b)))
+        .expect("a non-empty list")
+}

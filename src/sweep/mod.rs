@@ -1,0 +1,13 @@
+//! Sweeps: a sweep file ([`SweepFile`]) expands into a [`Plan`] of seeded jobs, the
+//! [`executor`] runs them in parallel, and the [`store`] keeps their rows in Parquet, resumably.
+
+pub mod executor;
+pub mod file;
+pub mod plan;
+pub mod row;
+pub mod store;
+
+pub use executor::{RunOptions, RunSummary, run};
+pub use file::{Axis, Base, SeedScope, SweepError, SweepFile};
+pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
+pub use row::{JobRow, METRICS};

@@ -1,0 +1,303 @@
+//! The plan: a sweep file expanded, lazily, into seeded jobs with content-derived keys.
+//!
+//! Nothing here depends on order, thread or shard: a job's seed is a hash of the master seed
+//! and its replicate (and its design, with `seed_scope = "independent"`), its `design_id` a
+//! hash of its parameters, its `job_key` a hash of the model fingerprint, design, replicate
+//! and seed. Adding a value to an axis therefore leaves every existing job's seed and key as
+//! they were. Hashes are BLAKE3, stable across Rust releases and machines.
+
+use toml::Value;
+
+use super::file::{Axis, Base, SeedScope, SweepError, SweepFile};
+use crate::model::{Model, ModelError, ModelSource, Place, Problem};
+
+/// Version of the results table's columns; part of every job key.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// One job of a plan: which design, which replicate, its seed and keys.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobSpec {
+    /// Position in the plan: design index × replicates + replicate.
+    pub index: u64,
+    pub design: u64,
+    pub replicate: u32,
+    /// (key, value) of every swept parameter, in the plan's column order.
+    pub params: Vec<(String, f64)>,
+    pub design_id: String,
+    pub seed: u64,
+    pub job_key: String,
+}
+
+/// A checked sweep, ready to enumerate. The only way to one is [`Plan::expand`].
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub file: SweepFile,
+    base: ModelSource,
+    /// Hex BLAKE3 of the base model with `[set]`, the mountsweep version and the schema.
+    pub fingerprint: String,
+    /// Hex BLAKE3 of the fingerprint, the axes, the replicates and the seeds.
+    pub plan_hash: String,
+    /// Designs per axis, last axis fastest.
+    radix: Vec<u64>,
+    designs: u64,
+}
+
+fn hex(hash: &blake3::Hash) -> String {
+    hash.to_hex()[..32].to_string()
+}
+
+impl Plan {
+    /// Builds the base model, applies `[set]`, and checks every axis value against the base
+    /// model (one axis at a time) and the first design as a whole, so that bad values are bad
+    /// input before anything runs.
+    pub fn expand(file: SweepFile) -> Result<Plan, SweepError> {
+        let model_problem = |e: ModelError, place: Place| match e {
+            ModelError::Invalid(p) => p,
+            other => vec![Problem {
+                place,
+                key: "base".into(),
+                message: other.to_string(),
+            }],
+        };
+        let mut base = match &file.base {
+            Base::Preset(name) => ModelSource::preset(name),
+            Base::File(path) => ModelSource::file(path),
+        }
+        .map_err(|e| SweepError::Invalid(model_problem(e, file.place("base"))))?;
+        let mut problems = Vec::new();
+        for (key, value) in &file.set {
+            let place = file.place(&format!("set.{key}"));
+            if let Err(e) = base.set(key, value.clone(), place.clone()) {
+                problems.extend(model_problem(e, place));
+            }
+        }
+        if problems.is_empty() {
+            if let Err(e) = base.build() {
+                problems.extend(model_problem(e, file.place("set")));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(SweepError::Invalid(problems));
+        }
+        // Each value alone on the base model.
+        for (i, axis) in file.axes.iter().enumerate() {
+            let place = file.place(&format!("axis.{i}"));
+            for position in &axis.values {
+                let mut source = base.clone();
+                for (key, &v) in axis.keys.iter().zip(position) {
+                    let _ = source.set(key, Value::Float(v), place.clone());
+                }
+                if let Err(e) = source.build() {
+                    for p in model_problem(e, place.clone()) {
+                        if !problems.contains(&p) {
+                            problems.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        if !problems.is_empty() {
+            return Err(SweepError::Invalid(problems));
+        }
+
+        let canonical = toml::to_string(
+            &base
+                .model_file()
+                .map_err(|e| SweepError::Invalid(model_problem(e, file.place("base"))))?,
+        )
+        .expect("a model file serialises to TOML");
+        let mut h = blake3::Hasher::new();
+        h.update(b"mountsweep model fingerprint\0");
+        h.update(canonical.as_bytes());
+        h.update(crate::VERSION.as_bytes());
+        h.update(&SCHEMA_VERSION.to_le_bytes());
+        let fingerprint = hex(&h.finalize());
+
+        let radix: Vec<u64> = file.axes.iter().map(|a| a.len() as u64).collect();
+        let designs = radix
+            .iter()
+            .try_fold(1u64, |acc, &n| acc.checked_mul(n))
+            .filter(|d| d.checked_mul(file.replicates as u64).is_some())
+            .ok_or_else(|| {
+                SweepError::Invalid(vec![Problem {
+                    place: file.place("axis"),
+                    key: "axis".into(),
+                    message: "the product of the axes is too large to count".into(),
+                }])
+            })?;
+
+        let mut h = blake3::Hasher::new();
+        h.update(b"mountsweep plan\0");
+        h.update(fingerprint.as_bytes());
+        for axis in &file.axes {
+            for k in &axis.keys {
+                h.update(k.as_bytes());
+                h.update(b"\0");
+            }
+            for position in &axis.values {
+                for v in position {
+                    h.update(&v.to_bits().to_le_bytes());
+                }
+            }
+            h.update(b"\x01");
+        }
+        h.update(&file.replicates.to_le_bytes());
+        h.update(&file.seed.to_le_bytes());
+        h.update(file.seed_scope.name().as_bytes());
+        let plan_hash = hex(&h.finalize());
+
+        let plan = Plan {
+            file,
+            base,
+            fingerprint,
+            plan_hash,
+            radix,
+            designs,
+        };
+        // The first design as a whole (combinations beyond it become error rows).
+        if plan.jobs() > 0 {
+            let first = plan.job(0);
+            if let Err(e) = plan.model(&first) {
+                return Err(SweepError::Invalid(model_problem(
+                    e,
+                    plan.file.place("axis"),
+                )));
+            }
+        }
+        Ok(plan)
+    }
+
+    /// Number of designs: the product of the axis lengths.
+    pub fn designs(&self) -> u64 {
+        self.designs
+    }
+
+    pub fn replicates(&self) -> u32 {
+        self.file.replicates
+    }
+
+    /// Number of jobs: designs × replicates.
+    pub fn jobs(&self) -> u64 {
+        self.designs * self.file.replicates as u64
+    }
+
+    pub fn axes(&self) -> &[Axis] {
+        &self.file.axes
+    }
+
+    /// The swept keys, axis by axis: the parameter columns of the results table.
+    pub fn param_keys(&self) -> Vec<String> {
+        self.file.axes.iter().flat_map(|a| a.keys.clone()).collect()
+    }
+
+    /// The parameters of design `d` (0 ≤ d < designs), last axis fastest.
+    pub fn design_params(&self, d: u64) -> Vec<(String, f64)> {
+        let mut rest = d;
+        let mut positions = vec![0u64; self.radix.len()];
+        for (i, &n) in self.radix.iter().enumerate().rev() {
+            positions[i] = rest % n;
+            rest /= n;
+        }
+        let mut out = Vec::new();
+        for (axis, &p) in self.file.axes.iter().zip(&positions) {
+            for (k, &v) in axis.keys.iter().zip(&axis.values[p as usize]) {
+                out.push((k.clone(), v));
+            }
+        }
+        out
+    }
+
+    /// Job `index` (0 ≤ index < jobs), computed on demand.
+    pub fn job(&self, index: u64) -> JobSpec {
+        let r = self.file.replicates as u64;
+        let (design, replicate) = (index / r, (index % r) as u32);
+        let params = self.design_params(design);
+        let design_id = design_id(&params);
+        let seed = job_seed(
+            self.file.seed,
+            replicate,
+            (self.file.seed_scope == SeedScope::Independent).then_some(design_id.as_str()),
+        );
+        let job_key = job_key(&self.fingerprint, &design_id, replicate, seed);
+        JobSpec {
+            index,
+            design,
+            replicate,
+            params,
+            design_id,
+            seed,
+            job_key,
+        }
+    }
+
+    /// Every job in plan order, one at a time.
+    pub fn iter(&self) -> impl Iterator<Item = JobSpec> + '_ {
+        (0..self.jobs()).map(|i| self.job(i))
+    }
+
+    /// The checked model of a job: the base with `[set]` and the job's parameters.
+    pub fn model(&self, job: &JobSpec) -> Result<Model, ModelError> {
+        let mut source = self.base.clone();
+        for (k, v) in &job.params {
+            source.set(k, Value::Float(*v), Place::Set(format!("{k}={v}")))?;
+        }
+        source.build()
+    }
+
+    /// The `mountsweep simulate` command that reproduces `job` on its own.
+    pub fn simulate_command(&self, job: &JobSpec) -> String {
+        let mut cmd = String::from("mountsweep simulate");
+        match &self.file.base {
+            Base::Preset(p) => cmd.push_str(&format!(" --preset {p}")),
+            Base::File(f) => cmd.push_str(&format!(" --model {}", f.display())),
+        }
+        for (k, v) in &self.file.set {
+            cmd.push_str(&format!(" --set '{k}={v}'"));
+        }
+        for (k, v) in &job.params {
+            cmd.push_str(&format!(" --set {k}={v:?}"));
+        }
+        cmd.push_str(&format!(" --seed {}", job.seed));
+        cmd
+    }
+}
+
+/// Hex BLAKE3 of a design's parameters, sorted by key, values by their bits.
+pub fn design_id(params: &[(String, f64)]) -> String {
+    let mut sorted: Vec<&(String, f64)> = params.iter().collect();
+    sorted.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut h = blake3::Hasher::new();
+    h.update(b"mountsweep design\0");
+    for (k, v) in sorted {
+        h.update(k.as_bytes());
+        h.update(b"=");
+        h.update(&v.to_bits().to_le_bytes());
+        h.update(b";");
+    }
+    hex(&h.finalize())
+}
+
+/// A replicate's seed: from the master seed and the replicate, and the design when seeds are
+/// independent.
+pub fn job_seed(master: u64, replicate: u32, design_id: Option<&str>) -> u64 {
+    let mut h = blake3::Hasher::new();
+    h.update(b"mountsweep seed\0");
+    h.update(&master.to_le_bytes());
+    h.update(&replicate.to_le_bytes());
+    if let Some(d) = design_id {
+        h.update(d.as_bytes());
+    }
+    let bytes = h.finalize();
+    u64::from_le_bytes(bytes.as_bytes()[..8].try_into().expect("eight bytes"))
+}
+
+/// Hex BLAKE3 of (model fingerprint, design, replicate, seed).
+pub fn job_key(fingerprint: &str, design_id: &str, replicate: u32, seed: u64) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(b"mountsweep job\0");
+    h.update(fingerprint.as_bytes());
+    h.update(design_id.as_bytes());
+    h.update(&replicate.to_le_bytes());
+    h.update(&seed.to_le_bytes());
+    hex(&h.finalize())
+}

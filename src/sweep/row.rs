@@ -1,0 +1,137 @@
+//! One row of the results table: a job's identity and its reduced result (CONTRACT.md
+//! "Results table").
+
+use crate::job::{JobResult, Status};
+use crate::spectral::INPUTS;
+
+/// The result columns after the parameters, in table order (all f64, null when absent).
+pub const METRICS: [&str; 34] = [
+    "work_total_j",
+    "heat_j",
+    "heat_mount1_j",
+    "heat_mount2_j",
+    "heat_mount3_j",
+    "heat_mount4_j",
+    "heat_x_j",
+    "heat_y_j",
+    "heat_z_j",
+    "flux_min_w",
+    "flux_max_w",
+    "flux_mean_w",
+    "flux_rms_w",
+    "coh_rms_x0",
+    "coh_rms_y0",
+    "coh_rms_z0",
+    "coh_rms_roll0",
+    "coh_rms_pitch0",
+    "coh_rms_yaw0",
+    "coh_rms_f_in",
+    "coh_rms_torque",
+    "coh_rms_multiple",
+    "f1_hz",
+    "f2_hz",
+    "f3_hz",
+    "f4_hz",
+    "f5_hz",
+    "f6_hz",
+    "deform_peak_x_m",
+    "deform_peak_y_m",
+    "deform_peak_z_m",
+    "force_rms_x_n",
+    "force_rms_y_n",
+    "force_rms_z_n",
+];
+
+/// A job's row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobRow {
+    /// Position in the plan the row was made for (rewritten when a later plan reuses it).
+    pub plan_index: u64,
+    pub job_key: String,
+    pub design_id: String,
+    pub replicate: u32,
+    pub seed: u64,
+    /// `ok`, `diverged` or `error`.
+    pub status: String,
+    pub error: Option<String>,
+    pub elapsed_s: f64,
+    /// Values of the swept parameters, in the plan's column order.
+    pub params: Vec<f64>,
+    /// Values of [`METRICS`], `None` where there is no result.
+    pub metrics: Vec<Option<f64>>,
+}
+
+impl JobRow {
+    /// The row of a finished job (ok or diverged).
+    pub fn from_result(spec: &super::JobSpec, r: &JobResult) -> Self {
+        let ok = r.is_ok();
+        let v = |x: f64| (ok && x.is_finite()).then_some(x);
+        let l = &r.ledger;
+        let mut m: Vec<Option<f64>> = Vec::with_capacity(METRICS.len());
+        m.push(v(l.work_j));
+        m.push(v(l.heat_j()));
+        m.extend(l.by_mount_j().map(v));
+        m.extend(l.by_axis_j().map(v));
+        m.extend([
+            v(r.flux.min_w),
+            v(r.flux.max_w),
+            v(r.flux.mean_w()),
+            v(r.flux.rms_w()),
+        ]);
+        match &r.coherence {
+            Some(c) => {
+                debug_assert_eq!(c.inputs.len(), INPUTS.len());
+                m.extend(c.partial.iter().map(|p| p.and_then(|p| v(p.rms))));
+                m.push(c.multiple.and_then(|p| v(p.rms)));
+            }
+            None => m.extend([None; 9]),
+        }
+        // The modes do not depend on the integration: valid for a diverged job too.
+        m.extend(r.modes.frequencies_hz.map(Some));
+        m.extend(r.motion.deformation_peak_m().map(v));
+        m.extend(r.motion.force_rms_n().map(v));
+        debug_assert_eq!(m.len(), METRICS.len());
+        let (status, error) = match r.status {
+            Status::Ok => ("ok", None),
+            // CONTRACT.md: `error` is null unless the status is `error`.
+            Status::Diverged { .. } => ("diverged", None),
+        };
+        Self::new(spec, status, error, r.elapsed_s, m)
+    }
+
+    /// The row of a job that could not run: its model was invalid, or it panicked.
+    pub fn from_error(spec: &super::JobSpec, message: String, elapsed_s: f64) -> Self {
+        Self::new(
+            spec,
+            "error",
+            Some(message),
+            elapsed_s,
+            vec![None; METRICS.len()],
+        )
+    }
+
+    fn new(
+        spec: &super::JobSpec,
+        status: &str,
+        error: Option<String>,
+        elapsed_s: f64,
+        metrics: Vec<Option<f64>>,
+    ) -> Self {
+        Self {
+            plan_index: spec.index,
+            job_key: spec.job_key.clone(),
+            design_id: spec.design_id.clone(),
+            replicate: spec.replicate,
+            seed: spec.seed,
+            status: status.to_string(),
+            error,
+            elapsed_s,
+            params: spec.params.iter().map(|(_, v)| *v).collect(),
+            metrics,
+        }
+    }
+
+    pub fn failed(&self) -> bool {
+        self.status != "ok"
+    }
+}

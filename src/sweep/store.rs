@@ -1,0 +1,367 @@
+//! The results store: Parquet part files written as jobs finish, the consolidated table, and
+//! reading both back for resume.
+//!
+//! Layout for an output `results/grid.parquet`: parts in `results/grid.parquet.parts/`, each
+//! written to a temporary name and renamed, so a reader (or a crash) never sees half a file.
+//! The consolidated table is written the same way; once it is in place the parts it holds are
+//! removed. Every file carries the plan hash, the model fingerprint, the version and the shard
+//! as key-value metadata.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::{Column, DataFrame, PolarsError};
+use polars_io::SerReader;
+use polars_io::parquet::read::ParquetReader;
+use polars_io::parquet::write::{
+    KeyValueMetadata, ParquetCompression, ParquetWriter, StatisticsOptions,
+};
+
+use super::plan::{Plan, SCHEMA_VERSION};
+use super::row::{JobRow, METRICS};
+use crate::trace::temporary_name;
+
+/// The metadata every results file carries.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TableMeta {
+    pub plan_hash: String,
+    pub model_fingerprint: String,
+    pub version: String,
+    /// `K/N`; `0/1` for an unsharded run.
+    pub shard: String,
+}
+
+impl TableMeta {
+    pub fn of(plan: &Plan, shard: &str) -> Self {
+        Self {
+            plan_hash: plan.plan_hash.clone(),
+            model_fingerprint: plan.fingerprint.clone(),
+            version: crate::VERSION.to_string(),
+            shard: shard.to_string(),
+        }
+    }
+
+    fn pairs(&self) -> Vec<(String, String)> {
+        vec![
+            ("plan_hash".into(), self.plan_hash.clone()),
+            ("model_fingerprint".into(), self.model_fingerprint.clone()),
+            ("mountsweep_version".into(), self.version.clone()),
+            ("shard".into(), self.shard.clone()),
+            ("schema_version".into(), SCHEMA_VERSION.to_string()),
+        ]
+    }
+}
+
+/// Why the store could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parquet { path: PathBuf, message: String },
+    /// Results of another model are there: refusing to mix them in (bad input).
+    #[error(
+        "{path} holds results of another model (fingerprint {found}, this sweep's is {expected}); \
+         pass --fresh to replace them, or --out to write elsewhere"
+    )]
+    Foreign {
+        path: PathBuf,
+        found: String,
+        expected: String,
+    },
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn pq(path: &Path) -> impl Fn(PolarsError) -> StoreError + '_ {
+    move |e| StoreError::Parquet {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// The folder of part files of an output.
+pub fn parts_dir(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!("{name}.parts"))
+}
+
+/// The rows as a DataFrame in the contract's column order, `plan_index` last.
+pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, PolarsError> {
+    let n = rows.len();
+    let mut cols = vec![
+        Column::new(
+            "job_key".into(),
+            rows.iter().map(|r| r.job_key.as_str()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "design_id".into(),
+            rows.iter()
+                .map(|r| r.design_id.as_str())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "replicate".into(),
+            rows.iter().map(|r| r.replicate).collect::<Vec<u32>>(),
+        ),
+        Column::new(
+            "seed".into(),
+            rows.iter().map(|r| r.seed).collect::<Vec<u64>>(),
+        ),
+        Column::new(
+            "status".into(),
+            rows.iter().map(|r| r.status.as_str()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "error".into(),
+            rows.iter().map(|r| r.error.as_deref()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "elapsed_s".into(),
+            rows.iter().map(|r| r.elapsed_s).collect::<Vec<f64>>(),
+        ),
+    ];
+    for (p, key) in param_keys.iter().enumerate() {
+        cols.push(Column::new(
+            key.as_str().into(),
+            rows.iter().map(|r| r.params[p]).collect::<Vec<f64>>(),
+        ));
+    }
+    for (m, name) in METRICS.iter().enumerate() {
+        cols.push(Column::new(
+            (*name).into(),
+            rows.iter()
+                .map(|r| r.metrics[m])
+                .collect::<Vec<Option<f64>>>(),
+        ));
+    }
+    cols.push(Column::new(
+        "plan_index".into(),
+        rows.iter().map(|r| r.plan_index).collect::<Vec<u64>>(),
+    ));
+    DataFrame::new(n, cols)
+}
+
+/// How a results file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A part: small and written often, so uncompressed and on the calling thread.
+    Part,
+    /// The consolidated table: zstd-compressed.
+    Table,
+}
+
+/// Writes `rows` to `path` atomically (temporary name, then rename).
+pub fn write_table(
+    path: &Path,
+    rows: &[JobRow],
+    param_keys: &[String],
+    meta: &TableMeta,
+    kind: Kind,
+) -> Result<(), StoreError> {
+    let mut df = frame(rows, param_keys).map_err(pq(path))?;
+    let tmp = temporary_name(path);
+    let file = std::io::BufWriter::new(File::create(&tmp).map_err(io(&tmp))?);
+    let writer = ParquetWriter::new(file)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(meta.pairs())));
+    let writer = match kind {
+        Kind::Part => writer
+            .with_compression(ParquetCompression::Uncompressed)
+            .with_statistics(StatisticsOptions::empty())
+            .set_parallel(false),
+        Kind::Table => writer,
+    };
+    let written = writer.finish(&mut df);
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(pq(path)(e));
+    }
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// A results file read back: its metadata and its rows.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub meta: Option<TableMeta>,
+    pub rows: Vec<JobRow>,
+}
+
+/// Reads a results file, with the parameter columns named by `param_keys`. A file without a
+/// parameter column the plan needs yields no rows (it belongs to another grid).
+pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreError> {
+    let file = File::open(path).map_err(io(path))?;
+    let mut reader = ParquetReader::new(file);
+    let kv = reader
+        .get_metadata()
+        .map_err(pq(path))?
+        .key_value_metadata()
+        .clone();
+    let meta = kv.map(|pairs| {
+        let get = |k: &str| {
+            pairs
+                .iter()
+                .find(|p| p.key == k)
+                .and_then(|p| p.value.clone())
+                .unwrap_or_default()
+        };
+        TableMeta {
+            plan_hash: get("plan_hash"),
+            model_fingerprint: get("model_fingerprint"),
+            version: get("mountsweep_version"),
+            shard: get("shard"),
+        }
+    });
+    let df = reader.finish().map_err(pq(path))?;
+    let bad = |what: &str| StoreError::Parquet {
+        path: path.to_path_buf(),
+        message: format!("not a mountsweep results table: {what}"),
+    };
+    let strings = |name: &str| -> Result<Vec<Option<String>>, StoreError> {
+        let c = df
+            .column(name)
+            .map_err(|_| bad(&format!("no column `{name}`")))?;
+        let s = c.str().map_err(|_| bad(&format!("`{name}` is not text")))?;
+        Ok(s.iter().map(|v| v.map(str::to_string)).collect())
+    };
+    let floats = |name: &str| -> Result<Vec<Option<f64>>, StoreError> {
+        let c = df
+            .column(name)
+            .map_err(|_| bad(&format!("no column `{name}`")))?;
+        let s = c.f64().map_err(|_| bad(&format!("`{name}` is not f64")))?;
+        Ok(s.iter().collect())
+    };
+    if param_keys.iter().any(|k| df.column(k).is_err()) {
+        return Ok(Table {
+            meta,
+            rows: Vec::new(),
+        });
+    }
+    let job_key = strings("job_key")?;
+    let design_id = strings("design_id")?;
+    let status = strings("status")?;
+    let error = strings("error")?;
+    let elapsed = floats("elapsed_s")?;
+    let replicate: Vec<Option<u32>> = df
+        .column("replicate")
+        .and_then(|c| c.u32().map(|s| s.iter().collect()))
+        .map_err(|_| bad("`replicate` is not u32"))?;
+    let seed: Vec<Option<u64>> = df
+        .column("seed")
+        .and_then(|c| c.u64().map(|s| s.iter().collect()))
+        .map_err(|_| bad("`seed` is not u64"))?;
+    let plan_index: Vec<Option<u64>> = df
+        .column("plan_index")
+        .and_then(|c| c.u64().map(|s| s.iter().collect()))
+        .map_err(|_| bad("`plan_index` is not u64"))?;
+    let params: Vec<Vec<Option<f64>>> = param_keys
+        .iter()
+        .map(|k| floats(k))
+        .collect::<Result<_, _>>()?;
+    let metrics: Vec<Vec<Option<f64>>> = METRICS
+        .iter()
+        .map(|m| floats(m))
+        .collect::<Result<_, _>>()?;
+    let rows = (0..df.height())
+        .map(|i| JobRow {
+            plan_index: plan_index[i].unwrap_or(0),
+            job_key: job_key[i].clone().unwrap_or_default(),
+            design_id: design_id[i].clone().unwrap_or_default(),
+            replicate: replicate[i].unwrap_or(0),
+            seed: seed[i].unwrap_or(0),
+            status: status[i].clone().unwrap_or_default(),
+            error: error[i].clone(),
+            elapsed_s: elapsed[i].unwrap_or(f64::NAN),
+            params: params.iter().map(|p| p[i].unwrap_or(f64::NAN)).collect(),
+            metrics: metrics.iter().map(|m| m[i]).collect(),
+        })
+        .collect();
+    Ok(Table { meta, rows })
+}
+
+/// What an output already holds for a plan: the rows of its jobs, by job key, and the files
+/// they came from.
+#[derive(Debug, Default)]
+pub struct Existing {
+    pub rows: HashMap<String, JobRow>,
+    /// Files read (the table and its parts), to remove once consolidated.
+    pub parts: Vec<PathBuf>,
+    /// Rows found that belong to an earlier plan of the same model but not to this one.
+    pub foreign_plan_rows: usize,
+    /// Rows reused from files of an earlier plan of the same model.
+    pub reused_from_other_plans: usize,
+}
+
+/// Reads the output table and its parts for resume. Files of another model fingerprint are an
+/// error; rows of the same model from another plan are reused when their key is in this plan.
+pub fn existing(
+    out: &Path,
+    plan: &Plan,
+    wanted: &HashMap<String, u64>,
+) -> Result<Existing, StoreError> {
+    let keys = plan.param_keys();
+    let mut found = Existing::default();
+    let mut files = Vec::new();
+    if out.is_file() {
+        files.push(out.to_path_buf());
+    }
+    let dir = parts_dir(out);
+    if dir.is_dir() {
+        let mut parts: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(io(&dir))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension().is_some_and(|e| e == "parquet")
+                    && !p
+                        .file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+            })
+            .collect();
+        parts.sort();
+        files.extend(parts);
+    }
+    for path in files {
+        let table = read_table(&path, &keys)?;
+        if let Some(meta) = &table.meta {
+            if meta.model_fingerprint != plan.fingerprint {
+                return Err(StoreError::Foreign {
+                    path,
+                    found: meta.model_fingerprint.clone(),
+                    expected: plan.fingerprint.clone(),
+                });
+            }
+        }
+        let other_plan = table
+            .meta
+            .as_ref()
+            .is_some_and(|m| m.plan_hash != plan.plan_hash);
+        for mut row in table.rows {
+            match wanted.get(&row.job_key) {
+                Some(&index) => {
+                    row.plan_index = index;
+                    if other_plan {
+                        found.reused_from_other_plans += 1;
+                    }
+                    // An exact duplicate (a part consolidated before a crash) is kept once.
+                    found.rows.insert(row.job_key.clone(), row);
+                }
+                None => found.foreign_plan_rows += 1,
+            }
+        }
+        if path != out {
+            found.parts.push(path);
+        }
+    }
+    Ok(found)
+}
