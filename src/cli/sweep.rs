@@ -206,12 +206,18 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             s.reused_from_other_plans
         );
     }
-    if s.stopped_early {
+    if s.too_many_failures {
+        let kept = if s.stopped_early {
+            format!(
+                "the finished jobs are kept in {}; run again to resume",
+                sweep::store::parts_dir(&s.out).display()
+            )
+        } else {
+            format!("every job ran; the table is {}", s.out.display())
+        };
         return Err(Failure::Failed(anyhow!(
-            "stopped after {} failed jobs (--max-fails); the finished jobs are kept in {} — \
-             run again to resume",
-            s.failed,
-            sweep::store::parts_dir(&s.out).display()
+            "{} jobs failed, reaching --max-fails: {kept}",
+            s.failed
         )));
     }
     eprintln!("results: {}", s.out.display());

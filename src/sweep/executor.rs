@@ -59,8 +59,10 @@ pub struct RunSummary {
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
-    /// Whether `--max-fails` stopped the run before every job ran.
+    /// Whether the run ended before every job ran (the parts are kept for a resume).
     pub stopped_early: bool,
+    /// Whether `--max-fails` was reached.
+    pub too_many_failures: bool,
 }
 
 /// Why a run could not finish (exit status 1), or found foreign results (exit status 2).
@@ -216,7 +218,10 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
                         }
                         let row = run_job(plan, &plan.job(index));
                         if row.failed() {
-                            failures.fetch_add(1, Ordering::Relaxed);
+                            let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
+                            if options.max_fails.is_some_and(|m| n >= m) {
+                                stop.store(true, Ordering::Relaxed);
+                            }
                         }
                         // The receiver only goes away on a write error, which ends the run.
                         let _ = tx.send(row);
@@ -276,15 +281,17 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
         result?;
     }
 
-    let stopped_early = stop.load(Ordering::Relaxed) && (rows.len() as u64) < plan.jobs();
+    let too_many_failures = options.max_fails.is_some_and(|m| failed >= m);
+    let stopped_early = (rows.len() as u64) < plan.jobs();
     if !stopped_early {
         let t = Instant::now();
         rows.sort_by_key(|r| r.plan_index);
         store::write_table(out, &rows, &keys, &meta, store::Kind::Table)?;
-        // The table holds them all now.
+        // The table holds them all now; a temporary file left by a killed run goes too.
         for part in &written_parts {
             let _ = std::fs::remove_file(part);
         }
+        store::remove_stale_temporaries(&parts);
         let _ = std::fs::remove_dir(&parts);
         engine_s += t.elapsed().as_secs_f64();
     }
@@ -300,5 +307,6 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
         engine_s,
         reused_from_other_plans: existing.reused_from_other_plans,
         stopped_early,
+        too_many_failures,
     })
 }

@@ -298,7 +298,7 @@ impl Parser {
             }
             Some(v) => self.fail("axis", "axis", format!("expected [[axis]] tables, got {v}")),
         }
-        self.check_repeats(&axes, &set);
+        self.check_repeats(&axes);
         SweepFile {
             path: self.path.clone(),
             name,
@@ -520,7 +520,8 @@ impl Parser {
         Some(spaced(a, b, count, kind == "logspace"))
     }
 
-    fn check_repeats(&mut self, axes: &[Axis], set: &[(String, Value)]) {
+    /// A key on two axes has no meaning; a key in `[set]` and on an axis takes the axis's values.
+    fn check_repeats(&mut self, axes: &[Axis]) {
         let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
         for (i, axis) in axes.iter().enumerate() {
             for k in &axis.keys {
@@ -529,13 +530,6 @@ impl Parser {
                         &format!("axis.{i}"),
                         k,
                         format!("the same key is on axis {} and axis {}", first + 1, i + 1),
-                    );
-                }
-                if set.iter().any(|(s, _)| s == k) {
-                    self.fail(
-                        &format!("axis.{i}"),
-                        k,
-                        "the key is both in [set] and on an axis; the axis would override it",
                     );
                 }
             }
@@ -564,7 +558,7 @@ pub fn spaced(a: f64, b: f64, count: usize, log: bool) -> Vec<f64> {
             } else if i == count - 1 {
                 b
             } else if log {
-                (a.ln() + (b.ln() - a.ln()) * i as f64 / last).exp()
+                10f64.powf(a.log10() + (b.log10() - a.log10()) * i as f64 / last)
             } else {
                 a + (b - a) * i as f64 / last
             }

@@ -98,6 +98,19 @@ pub fn parts_dir(out: &Path) -> PathBuf {
     out.with_file_name(format!("{name}.parts"))
 }
 
+/// Removes the temporary files (`.name.tmp-PID`) a killed writer left in `dir`.
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp-") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// The rows as a DataFrame in the contract's column order, `plan_index` last.
 pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, PolarsError> {
     let n = rows.len();
