@@ -48,16 +48,26 @@ fn load(path: &Path) -> Result<Plan, Failure> {
     Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))
 }
 
-/// Seconds of one job of the plan, from a run of at most 16 384 steps of its first design.
+/// Seconds of one job of the plan, from two short runs of its first design: their difference
+/// is the cost of the steps, the rest a fixed cost (modes, FFT plans, reductions).
 fn calibrate(plan: &Plan) -> Result<f64, Failure> {
     let first = plan.job(0);
     let mut model = plan.model(&first)?;
     let full = model.steps;
     let short = full.min(16_384.max(model.nperseg.unwrap_or(0) as u64));
-    model.steps = short;
-    let t = Instant::now();
-    let _ = job::run(&model, first.seed, JobOptions::default());
-    Ok(t.elapsed().as_secs_f64() * full as f64 / short as f64)
+    let mut time = |steps: u64| {
+        model.steps = steps;
+        let t = Instant::now();
+        let _ = job::run(&model, first.seed, JobOptions::default());
+        t.elapsed().as_secs_f64()
+    };
+    if short == full {
+        return Ok(time(full));
+    }
+    let (t1, t2) = (time(short), time(2 * short));
+    let per_step = ((t2 - t1) / short as f64).max(t1 / (2 * short) as f64);
+    let fixed = (t1 - per_step * short as f64).max(0.0);
+    Ok(fixed + per_step * full as f64)
 }
 
 fn threads_available() -> usize {
@@ -188,7 +198,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     };
     eprintln!(
         "{}: {} jobs — ran {}, skipped {} (already done), failed {} ({} in the table); \
-         wall {:.1} s, compute {:.1} s on {} threads, engine {:.3} s{share}",
+         wall {:.2} s, compute {:.2} s on {} threads, engine {:.3} s{share}",
         plan.file.name,
         s.jobs,
         s.ran,
