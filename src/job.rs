@@ -88,6 +88,13 @@ impl Observer for Observers {
     }
 }
 
+thread_local! {
+    /// The spectral estimator of this thread's last job, kept for the next one (STYLE.md:
+    /// no allocation per job in a sweep's hot path). Its state is reset before reuse, so a
+    /// job's numbers do not depend on what ran before it on the thread.
+    static WORKSPACE: std::cell::Cell<Option<HeatCoherence>> = const { std::cell::Cell::new(None) };
+}
+
 /// The dynamics of a checked model.
 pub fn dynamics(model: &Model) -> Dynamics {
     let inv = nalgebra::Matrix3::from_fn(|r, c| model.inertia_kg_m2[r][c])
@@ -117,13 +124,18 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         flux: FluxStats::default(),
         motion: MotionStats::default(),
         trace: options.trace_every.map(|k| Trace::new(k, model.steps)),
-        spectral: model.nperseg.map(|n| HeatCoherence::new(n, model.dt_s)),
+        spectral: model
+            .nperseg
+            .map(|n| HeatCoherence::reuse(WORKSPACE.take(), n, model.dt_s)),
     };
     let outcome = run.integrate(&mut observers);
     let coherence = match (&outcome.ending, &observers.spectral) {
         (Ending::Completed, Some(c)) => Some(c.summary()),
         _ => None,
     };
+    if let Some(c) = observers.spectral.take() {
+        WORKSPACE.set(Some(c));
+    }
     let elapsed_s = started.elapsed().as_secs_f64();
 
     let mut warnings = model.warnings.clone();

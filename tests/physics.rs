@@ -279,3 +279,33 @@ fn a_step_far_too_large_diverges() {
         "no numbers from a run that did not finish"
     );
 }
+
+#[test]
+fn a_reused_spectral_workspace_gives_the_same_numbers_as_a_fresh_one() {
+    let strip = |r: JobResult| {
+        let mut j = r.json();
+        j.as_object_mut().unwrap().remove("elapsed_s");
+        j.to_string()
+    };
+    let a = model(
+        "paper-classic",
+        &["solver.steps=6000", "spectral.nperseg=1024"],
+    );
+    let b = model(
+        "paper-hydraulic",
+        &["solver.steps=6000", "spectral.nperseg=512"],
+    );
+    // On a thread of its own, so the first run has no workspace to reuse.
+    let fresh = std::thread::spawn({
+        let a = a.clone();
+        move || strip(run(&a, 4))
+    })
+    .join()
+    .unwrap();
+    let _ = run(&a, 9);
+    let _ = run(&b, 9);
+    let reused_after_other_shape = strip(run(&a, 4));
+    let reused = strip(run(&a, 4));
+    assert_eq!(fresh, reused_after_other_shape);
+    assert_eq!(fresh, reused);
+}

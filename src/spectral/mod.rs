@@ -32,6 +32,19 @@ impl HeatCoherence {
         }
     }
 
+    /// Like [`new`](Self::new), but reusing the estimator of an earlier job when it has the
+    /// same shape: its FFT plan and its two megabytes of buffers, which a sweep would otherwise
+    /// plan and allocate (and fault in) for every job.
+    pub fn reuse(earlier: Option<Self>, nperseg: usize, dt_s: f64) -> Self {
+        match earlier {
+            Some(mut c) if c.welch.fits(INPUTS.len() + 1, nperseg, 1.0 / dt_s) => {
+                c.welch.reset();
+                c
+            }
+            _ => Self::new(nperseg, dt_s),
+        }
+    }
+
     /// The cross-spectral matrix of what was seen.
     pub fn spectra(&self) -> CrossSpectra {
         self.welch.finish()

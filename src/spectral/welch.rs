@@ -122,6 +122,22 @@ impl WelchMatrix {
         self.channels
     }
 
+    /// Whether this estimator has the given shape (and so can be [`reset`](Self::reset) and
+    /// reused instead of planned and allocated anew).
+    pub fn fits(&self, channels: usize, nperseg: usize, fs_hz: f64) -> bool {
+        self.channels == channels && self.nperseg == nperseg && self.fs_hz == fs_hz
+    }
+
+    /// Forgets every sample seen, keeping the FFT plan and the buffers.
+    pub fn reset(&mut self) {
+        self.head = 0;
+        self.seen = 0;
+        self.segments = 0;
+        for s in self.sum_re.iter_mut().chain(self.sum_im.iter_mut()) {
+            s.fill(0.0);
+        }
+    }
+
     /// Segments completed so far.
     pub fn segments(&self) -> usize {
         self.segments
