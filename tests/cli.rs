@@ -1,19 +1,10 @@
 //! The binary end to end: exit codes, messages, JSON keys, the trace file.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn mountsweep(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsweep"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::{mountsweep, text};
 
 /// A short job, so the tests stay quick on a loaded machine.
 const SHORT: [&str; 4] = [

@@ -9,17 +9,8 @@ use std::time::{Duration, Instant};
 use polars::prelude::DataFrame;
 use polars_io::SerReader;
 
-fn mountsweep(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsweep"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::{mountsweep, text};
 
 fn read(path: &Path) -> DataFrame {
     let file = std::fs::File::open(path).unwrap();

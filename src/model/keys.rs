@@ -226,6 +226,18 @@ fn walk_lines(
     }
 }
 
+/// The line of `key` in a [`key_lines`] map, or of the nearest table above it that stands
+/// in the file (a key set by a `[mounts.1.z]` header has that header's line).
+pub fn line_of_key(lines: &BTreeMap<String, usize>, key: &str) -> Option<usize> {
+    let mut probe = key;
+    loop {
+        if let Some(l) = lines.get(probe) {
+            return Some(*l);
+        }
+        probe = &probe[..probe.rfind('.')?];
+    }
+}
+
 /// The 1-based line holding byte `offset` of `text`.
 pub fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]

@@ -191,23 +191,10 @@ impl ModelSource {
         }
         match &self.origin {
             Origin::Preset(name) => Place::Preset(name.clone()),
-            Origin::File { path, lines } => {
-                // The key itself, or the nearest table above it that stands in the file.
-                let mut probe = key.to_string();
-                let line = loop {
-                    if let Some(l) = lines.get(&probe) {
-                        break Some(*l);
-                    }
-                    match probe.rfind('.') {
-                        Some(i) => probe.truncate(i),
-                        None => break None,
-                    }
-                };
-                Place::File {
-                    path: path.clone(),
-                    line,
-                }
-            }
+            Origin::File { path, lines } => Place::File {
+                path: path.clone(),
+                line: keys::line_of_key(lines, key),
+            },
         }
     }
 

@@ -146,19 +146,9 @@ impl SweepFile {
 }
 
 fn place_in(path: &Path, lines: &BTreeMap<String, usize>, key: &str) -> Place {
-    let mut probe = key.to_string();
-    let line = loop {
-        if let Some(l) = lines.get(&probe) {
-            break Some(*l);
-        }
-        match probe.rfind('.') {
-            Some(i) => probe.truncate(i),
-            None => break None,
-        }
-    };
     Place::File {
         path: path.to_path_buf(),
-        line,
+        line: keys::line_of_key(lines, key),
     }
 }
 
