@@ -12,6 +12,7 @@
 //!
 //! sweep file ─▶ sweep::Plan (designs × replicates, seeds and keys from content)
 //!   ─▶ sweep::executor (rayon, one progress display) ─▶ sweep::store (Parquet parts, resume)
+//!   ─▶ rank (replicate statistics, design limits, Pareto front, paired differences)
 //! ```
 //!
 //! The physics is `MODEL.md`'s; the names users see are `CONTRACT.md`'s.
@@ -27,6 +28,7 @@ pub mod modal;
 pub mod model;
 pub mod observe;
 pub mod physics;
+pub mod rank;
 pub mod signals;
 pub mod spectral;
 pub mod sweep;

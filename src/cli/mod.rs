@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod rank;
 mod simulate;
 mod sweep;
 
@@ -24,6 +25,8 @@ enum Command {
     Plan(sweep::PlanArgs),
     /// Run a sweep on all cores into one Parquet table; resumes by default.
     Run(sweep::RunArgs),
+    /// Rank the designs of a results table: replicate statistics, limits, Pareto front.
+    Rank(rank::Args),
 }
 
 /// Why a command failed, and so its exit status.
@@ -72,5 +75,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Analyze(args) => analyze::run(args),
         Command::Plan(args) => sweep::plan(args),
         Command::Run(args) => sweep::run(args),
+        Command::Rank(args) => rank::run(args),
     }
 }

@@ -5,7 +5,11 @@ use crate::job::{JobResult, Status};
 use crate::spectral::INPUTS;
 
 /// The result columns after the parameters, in table order (all f64, null when absent).
-pub const METRICS: [&str; 34] = [
+/// After CONTRACT.md's columns come two for the design limits of `rank`: `f_z_hz`, the natural
+/// frequency of the mode with the most of its kinetic energy in z (the paper's 9–11 Hz
+/// vertical resonance), and `temp_rise_max_k`, the largest steady temperature rise of a mount
+/// (null without `[thermal]`).
+pub const METRICS: [&str; 36] = [
     "work_total_j",
     "heat_j",
     "heat_mount1_j",
@@ -40,6 +44,8 @@ pub const METRICS: [&str; 34] = [
     "force_rms_x_n",
     "force_rms_y_n",
     "force_rms_z_n",
+    "f_z_hz",
+    "temp_rise_max_k",
 ];
 
 /// A job's row.
@@ -90,6 +96,14 @@ impl JobRow {
         m.extend(r.modes.frequencies_hz.map(Some));
         m.extend(r.motion.deformation_peak_m().map(v));
         m.extend(r.motion.force_rms_n().map(v));
+        let vertical = (0..6)
+            .max_by(|&a, &b| r.modes.energy_pct[a][2].total_cmp(&r.modes.energy_pct[b][2]))
+            .expect("six modes");
+        m.push(Some(r.modes.frequencies_hz[vertical]));
+        m.push(
+            r.temperature_rise_k
+                .and_then(|t| v(t.iter().copied().fold(f64::NEG_INFINITY, f64::max))),
+        );
         debug_assert_eq!(m.len(), METRICS.len());
         let (status, error) = match r.status {
             Status::Ok => ("ok", None),
