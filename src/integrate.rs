@@ -19,6 +19,8 @@ pub struct Sample<'a> {
     pub frame: &'a FrameState,
     pub loads: Loads,
     pub rates: &'a Rates,
+    /// The work integrals up to tₙ.
+    pub ledger: &'a HeatLedger,
 }
 
 /// Something that watches a job step by step (flux statistics, peaks, spectra, a trace).
@@ -182,6 +184,7 @@ impl Run {
                 frame: &frame_state,
                 loads,
                 rates: &r1,
+                ledger: &ledger,
             });
 
             // Stage 2 at tₙ + Δt/2 from k₁.

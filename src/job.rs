@@ -8,17 +8,19 @@ use serde_json::{Value, json};
 use crate::integrate::{Divergence, Ending, HeatLedger, Observer, Run, Sample};
 use crate::modal::{self, Modes};
 use crate::model::Model;
-use crate::observe::{FluxStats, MotionStats, Trace};
+use crate::observe::{Curves, FluxStats, MotionStats, Trace};
 use crate::physics::AXES;
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, RandomStream};
-use crate::spectral::{CoherenceSummary, HeatCoherence};
+use crate::spectral::{CoherenceSummary, Conditioning, HeatCoherence};
 
 /// What a job is asked to record besides its result.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct JobOptions {
     /// Keep every K-th sample of the time series (`--trace-every`), or none.
     pub trace_every: Option<u64>,
+    /// Keep thinned curves and the coherence spectra for pictures (`--plot`).
+    pub curves: bool,
 }
 
 /// How a job ended (CONTRACT.md `status`).
@@ -65,12 +67,17 @@ pub struct JobResult {
     pub coherence: Option<CoherenceSummary>,
     pub warnings: Vec<String>,
     pub trace: Option<Trace>,
+    /// With [`JobOptions::curves`]: heat and flux against time.
+    pub curves: Option<Curves>,
+    /// With [`JobOptions::curves`] and spectral analysis: γ²(f) and the bin frequencies (Hz).
+    pub spectra: Option<(Vec<f64>, Conditioning)>,
 }
 
 struct Observers {
     flux: FluxStats,
     motion: MotionStats,
     trace: Option<Trace>,
+    curves: Option<Curves>,
     spectral: Option<HeatCoherence>,
 }
 
@@ -84,6 +91,9 @@ impl Observer for Observers {
         }
         if let Some(t) = &mut self.trace {
             t.observe(s);
+        }
+        if let Some(c) = &mut self.curves {
+            c.observe(s);
         }
     }
 }
@@ -124,6 +134,7 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         flux: FluxStats::default(),
         motion: MotionStats::default(),
         trace: options.trace_every.map(|k| Trace::new(k, model.steps)),
+        curves: options.curves.then(|| Curves::new(model.steps, 4000)),
         spectral: model
             .nperseg
             .map(|n| HeatCoherence::reuse(WORKSPACE.take(), n, model.dt_s)),
@@ -131,6 +142,14 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
     let outcome = run.integrate(&mut observers);
     let coherence = match (&outcome.ending, &observers.spectral) {
         (Ending::Completed, Some(c)) => Some(c.summary()),
+        _ => None,
+    };
+    let spectra = match (&outcome.ending, &observers.spectral, options.curves) {
+        (Ending::Completed, Some(c), true) => {
+            let s = c.spectra();
+            let freqs = (0..s.bins()).map(|k| s.frequency_hz(k)).collect();
+            Some((freqs, c.conditioning()))
+        }
         _ => None,
     };
     if let Some(c) = observers.spectral.take() {
@@ -198,6 +217,8 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         coherence,
         warnings,
         trace: observers.trace,
+        curves: observers.curves,
+        spectra,
     }
 }
 

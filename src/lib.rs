@@ -28,6 +28,7 @@ pub mod modal;
 pub mod model;
 pub mod observe;
 pub mod physics;
+pub mod plot;
 pub mod rank;
 pub mod signals;
 pub mod spectral;

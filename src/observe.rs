@@ -158,3 +158,35 @@ impl Observer for Trace {
         }
     }
 }
+
+/// Thinned curves for pictures: time, the heat of each mount so far, and the heat flux, at
+/// about `points` instants spread over the run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Curves {
+    every: u64,
+    pub t_s: Vec<f64>,
+    /// Cumulative dissipated heat of mounts 1–4 (J).
+    pub heat_by_mount_j: Vec<[f64; 4]>,
+    /// Heat flux P(tₙ) (W).
+    pub flux_w: Vec<f64>,
+}
+
+impl Curves {
+    pub fn new(steps: u64, points: u64) -> Self {
+        Self {
+            every: (steps / points.max(1)).max(1),
+            ..Self::default()
+        }
+    }
+}
+
+impl Observer for Curves {
+    fn observe(&mut self, s: &Sample<'_>) {
+        if s.n % self.every != 0 {
+            return;
+        }
+        self.t_s.push(s.t_s);
+        self.heat_by_mount_j.push(s.ledger.by_mount_j());
+        self.flux_w.push(s.rates.power_w);
+    }
+}

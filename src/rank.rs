@@ -140,6 +140,22 @@ pub enum RankError {
     Polars(#[from] PolarsError),
 }
 
+/// The unit of a metric, from its name's suffix (`heat_j` → J).
+pub fn unit(metric: &str) -> &'static str {
+    let suffixes = [
+        ("_j", "J"),
+        ("_w", "W"),
+        ("_hz", "Hz"),
+        ("_m", "m"),
+        ("_n", "N"),
+        ("_k", "K"),
+    ];
+    suffixes
+        .iter()
+        .find(|(s, _)| metric.ends_with(s))
+        .map_or("", |(_, u)| u)
+}
+
 /// How many designs after the first get a paired comparison.
 pub const PAIRED: usize = 5;
 

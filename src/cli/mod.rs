@@ -69,6 +69,18 @@ impl From<mountsweep::model::ModelError> for Failure {
     }
 }
 
+/// A folder for pictures: made when missing; bad input when it is a file.
+pub fn plot_folder(dir: &std::path::Path) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::BadInput(anyhow::anyhow!(
+            "--plot {}: not a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::Failed(anyhow::anyhow!("cannot make folder {}: {e}", dir.display())))
+}
+
 pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::anyhow;
-use mountsweep::rank::{self, DesignRank, Limits, Ranking, Stat};
+use mountsweep::rank::{self, DesignRank, Limits, Ranking, Stat, unit};
 use polars_io::SerReader;
 use serde_json::{Map, Value, json};
 
@@ -26,6 +26,9 @@ pub struct Args {
     /// Write every design, with every statistic, to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Draw mean heat against each swept parameter and the Pareto scatter into this folder.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
     /// Design limit: band for the natural frequency of the mode dominant in z, e.g. 9,11 (Hz).
     #[arg(long, value_name = "LOW,HIGH", value_parser = band)]
     fz_band: Option<(f64, f64)>,
@@ -88,10 +91,19 @@ pub fn run(args: Args) -> Result<(), Failure> {
         write_csv(csv_path, &ranking)
             .map_err(|e| Failure::Failed(anyhow!("cannot write {}: {e}", csv_path.display())))?;
     }
+    let mut pictures = Vec::new();
+    if let Some(dir) = &args.plot {
+        super::plot_folder(dir)?;
+        pictures = mountsweep::plot::rank_pictures(dir, &ranking)
+            .map_err(|e| Failure::Failed(e.into()))?;
+    }
     if args.json {
         println!("{}", json_of(&ranking));
     } else {
         print!("{}", table_of(&ranking, path, jobs, args.top));
+        for p in &pictures {
+            println!("picture: {}", p.display());
+        }
     }
     Ok(())
 }
@@ -155,21 +167,6 @@ fn json_of(r: &Ranking) -> Value {
         })
         .collect();
     json!({"by": r.by, "common_seeds": r.common_seeds, "designs": designs})
-}
-
-fn unit(metric: &str) -> &'static str {
-    let suffixes = [
-        ("_j", "J"),
-        ("_w", "W"),
-        ("_hz", "Hz"),
-        ("_m", "m"),
-        ("_n", "N"),
-        ("_k", "K"),
-    ];
-    suffixes
-        .iter()
-        .find(|(s, _)| metric.ends_with(s))
-        .map_or("", |(_, u)| u)
 }
 
 fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> String {

@@ -34,6 +34,9 @@ pub struct Args {
     /// Write the time series of q, q0, F_in, M and P to this Parquet file.
     #[arg(long, value_name = "FILE.parquet")]
     trace: Option<PathBuf>,
+    /// Draw heat, heat flux and partial coherence (PNG and SVG) into this folder.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
     /// Keep every K-th step in the trace.
     #[arg(long, value_name = "K", default_value_t = 10, requires = "trace",
           value_parser = clap::value_parser!(u64).range(1..))]
@@ -73,8 +76,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
         check_writable(path)?;
     }
 
+    if let Some(dir) = &args.plot {
+        super::plot_folder(dir)?;
+    }
     let options = JobOptions {
         trace_every: args.trace.as_ref().map(|_| args.trace_every),
+        curves: args.plot.is_some(),
     };
     let result = job::run(&model, args.seed, options);
 
@@ -84,12 +91,20 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
         mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
     }
+    let mut pictures = Vec::new();
+    if let Some(dir) = &args.plot {
+        pictures = mountsweep::plot::job_pictures(dir, &name, &result)
+            .map_err(|e| Failure::Failed(e.into()))?;
+    }
     if args.json {
         println!("{}", result.json());
     } else {
         print!("{}", summary(&name, &result));
         if let Some(path) = &args.trace {
             println!("\ntrace: {}", path.display());
+        }
+        for p in &pictures {
+            println!("picture: {}", p.display());
         }
     }
     Ok(())

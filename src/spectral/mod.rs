@@ -50,6 +50,11 @@ impl HeatCoherence {
         self.welch.finish()
     }
 
+    /// The conditioned spectra, bin by bin (for pictures of γ²(f)).
+    pub fn conditioning(&self) -> Conditioning {
+        condition(&self.welch.finish())
+    }
+
     /// The partial and multiple coherences of the heat flux with the eight inputs.
     pub fn summary(&self) -> CoherenceSummary {
         let s = self.welch.finish();
