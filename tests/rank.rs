@@ -246,3 +246,73 @@ fn rank_through_the_binary_and_its_bad_input() {
         assert!(out.stdout.is_empty());
     }
 }
+
+#[test]
+fn limits_come_from_the_sweep_files_rank_table_and_flags_win() {
+    let dir = tempfile::tempdir().unwrap();
+    let meta = TableMeta {
+        plan_hash: "p".into(),
+        model_fingerprint: "f".into(),
+        version: "test".into(),
+        shard: "0/1".into(),
+    };
+    let keys = ["mounts.k1".to_string()];
+    write_table(
+        &dir.path().join("t.parquet"),
+        &table(),
+        &keys,
+        &meta,
+        Kind::Table,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "[rank]\nfz_band_hz = [9.0, 11.0]\nmax_deform_xy_mm = 1.5\n",
+    )
+    .unwrap();
+    let feasible = |args: &[&str]| -> Vec<String> {
+        let out = mountsweep(args, dir.path());
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        j["designs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|d| d["feasible"] == true)
+            .map(|d| d["design_id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(
+        feasible(&["rank", "t.parquet", "--json", "--sweep", "s.toml"]),
+        ["b", "a", "e"]
+    );
+    // A wider band from the flag lets d's 8.5 Hz in; its 2 mm still breaks the 1.5 mm limit.
+    assert_eq!(
+        feasible(&[
+            "rank",
+            "t.parquet",
+            "--json",
+            "--sweep",
+            "s.toml",
+            "--fz-band",
+            "8,11"
+        ]),
+        ["b", "a", "e"]
+    );
+    assert_eq!(
+        feasible(&["rank", "t.parquet", "--json", "--fz-band", "8,11"]),
+        ["b", "a", "e", "d"]
+    );
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "[rank]\nfz_band = [9.0, 11.0]\n",
+    )
+    .unwrap();
+    let out = mountsweep(&["rank", "t.parquet", "--sweep", "bad.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("bad.toml:2") && err.contains("rank.fz_band_hz"),
+        "{err}"
+    );
+}

@@ -17,9 +17,12 @@ pub struct Args {
     /// Designs in the table printed (all go to --json and --csv).
     #[arg(long, default_value_t = 10)]
     top: usize,
-    /// Metric to rank by, ascending (its mean over replicates).
-    #[arg(long, default_value = "heat_j", value_name = "COLUMN")]
-    by: String,
+    /// Metric to rank by, ascending (its mean over replicates; default heat_j).
+    #[arg(long, value_name = "COLUMN")]
+    by: Option<String>,
+    /// Take the design limits (and `by`) from this sweep file's [rank] table; flags win.
+    #[arg(long, value_name = "SWEEP.toml")]
+    sweep: Option<PathBuf>,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     json: bool,
@@ -80,13 +83,29 @@ pub fn run(args: Args) -> Result<(), Failure> {
             ))
         })?;
     let jobs = table.height();
-    let limits = Limits {
-        fz_band_hz: args.fz_band,
-        max_deform_xy_m: args.max_deform_xy_mm.map(|mm| mm / 1000.0),
-        max_temp_rise_k: args.max_temp_rise,
+    let from_sweep = match &args.sweep {
+        Some(p) => {
+            mountsweep::sweep::SweepFile::load(p)
+                .map_err(|e| bad(e.into()))?
+                .rank
+        }
+        None => Default::default(),
     };
-    let ranking = rank::rank(table, &args.by, &limits)
-        .map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
+    let limits = Limits {
+        fz_band_hz: args.fz_band.or(from_sweep.fz_band_hz),
+        max_deform_xy_m: args
+            .max_deform_xy_mm
+            .or(from_sweep.max_deform_xy_mm)
+            .map(|mm| mm / 1000.0),
+        max_temp_rise_k: args.max_temp_rise.or(from_sweep.max_temp_rise_k),
+    };
+    let by = args
+        .by
+        .clone()
+        .or(from_sweep.by)
+        .unwrap_or_else(|| "heat_j".to_string());
+    let ranking =
+        rank::rank(table, &by, &limits).map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
     if let Some(csv_path) = &args.csv {
         write_csv(csv_path, &ranking)
             .map_err(|e| Failure::Failed(anyhow!("cannot write {}: {e}", csv_path.display())))?;

@@ -74,6 +74,8 @@ pub struct SweepFile {
     /// `[set]`: fixed overrides of the base, in file order.
     pub set: Vec<(String, Value)>,
     pub axes: Vec<Axis>,
+    /// `[rank]`: limits for `mountsweep rank --sweep`.
+    pub rank: RankTable,
     lines: BTreeMap<String, usize>,
 }
 
@@ -89,7 +91,7 @@ pub enum SweepError {
     Invalid(Vec<Problem>),
 }
 
-const TOP_KEYS: [&str; 7] = [
+const TOP_KEYS: [&str; 8] = [
     "name",
     "base",
     "seed",
@@ -97,7 +99,22 @@ const TOP_KEYS: [&str; 7] = [
     "seed_scope",
     "set",
     "axis",
+    "rank",
 ];
+
+/// The `[rank]` table: design limits and the ranking metric `mountsweep rank --sweep` uses
+/// (its flags override them).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RankTable {
+    /// Band for the natural frequency of the mode dominant in z (Hz).
+    pub fz_band_hz: Option<(f64, f64)>,
+    /// Largest mean peak horizontal mount deformation (mm).
+    pub max_deform_xy_mm: Option<f64>,
+    /// Largest mean steady temperature rise of a mount (K).
+    pub max_temp_rise_k: Option<f64>,
+    /// Metric to rank by.
+    pub by: Option<String>,
+}
 
 impl SweepFile {
     /// Reads and checks a sweep file.
@@ -289,6 +306,14 @@ impl Parser {
             Some(v) => self.fail("axis", "axis", format!("expected [[axis]] tables, got {v}")),
         }
         self.check_repeats(&axes);
+        let rank = match t.get("rank") {
+            None => RankTable::default(),
+            Some(Value::Table(r)) => self.rank_table(r),
+            Some(v) => {
+                self.fail("rank", "rank", format!("expected a table, got {v}"));
+                RankTable::default()
+            }
+        };
         SweepFile {
             path: self.path.clone(),
             name,
@@ -298,8 +323,49 @@ impl Parser {
             seed_scope,
             set,
             axes,
+            rank,
             lines: self.lines.clone(),
         }
+    }
+
+    fn rank_table(&mut self, t: &Table) -> RankTable {
+        const KEYS: [&str; 4] = ["fz_band_hz", "max_deform_xy_mm", "max_temp_rise_k", "by"];
+        let mut out = RankTable::default();
+        for (k, v) in t {
+            let at = format!("rank.{k}");
+            let positive = |v: &Value| number(v).filter(|x| x.is_finite() && *x > 0.0);
+            match k.as_str() {
+                "fz_band_hz" => match v {
+                    Value::Array(a) if a.len() == 2 => match (positive(&a[0]), positive(&a[1])) {
+                        (Some(lo), Some(hi)) if lo < hi => out.fz_band_hz = Some((lo, hi)),
+                        _ => self.fail(
+                            &at,
+                            &at,
+                            format!("expected [low, high] in Hz, 0 < low < high, got {v}"),
+                        ),
+                    },
+                    _ => self.fail(&at, &at, format!("expected [low, high] in Hz, got {v}")),
+                },
+                "max_deform_xy_mm" | "max_temp_rise_k" => match positive(v) {
+                    Some(x) if k == "max_deform_xy_mm" => out.max_deform_xy_mm = Some(x),
+                    Some(x) => out.max_temp_rise_k = Some(x),
+                    None => self.fail(&at, &at, format!("expected a number > 0, got {v}")),
+                },
+                "by" => match v {
+                    Value::String(s) => out.by = Some(s.clone()),
+                    _ => self.fail(&at, &at, format!("expected a metric name, got {v}")),
+                },
+                _ => {
+                    let near = nearest(k, &KEYS);
+                    self.fail(
+                        &at,
+                        &at,
+                        format!("unknown key; did you mean `rank.{near}`?"),
+                    );
+                }
+            }
+        }
+        out
     }
 
     fn axis(&mut self, i: usize, item: &Value) -> Option<Axis> {

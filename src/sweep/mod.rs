@@ -8,6 +8,6 @@ pub mod row;
 pub mod store;
 
 pub use executor::{RunOptions, RunSummary, run};
-pub use file::{Axis, Base, SeedScope, SweepError, SweepFile};
+pub use file::{Axis, Base, RankTable, SeedScope, SweepError, SweepFile};
 pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
 pub use row::{JobRow, METRICS};
