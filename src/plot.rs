@@ -508,7 +508,10 @@ pub fn rank_pictures(dir: &Path, r: &crate::rank::Ranking) -> Result<Vec<PathBuf
         let chart = LineChart {
             title: format!("mean {metric} against {key} (bars: 95 % CI)"),
             log_x,
-            x_label: key.clone(),
+            x_label: match crate::model::keys::unit(key) {
+                "" => key.clone(),
+                u => format!("{key} ({u})"),
+            },
             y_label: format!("mean {metric} ({})", crate::rank::unit(metric)),
             series,
             log_y: spread > 100.0,

@@ -127,6 +127,33 @@ pub fn present_keys(table: &Table) -> Vec<String> {
     out
 }
 
+/// The unit of a model key's value, for axis labels ("" when it has none).
+pub fn unit(key: &str) -> &'static str {
+    let leaf = key.rsplit('.').next().unwrap_or(key);
+    match leaf {
+        "c1" => "N/m",
+        "c2" => "N/m²",
+        "c3" => "N/m³",
+        "k1" => "N s/m",
+        "k2" => "N s²/m²",
+        "mass" | "reciprocating_mass" => "kg",
+        "inertia" | "products" => "kg m²",
+        "speed_rpm" => "rpm",
+        "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
+        "mounting_angle_deg" => "°",
+        "engine_torque" => "N m",
+        "amplitude" | "amplitudes" => "m or rad",
+        "sample_interval" | "dt" => "s",
+        "frequencies_hz" => "Hz",
+        "phases_rad" => "rad",
+        "alpha" => "W/(m² K)",
+        "area" => "m²",
+        "heat_capacity" => "J/K",
+        "ambient_c" => "°C",
+        _ => "",
+    }
+}
+
 /// Why a `--set` or axis assignment could not be made.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SetProblem {
