@@ -26,6 +26,8 @@ fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
             fresh: true,
             max_fails: None,
             quiet: true,
+            shard: None,
+            interrupt: None,
         };
         let s = sweep::run(&plan, &options).expect("the sweep runs");
         eprintln!(

@@ -172,6 +172,7 @@ fn rank_through_the_binary_and_its_bad_input() {
         model_fingerprint: "f".into(),
         version: "test".into(),
         shard: "0/1".into(),
+        jobs: 15,
     };
     let keys = ["mounts.k1".to_string()];
     write_table(
@@ -255,6 +256,7 @@ fn limits_come_from_the_sweep_files_rank_table_and_flags_win() {
         model_fingerprint: "f".into(),
         version: "test".into(),
         shard: "0/1".into(),
+        jobs: 15,
     };
     let keys = ["mounts.k1".to_string()];
     write_table(

@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod cluster;
 mod rank;
 mod simulate;
 mod sweep;
@@ -27,6 +28,10 @@ enum Command {
     Run(sweep::RunArgs),
     /// Rank the designs of a results table: replicate statistics, limits, Pareto front.
     Rank(rank::Args),
+    /// Merge shard tables and parts of one sweep into one table, reporting what is missing.
+    Merge(cluster::MergeArgs),
+    /// Print a Slurm job-array script (and its merge job) for a sharded sweep.
+    Slurm(cluster::SlurmArgs),
 }
 
 /// Why a command failed, and so its exit status.
@@ -88,5 +93,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Plan(args) => sweep::plan(args),
         Command::Run(args) => sweep::run(args),
         Command::Rank(args) => rank::run(args),
+        Command::Merge(args) => cluster::merge(args),
+        Command::Slurm(args) => cluster::slurm(args),
     }
 }

@@ -41,6 +41,38 @@ pub struct RunArgs {
     /// No progress display on stderr.
     #[arg(long)]
     quiet: bool,
+    /// Run only shard K of N: the plan indices i with i mod N = K (0 ≤ K < N). Its table goes
+    /// to results/<name>.shards/ unless --out says otherwise; `mountsweep merge` joins them.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    shard: Option<(u64, u64)>,
+}
+
+fn shard(s: &str) -> Result<(u64, u64), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("expected K/N, e.g. 0/4, got `{s}`"))?;
+    let (k, n): (u64, u64) = (
+        k.trim()
+            .parse()
+            .map_err(|_| format!("`{k}` is not a whole number"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| format!("`{n}` is not a whole number"))?,
+    );
+    if n == 0 || k >= n {
+        return Err(format!("expected 0 ≤ K < N, got {k}/{n}"));
+    }
+    Ok((k, n))
+}
+
+/// Where shard K of N of sweep `name` writes its table by default.
+pub fn shard_path(name: &str, k: u64, n: u64) -> PathBuf {
+    shards_dir(name).join(format!("{name}-shard-{k}-of-{n}.parquet"))
+}
+
+/// The folder of a sweep's shard tables.
+pub fn shards_dir(name: &str) -> PathBuf {
+    PathBuf::from("results").join(format!("{name}.shards"))
 }
 
 fn load(path: &Path) -> Result<Plan, Failure> {
@@ -174,17 +206,30 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             path.clone()
         }
         None => {
-            let dir = PathBuf::from("results");
-            std::fs::create_dir_all(&dir).map_err(|e| Failure::Failed(e.into()))?;
-            dir.join(format!("{}.parquet", plan.file.name))
+            let path = match args.shard {
+                Some((k, n)) => shard_path(&plan.file.name, k, n),
+                None => PathBuf::from("results").join(format!("{}.parquet", plan.file.name)),
+            };
+            let dir = path.parent().expect("a folder under results/");
+            std::fs::create_dir_all(dir).map_err(|e| Failure::Failed(e.into()))?;
+            path
         }
     };
+    // SIGTERM (preemption, a time limit): finish the jobs in flight, keep them, exit 1, so a
+    // requeued task resumes where this one stopped.
+    let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, interrupt.clone())
+            .map_err(|e| Failure::Failed(anyhow!("cannot handle signal {signal}: {e}")))?;
+    }
     let options = RunOptions {
         out,
         threads: args.threads.map_or_else(threads_available, |t| t as usize),
         fresh: args.fresh,
         max_fails: args.max_fails,
         quiet: args.quiet,
+        shard: args.shard,
+        interrupt: Some(interrupt),
     };
     let summary = sweep::run(&plan, &options).map_err(|e| match e {
         sweep::executor::RunError::Store(StoreError::Foreign { .. }) => Failure::BadInput(e.into()),
@@ -215,6 +260,13 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "reused {} rows from an earlier plan of the same model (their keys are unchanged)",
             s.reused_from_other_plans
         );
+    }
+    if s.interrupted {
+        return Err(Failure::Failed(anyhow!(
+            "stopped by a signal after {} jobs; they are kept in {} — run again to resume",
+            s.ran,
+            sweep::store::parts_dir(&s.out).display()
+        )));
     }
     if s.too_many_failures {
         let kept = if s.stopped_early {

@@ -10,7 +10,7 @@ use std::io::IsTerminal;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc;
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -36,13 +36,18 @@ pub struct RunOptions {
     pub max_fails: Option<u64>,
     /// No progress display.
     pub quiet: bool,
+    /// Run only the plan indices i with i mod N = K: `(K, N)`.
+    pub shard: Option<(u64, u64)>,
+    /// Set by a signal handler (SIGTERM: preemption, a time limit): finish the jobs in flight,
+    /// write them, and stop.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// What a run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     pub out: PathBuf,
-    /// Jobs in the plan.
+    /// Jobs of the plan this run is responsible for (its shard's, or all).
     pub jobs: u64,
     /// Jobs run now.
     pub ran: u64,
@@ -63,6 +68,8 @@ pub struct RunSummary {
     pub stopped_early: bool,
     /// Whether `--max-fails` was reached.
     pub too_many_failures: bool,
+    /// Whether a signal stopped the run.
+    pub interrupted: bool,
 }
 
 /// Why a run could not finish (exit status 1), or found foreign results (exit status 2).
@@ -162,18 +169,28 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
     let started = Instant::now();
     let out = &options.out;
     let parts = store::parts_dir(out);
-    let meta = TableMeta::of(plan, "0/1");
+    let (k, n) = options.shard.unwrap_or((0, 1));
+    let meta = TableMeta::of(plan, &format!("{k}/{n}"));
     let keys = plan.param_keys();
+    let interrupted = || {
+        options
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    };
 
     let mut engine_s = 0.0;
     let t = Instant::now();
-    let wanted: HashMap<String, u64> = plan.iter().map(|j| (j.job_key, j.index)).collect();
+    // Round robin over the plan, so slow designs spread over the shards.
+    let mine = (k..plan.jobs()).step_by(n as usize);
+    let share = plan.jobs().saturating_sub(k).div_ceil(n);
+    let wanted: HashMap<String, u64> = mine.clone().map(|i| (plan.job(i).job_key, i)).collect();
     if options.fresh {
         let _ = std::fs::remove_file(out);
         let _ = std::fs::remove_dir_all(&parts);
     }
     let existing = store::existing(out, plan, &wanted)?;
-    let pending: Vec<u64> = (0..plan.jobs())
+    let pending: Vec<u64> = mine
         .filter(|&i| !existing.rows.contains_key(&plan.job(i).job_key))
         .collect();
     engine_s += t.elapsed().as_secs_f64();
@@ -213,7 +230,7 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
             scope.spawn(move || {
                 pool.install(|| {
                     pending.par_iter().for_each_with(tx, |tx, &index| {
-                        if stop.load(Ordering::Relaxed) {
+                        if stop.load(Ordering::Relaxed) || interrupted() {
                             return;
                         }
                         let row = run_job(plan, &plan.job(index));
@@ -234,6 +251,9 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
                 let first = match rx.recv_timeout(Duration::from_secs(1)) {
                     Ok(row) => row,
                     Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if interrupted() {
+                            stop.store(true, Ordering::Relaxed);
+                        }
                         progress.update(ran, failed, false);
                         continue;
                     }
@@ -282,7 +302,7 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
     }
 
     let too_many_failures = options.max_fails.is_some_and(|m| failed >= m);
-    let stopped_early = (rows.len() as u64) < plan.jobs();
+    let stopped_early = (rows.len() as u64) < share;
     if !stopped_early {
         let t = Instant::now();
         rows.sort_by_key(|r| r.plan_index);
@@ -297,7 +317,7 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
     }
     Ok(RunSummary {
         out: out.clone(),
-        jobs: plan.jobs(),
+        jobs: share,
         ran,
         skipped,
         failed,
@@ -308,5 +328,6 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
         reused_from_other_plans: existing.reused_from_other_plans,
         stopped_early,
         too_many_failures,
+        interrupted: interrupted(),
     })
 }

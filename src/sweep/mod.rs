@@ -3,8 +3,10 @@
 
 pub mod executor;
 pub mod file;
+pub mod merge;
 pub mod plan;
 pub mod row;
+pub mod slurm;
 pub mod store;
 
 pub use executor::{RunOptions, RunSummary, run};

@@ -30,6 +30,8 @@ pub struct TableMeta {
     pub version: String,
     /// `K/N`; `0/1` for an unsharded run.
     pub shard: String,
+    /// Jobs in the whole plan (all shards), for merge's coverage report.
+    pub jobs: u64,
 }
 
 impl TableMeta {
@@ -39,6 +41,7 @@ impl TableMeta {
             model_fingerprint: plan.fingerprint.clone(),
             version: crate::VERSION.to_string(),
             shard: shard.to_string(),
+            jobs: plan.jobs(),
         }
     }
 
@@ -48,6 +51,7 @@ impl TableMeta {
             ("model_fingerprint".into(), self.model_fingerprint.clone()),
             ("mountsweep_version".into(), self.version.clone()),
             ("shard".into(), self.shard.clone()),
+            ("jobs".into(), self.jobs.to_string()),
             ("schema_version".into(), SCHEMA_VERSION.to_string()),
         ]
     }
@@ -234,6 +238,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             model_fingerprint: get("model_fingerprint"),
             version: get("mountsweep_version"),
             shard: get("shard"),
+            jobs: get("jobs").parse().unwrap_or(0),
         }
     });
     let df = reader.finish().map_err(pq(path))?;

@@ -1,0 +1,230 @@
+//! Merging shard tables and parts into one results table, with a coverage report.
+//!
+//! Inputs must come from one plan of one model (same plan hash and fingerprint). A job found
+//! twice with the same values is kept once; found twice with different values it is a
+//! conflict, refused. The output is sorted by plan index; merging again changes nothing.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use polars_io::SerReader;
+
+use super::row::{JobRow, METRICS};
+use super::store::{self, Kind, StoreError, TableMeta};
+
+/// What a merge found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    /// Jobs in the plan.
+    pub jobs: u64,
+    /// Jobs present, of which failed (diverged or error).
+    pub done: u64,
+    pub failed: u64,
+    pub missing: u64,
+    /// Shards (of `shards`) with at least one missing job.
+    pub missing_shards: Vec<u64>,
+    pub shards: u64,
+    /// Rows dropped as exact duplicates of another.
+    pub duplicates: usize,
+    /// Files read.
+    pub files: usize,
+}
+
+/// Why inputs could not be merged (bad input: exit status 2), or the output not written.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    #[error("no results files found in {}", .0.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
+    Nothing(Vec<PathBuf>),
+    #[error("{path} has no mountsweep metadata (plan hash, fingerprint): not a results part")]
+    NoMeta { path: PathBuf },
+    #[error("{a} and {b} come from different {what} ({x} and {y}); merge parts of one sweep only")]
+    Mixed {
+        a: PathBuf,
+        b: PathBuf,
+        what: &'static str,
+        x: String,
+        y: String,
+    },
+    #[error("job {key} has different results in {a} and {b}; refusing to choose one")]
+    Conflict { key: String, a: PathBuf, b: PathBuf },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// The results files named by `inputs`: files as they are; folders for their `*.parquet`
+/// files and the parts of unfinished runs in their `*.parts/` subfolders.
+pub fn collect_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, MergeError> {
+    let mut files = BTreeSet::new();
+    let list = |dir: &Path| -> Result<Vec<PathBuf>, StoreError> {
+        let entries = std::fs::read_dir(dir).map_err(|source| StoreError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        Ok(entries.flatten().map(|e| e.path()).collect())
+    };
+    let visible_parquet = |p: &Path| {
+        p.is_file()
+            && p.extension().is_some_and(|e| e == "parquet")
+            && !p
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+    };
+    for input in inputs {
+        if input.is_dir() {
+            for p in list(input)? {
+                if visible_parquet(&p) {
+                    files.insert(p);
+                } else if p.is_dir() && p.to_string_lossy().ends_with(".parts") {
+                    files.extend(list(&p)?.into_iter().filter(|q| visible_parquet(q)));
+                }
+            }
+        } else {
+            // A missing file is reported by the read that follows, naming it.
+            files.insert(input.clone());
+        }
+    }
+    if files.is_empty() {
+        return Err(MergeError::Nothing(inputs.to_vec()));
+    }
+    Ok(files.into_iter().collect())
+}
+
+/// The swept-parameter columns of a results file: those that are neither identity nor metric.
+fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
+    let file = std::fs::File::open(path).map_err(|source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let schema = polars_io::parquet::read::ParquetReader::new(file)
+        .schema()
+        .map_err(|e| StoreError::Parquet {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    const FIXED: [&str; 8] = [
+        "job_key",
+        "design_id",
+        "replicate",
+        "seed",
+        "status",
+        "error",
+        "elapsed_s",
+        "plan_index",
+    ];
+    Ok(schema
+        .iter_names()
+        .map(|n| n.to_string())
+        .filter(|n| !FIXED.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
+        .collect())
+}
+
+/// Two rows of the same job agree when everything but the time they took is equal.
+fn same(a: &JobRow, b: &JobRow) -> bool {
+    let bits = |v: &[Option<f64>]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+    a.design_id == b.design_id
+        && a.replicate == b.replicate
+        && a.seed == b.seed
+        && a.status == b.status
+        && a.error == b.error
+        && a.plan_index == b.plan_index
+        && a.params
+            .iter()
+            .map(|x| x.to_bits())
+            .eq(b.params.iter().map(|x| x.to_bits()))
+        && bits(&a.metrics) == bits(&b.metrics)
+}
+
+/// Merges `inputs` into `out` and reports the coverage.
+pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
+    let files = collect_inputs(inputs)?;
+    let keys = param_columns(&files[0])?;
+    let mut first: Option<(PathBuf, TableMeta)> = None;
+    let mut rows: BTreeMap<String, (JobRow, PathBuf)> = BTreeMap::new();
+    let mut duplicates = 0;
+    let mut shard_counts = BTreeSet::new();
+    for path in &files {
+        let table = store::read_table(path, &keys)?;
+        let meta = table
+            .meta
+            .clone()
+            .filter(|m| !m.plan_hash.is_empty())
+            .ok_or_else(|| MergeError::NoMeta { path: path.clone() })?;
+        match &first {
+            None => first = Some((path.clone(), meta.clone())),
+            Some((a, m)) => {
+                let mixed = |what, x: &str, y: &str| MergeError::Mixed {
+                    a: a.clone(),
+                    b: path.clone(),
+                    what,
+                    x: x.to_string(),
+                    y: y.to_string(),
+                };
+                if m.model_fingerprint != meta.model_fingerprint {
+                    return Err(mixed(
+                        "models",
+                        &m.model_fingerprint,
+                        &meta.model_fingerprint,
+                    ));
+                }
+                if m.plan_hash != meta.plan_hash {
+                    return Err(mixed("plans", &m.plan_hash, &meta.plan_hash));
+                }
+            }
+        }
+        if let Some((_, n)) = meta.shard.split_once('/') {
+            if let Ok(n) = n.parse::<u64>() {
+                shard_counts.insert(n);
+            }
+        }
+        for row in table.rows {
+            match rows.get(&row.job_key) {
+                Some((other, from)) if same(other, &row) => {
+                    let _ = from;
+                    duplicates += 1;
+                }
+                Some((_, from)) => {
+                    return Err(MergeError::Conflict {
+                        key: row.job_key.clone(),
+                        a: from.clone(),
+                        b: path.clone(),
+                    });
+                }
+                None => {
+                    rows.insert(row.job_key.clone(), (row, path.clone()));
+                }
+            }
+        }
+    }
+    let (_, meta) = first.expect("at least one file was read");
+    let mut merged: Vec<JobRow> = rows.into_values().map(|(r, _)| r).collect();
+    merged.sort_by_key(|r| r.plan_index);
+    let present: BTreeSet<u64> = merged.iter().map(|r| r.plan_index).collect();
+    let jobs = meta.jobs;
+    let shards = if shard_counts.len() == 1 {
+        *shard_counts.first().expect("one")
+    } else {
+        1
+    };
+    let missing_indices = (0..jobs).filter(|i| !present.contains(i));
+    let missing_shards: BTreeSet<u64> = missing_indices.clone().map(|i| i % shards).collect();
+    let missing = missing_indices.count() as u64;
+    let out_meta = TableMeta {
+        shard: if missing == 0 {
+            "0/1".into()
+        } else {
+            "partial".into()
+        },
+        ..meta
+    };
+    store::write_table(out, &merged, &keys, &out_meta, Kind::Table)?;
+    Ok(Coverage {
+        jobs,
+        done: merged.len() as u64,
+        failed: merged.iter().filter(|r| r.failed()).count() as u64,
+        missing,
+        missing_shards: missing_shards.into_iter().collect(),
+        shards,
+        duplicates,
+        files: files.len(),
+    })
+}
