@@ -147,6 +147,81 @@ macro_rules! on_both_backends {
     }};
 }
 
+/// Calls `$chart.draw(&$root, x, y)` with x and y linear or logarithmic as the chart asks.
+macro_rules! with_scales {
+    ($chart:expr, $root:expr, $xs:expr, $ys:expr) => {
+        match ($chart.log_x, $chart.log_y) {
+            (true, true) => $chart.draw(&$root, $xs.clone().log_scale(), $ys.clone().log_scale()),
+            (true, false) => $chart.draw(&$root, $xs.clone().log_scale(), $ys.clone()),
+            (false, true) => $chart.draw(&$root, $xs.clone(), $ys.clone().log_scale()),
+            (false, false) => $chart.draw(&$root, $xs.clone(), $ys.clone()),
+        }
+    };
+}
+
+/// A chart over x and y coordinates given as plotters coordinate specs.
+type Chart<'a, DB, X, Y> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<<X as AsRangedCoord>::CoordDescType, <Y as AsRangedCoord>::CoordDescType>,
+>;
+
+/// A white chart with its title, labelled axes and grid: what every picture starts from.
+fn axes<'a, DB, X, Y>(
+    root: &'a DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    xs: X,
+    ys: Y,
+) -> Result<Chart<'a, DB, X, Y>, String>
+where
+    DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(100)
+        .build_cartesian_2d(xs, ys)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .x_labels(8)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(e)?;
+    Ok(chart)
+}
+
+/// The legend box of a chart's labelled series.
+fn legend<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+}
+
 impl LineChart {
     /// Writes the chart as `dir/NAME.png` and `dir/NAME.svg`.
     pub fn write(&self, dir: &Path, name: &str) -> Result<Vec<PathBuf>, PlotError> {
@@ -163,14 +238,7 @@ impl LineChart {
                 .chain(self.bars.iter().flat_map(|b| [b.2, b.3])),
             self.log_y,
         );
-        on_both_backends!(dir, name, |root| {
-            match (self.log_x, self.log_y) {
-                (true, true) => self.draw(&root, xs.clone().log_scale(), ys.clone().log_scale()),
-                (true, false) => self.draw(&root, xs.clone().log_scale(), ys.clone()),
-                (false, true) => self.draw(&root, xs.clone(), ys.clone().log_scale()),
-                (false, false) => self.draw(&root, xs.clone(), ys.clone()),
-            }
-        })
+        on_both_backends!(dir, name, |root| { with_scales!(self, root, xs, ys) })
     }
 
     fn draw<DB: DrawingBackend, X, Y>(
@@ -186,25 +254,7 @@ impl LineChart {
         Y::CoordDescType: ValueFormatter<f64>,
     {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(100)
-            .build_cartesian_2d(xs, ys)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .x_labels(8)
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 18))
-            .draw()
-            .map_err(e)?;
+        let mut chart = axes(root, &self.title, &self.x_label, &self.y_label, xs, ys)?;
         for (i, s) in self.series.iter().enumerate() {
             let c = colour(i);
             let pts: Vec<(f64, f64)> = s
@@ -238,13 +288,7 @@ impl LineChart {
                 .map_err(e)?;
         }
         if self.series.len() > 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(e)?;
+            legend(&mut chart).map_err(e)?;
         }
         Ok(())
     }
@@ -256,14 +300,7 @@ impl Scatter {
         let all = || self.groups.iter().flat_map(|(s, _)| s.points.iter());
         let xs = range(all().map(|p| p.0), self.log_x);
         let ys = range(all().map(|p| p.1), self.log_y);
-        on_both_backends!(dir, name, |root| {
-            match (self.log_x, self.log_y) {
-                (true, true) => self.draw(&root, xs.clone().log_scale(), ys.clone().log_scale()),
-                (true, false) => self.draw(&root, xs.clone().log_scale(), ys.clone()),
-                (false, true) => self.draw(&root, xs.clone(), ys.clone().log_scale()),
-                (false, false) => self.draw(&root, xs.clone(), ys.clone()),
-            }
-        })
+        on_both_backends!(dir, name, |root| { with_scales!(self, root, xs, ys) })
     }
 
     fn draw<DB: DrawingBackend, X, Y>(
@@ -279,25 +316,7 @@ impl Scatter {
         Y::CoordDescType: ValueFormatter<f64>,
     {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(100)
-            .build_cartesian_2d(xs, ys)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .x_labels(8)
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 18))
-            .draw()
-            .map_err(e)?;
+        let mut chart = axes(root, &self.title, &self.x_label, &self.y_label, xs, ys)?;
         // Plain groups first, highlighted ones on top.
         let mut order: Vec<usize> = (0..self.groups.len()).collect();
         order.sort_by_key(|&i| self.groups[i].1);
@@ -322,13 +341,7 @@ impl Scatter {
                 .label(&s.name)
                 .legend(move |(x, y)| Circle::new((x + 10, y), size, c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(e)?;
+        legend(&mut chart).map_err(e)?;
         Ok(())
     }
 }

@@ -5,19 +5,7 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use crate::sweep::METRICS;
-
-/// Columns of a results table that are not swept parameters.
-const FIXED: [&str; 8] = [
-    "job_key",
-    "design_id",
-    "replicate",
-    "seed",
-    "status",
-    "error",
-    "elapsed_s",
-    "plan_index",
-];
+use crate::sweep::{IDENTITY, METRICS};
 
 /// Per-job quantities derived for the limits and the Pareto front.
 pub const DERIVED: [&str; 3] = ["deform_peak_xy_m", "deform_peak_max_m", "force_rms_n"];
@@ -176,7 +164,7 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
     }
     let param_keys: Vec<String> = names
         .iter()
-        .filter(|n| !FIXED.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
         .cloned()
         .collect();
     let metrics: Vec<String> = METRICS

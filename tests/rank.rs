@@ -79,6 +79,17 @@ fn table() -> Vec<JobRow> {
     rows
 }
 
+/// Metadata for a hand-made results table.
+fn meta() -> TableMeta {
+    TableMeta {
+        plan_hash: "p".into(),
+        model_fingerprint: "f".into(),
+        version: "test".into(),
+        shard: "0/1".into(),
+        jobs: 15,
+    }
+}
+
 fn ranked(limits: &Limits) -> rank::Ranking {
     let df = frame(&table(), &["mounts.k1".to_string()]).unwrap();
     rank::rank(df, "heat_j", limits).unwrap()
@@ -167,13 +178,7 @@ fn paired_differences_follow_the_replicates() {
 #[test]
 fn rank_through_the_binary_and_its_bad_input() {
     let dir = tempfile::tempdir().unwrap();
-    let meta = TableMeta {
-        plan_hash: "p".into(),
-        model_fingerprint: "f".into(),
-        version: "test".into(),
-        shard: "0/1".into(),
-        jobs: 15,
-    };
+    let meta = meta();
     let keys = ["mounts.k1".to_string()];
     write_table(
         &dir.path().join("t.parquet"),
@@ -251,13 +256,7 @@ fn rank_through_the_binary_and_its_bad_input() {
 #[test]
 fn limits_come_from_the_sweep_files_rank_table_and_flags_win() {
     let dir = tempfile::tempdir().unwrap();
-    let meta = TableMeta {
-        plan_hash: "p".into(),
-        model_fingerprint: "f".into(),
-        version: "test".into(),
-        shard: "0/1".into(),
-        jobs: 15,
-    };
+    let meta = meta();
     let keys = ["mounts.k1".to_string()];
     write_table(
         &dir.path().join("t.parquet"),

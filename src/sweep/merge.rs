@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use polars_io::SerReader;
 
-use super::row::{JobRow, METRICS};
+use super::row::{IDENTITY, JobRow, METRICS};
 use super::store::{self, Kind, StoreError, TableMeta};
 
 /// What a merge found.
@@ -101,20 +101,10 @@ fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-    const FIXED: [&str; 8] = [
-        "job_key",
-        "design_id",
-        "replicate",
-        "seed",
-        "status",
-        "error",
-        "elapsed_s",
-        "plan_index",
-    ];
     Ok(schema
         .iter_names()
         .map(|n| n.to_string())
-        .filter(|n| !FIXED.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
         .collect())
 }
 

@@ -12,4 +12,4 @@ pub mod store;
 pub use executor::{RunOptions, RunSummary, run};
 pub use file::{Axis, Base, RankTable, SeedScope, SweepError, SweepFile};
 pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
-pub use row::{JobRow, METRICS};
+pub use row::{IDENTITY, JobRow, METRICS};

@@ -48,6 +48,19 @@ pub const METRICS: [&str; 36] = [
     "temp_rise_max_k",
 ];
 
+/// The columns of a results table that identify a job rather than describe a design or a
+/// result; every other column is a swept parameter or one of [`METRICS`].
+pub const IDENTITY: [&str; 8] = [
+    "job_key",
+    "design_id",
+    "replicate",
+    "seed",
+    "status",
+    "error",
+    "elapsed_s",
+    "plan_index",
+];
+
 /// A job's row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobRow {
