@@ -562,3 +562,40 @@ fn simulate_reports_coherence_of_the_eight_inputs() {
         assert!(rms > 0.0 && rms < 1.0);
     }
 }
+
+#[test]
+fn check_dt_shows_the_uniform_kinds_growth_and_a_smooth_excitations_convergence() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "--set",
+        "solver.steps=40000",
+        "--set",
+        "spectral.enabled=false",
+        "--check-dt",
+        "--json",
+    ];
+    let uniform = json_of(&mountsweep(
+        &[&["simulate"][..], &base].concat(),
+        dir.path(),
+    ));
+    let r = uniform["dt_check"]["relative_change"].as_f64().unwrap();
+    // Halving Δt halves Δtₑ: the heat grows like 1/Δtₑ², about fourfold.
+    assert!(r > 2.0 && r < 5.0, "{r}");
+    assert!(uniform["warnings"].to_string().contains("not converged"));
+    let sine_args = [
+        "--set",
+        "excitation.frame.kind=sine",
+        "--set",
+        "excitation.frame.frequencies_hz=[3, 4, 5, 6, 7, 8]",
+        "--set",
+        "excitation.frame.amplitude=0.002",
+    ];
+    let sine = json_of(&mountsweep(
+        &[&["simulate"][..], &base, &sine_args].concat(),
+        dir.path(),
+    ));
+    let r = sine["dt_check"]["relative_change"].as_f64().unwrap();
+    assert!(r.abs() < 1e-3, "{r}");
+    assert!(!sine["warnings"].to_string().contains("not converged"));
+    assert_eq!(sine["dt_check"]["dt_s"], 5e-5);
+}

@@ -309,3 +309,53 @@ fn a_reused_spectral_workspace_gives_the_same_numbers_as_a_fresh_one() {
     assert_eq!(fresh, reused_after_other_shape);
     assert_eq!(fresh, reused);
 }
+
+#[test]
+fn a_run_up_uses_the_instantaneous_speed_and_phase() {
+    // 600 → 2400 rpm over 2 s: F_in(t) = 4 m r λ ω(t)² cos 2φ(t), worked here from the
+    // defaults (m_r = 2.6 kg, r = 0.065 m, λ = 0.283).
+    let m = model(
+        "paper-classic",
+        &[
+            "engine.speed_rpm=[600, 2400]",
+            "solver.steps=20000",
+            "spectral.enabled=false",
+        ],
+    );
+    let r = job::run(
+        &m,
+        1,
+        JobOptions {
+            trace_every: Some(1000),
+            curves: false,
+        },
+    );
+    let trace = r.trace.unwrap();
+    let (t, f) = (&trace.columns[0], &trace.columns[13]);
+    let (w0, w1, total) = (TWO_PI * 600.0 / 60.0, TWO_PI * 2400.0 / 60.0, 2.0);
+    for (t, f) in t.iter().zip(f) {
+        let w = w0 + (w1 - w0) * t / total;
+        let phase = w0 * t + (w1 - w0) * t * t / (2.0 * total);
+        let want = 4.0 * 2.6 * 0.065 * 0.283 * w * w * (2.0 * phase).cos();
+        assert!(
+            (f - want).abs() < 1e-6 * (4.0 * 2.6 * 0.065 * 0.283 * w1 * w1),
+            "t = {t}"
+        );
+    }
+    // A constant "ramp" is the constant engine, bit for bit.
+    let flat = model(
+        "paper-classic",
+        &[
+            "engine.speed_rpm=[1300, 1300]",
+            "solver.steps=3000",
+            "spectral.enabled=false",
+        ],
+    );
+    let plain = model(
+        "paper-classic",
+        &["solver.steps=3000", "spectral.enabled=false"],
+    );
+    let a = run(&flat, 2);
+    let b = run(&plain, 2);
+    assert_eq!(a.ledger, b.ledger);
+}

@@ -34,6 +34,10 @@ pub struct Args {
     /// Write the time series of q, q0, F_in, M and P to this Parquet file.
     #[arg(long, value_name = "FILE.parquet")]
     trace: Option<PathBuf>,
+    /// Run the job again at half the step (twice the steps) and report how much the heat
+    /// changes; a warning when it is more than 1 %.
+    #[arg(long)]
+    check_dt: bool,
     /// Draw heat, heat flux and partial coherence (PNG and SVG) into this folder.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
@@ -83,7 +87,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
         trace_every: args.trace.as_ref().map(|_| args.trace_every),
         curves: args.plot.is_some(),
     };
-    let result = job::run(&model, args.seed, options);
+    let mut result = job::run(&model, args.seed, options);
+    let dt_check = if args.check_dt {
+        Some(check_dt(&source, &model, args.seed, &mut result)?)
+    } else {
+        None
+    };
 
     for w in &result.warnings {
         eprintln!("warning: {w}");
@@ -97,9 +106,25 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
-        println!("{}", result.json());
+        let mut j = result.json();
+        if let Some(c) = &dt_check {
+            j["dt_check"] = serde_json::json!({
+                "dt_s": c.dt_s,
+                "heat_j": c.heat_j,
+                "relative_change": c.relative_change,
+            });
+        }
+        println!("{j}");
     } else {
         print!("{}", summary(&name, &result));
+        if let Some(c) = &dt_check {
+            println!(
+                "\ntime-step check: at Δt = {:e} s the heat is {:.4e} J, {:+.3} % of the run above",
+                c.dt_s,
+                c.heat_j.unwrap_or(f64::NAN),
+                100.0 * c.relative_change.unwrap_or(f64::NAN)
+            );
+        }
         if let Some(path) = &args.trace {
             println!("\ntrace: {}", path.display());
         }
@@ -108,6 +133,67 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// The heat at half the step.
+struct DtCheck {
+    dt_s: f64,
+    heat_j: Option<f64>,
+    relative_change: Option<f64>,
+}
+
+/// Reruns the job at Δt/2 over the same duration (spectral analysis off: only the heat is
+/// compared) and adds a warning to `result` when the heat moves by more than 1 %.
+fn check_dt(
+    source: &ModelSource,
+    model: &mountsweep::model::Model,
+    seed: u64,
+    result: &mut JobResult,
+) -> Result<DtCheck, Failure> {
+    let mut half = source.clone();
+    let place = mountsweep::model::Place::Set("--check-dt".into());
+    for (k, v) in [
+        ("solver.dt", toml::Value::Float(model.dt_s / 2.0)),
+        ("solver.steps", toml::Value::Integer(2 * model.steps as i64)),
+        ("spectral.enabled", toml::Value::Boolean(false)),
+    ] {
+        half.set(k, v, place.clone())?;
+    }
+    let fine = job::run(&half.build()?, seed, JobOptions::default());
+    let heat = |r: &JobResult| r.is_ok().then(|| r.ledger.heat_j());
+    let (coarse, fine_heat) = (heat(result), heat(&fine));
+    let relative_change = match (coarse, fine_heat) {
+        (Some(a), Some(b)) if a != 0.0 => Some((b - a) / a),
+        (Some(a), Some(b)) if a == b => Some(0.0),
+        _ => None,
+    };
+    match relative_change {
+        Some(r) if r.abs() > 0.01 => {
+            let mut w = format!(
+                "halving the time step changes the heat by {:+.2} %: the result is not converged in Δt",
+                100.0 * r
+            );
+            if matches!(
+                model.frame,
+                mountsweep::physics::excitation::FrameMotion::Uniform { .. }
+            ) {
+                w.push_str(
+                    "; kind `uniform` draws its samples per step unless sample_interval is set, \
+                     and its heat grows like 1/Δtₑ²",
+                );
+            }
+            result.warnings.push(w);
+        }
+        None => result
+            .warnings
+            .push("the time-step check could not compare the heat (a run diverged)".into()),
+        _ => {}
+    }
+    Ok(DtCheck {
+        dt_s: model.dt_s / 2.0,
+        heat_j: fine_heat,
+        relative_change,
+    })
 }
 
 /// A trace path must be a `.parquet` file in a folder that exists: said before the run, not

@@ -1,7 +1,7 @@
 //! Validation: a [`ModelFile`] becomes a [`Model`] only when every number in it makes sense.
 //! Each problem is reported against its dotted key, all of them at once.
 
-use super::file::{Coefficients, FrameKind, ModelFile, MountOverride, PerMount};
+use super::file::{Coefficients, FrameKind, ModelFile, MountOverride, PerMount, Speed};
 use crate::physics::engine::{DriveTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
 use crate::physics::mounts::{KelvinLaw, Mount};
@@ -135,14 +135,30 @@ impl ModelFile {
 
         let e = &self.engine;
         let engine = {
-            let speed = c.non_negative("engine.speed_rpm", e.speed_rpm);
+            let (from, to) = match &e.speed_rpm {
+                Speed::Constant(n) => {
+                    let n = c.non_negative("engine.speed_rpm", *n);
+                    (n, n)
+                }
+                Speed::Ramp(v) => {
+                    let [a, b] = c.vector("engine.speed_rpm", v, |x| x >= 0.0, "a speed ≥ 0 rpm");
+                    (a, b)
+                }
+            };
             let mass = c.non_negative("engine.reciprocating_mass", e.reciprocating_mass);
             let radius = c.non_negative("engine.crank_radius", e.crank_radius);
             let ratio = c.non_negative("engine.rod_ratio", e.rod_ratio);
             let point = c.vector("engine.force_point", &e.force_point, |_| true, "a number");
             let angle = c.finite("engine.mounting_angle_deg", e.mounting_angle_deg);
-            e.enabled
-                .then(|| InertialForce::new(speed, mass, radius, ratio, point, angle.to_radians()))
+            let duration_s = self.solver.dt * self.solver.steps as f64;
+            e.enabled.then(|| {
+                let f = InertialForce::new(from, mass, radius, ratio, point, angle.to_radians());
+                if to == from {
+                    f
+                } else {
+                    f.ramp_to(to, duration_s)
+                }
+            })
         };
 
         let t = &self.torque;

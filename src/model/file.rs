@@ -156,8 +156,9 @@ pub struct MountOverride {
 pub struct EngineFile {
     /// Whether the inertial force acts (default: true).
     pub enabled: bool,
-    /// Engine speed n (default: 1300 rpm, the speed of maximum torque).
-    pub speed_rpm: f64,
+    /// Engine speed n (default: 1300 rpm, the speed of maximum torque), or a run-up
+    /// `[from, to]` changing linearly over the run.
+    pub speed_rpm: Speed,
     /// Reduced reciprocating mass m_r per cylinder (default: 2.6 kg).
     pub reciprocating_mass: f64,
     /// Crank radius r (default: 0.065 m).
@@ -174,7 +175,7 @@ impl Default for EngineFile {
     fn default() -> Self {
         Self {
             enabled: true,
-            speed_rpm: 1300.0,
+            speed_rpm: Speed::Constant(1300.0),
             reciprocating_mass: 2.6,
             crank_radius: 0.065,
             rod_ratio: 0.283,
@@ -182,6 +183,14 @@ impl Default for EngineFile {
             mounting_angle_deg: 0.0,
         }
     }
+}
+
+/// A constant engine speed or a linear run-up over the run (rpm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Speed {
+    Constant(f64),
+    Ramp(Vec<f64>),
 }
 
 /// The drive-torque reaction on the roll coordinate (MODEL.md §3, paper eq 30).

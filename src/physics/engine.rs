@@ -4,14 +4,23 @@
 use super::mounts::generalised_force;
 
 /// F_in(t) = 4 m_r r ω² λ cos(2ωt) along the cylinder axis (−sin γ, 0, cos γ) at point E.
+///
+/// In a run-up the crank speed changes linearly, ω(t) = ω₀ + (ω₁ − ω₀) t/T, and the force
+/// uses the instantaneous speed and phase: F_in = 4 m_r r λ ω(t)² cos 2φ(t), with
+/// φ(t) = ω₀ t + (ω₁ − ω₀) t²/(2T).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InertialForce {
-    /// 4 m_r r ω² λ (N). The paper's eq 28 drops r, which its own legend lists; we keep it.
+    /// 4 m_r r ω² λ (N) at the start. The paper's eq 28 drops r, which its own legend lists;
+    /// we keep it.
     pub amplitude_n: f64,
-    /// Crank speed ω = 2π n / 60 (rad/s); the force turns at 2ω.
+    /// Crank speed ω = 2π n / 60 (rad/s) at the start; the force turns at 2ω.
     pub crank_rad_s: f64,
     /// J_Eᵀ (−sin γ, 0, cos γ): the generalised force of a unit force at E (1, m).
     pub unit_generalised: [f64; 6],
+    /// 4 m_r r λ (kg m): the amplitude is this times ω².
+    pub mass_factor: f64,
+    /// A run-up: the crank acceleration (ω₁ − ω₀)/T (rad/s²).
+    pub ramp: Option<f64>,
 }
 
 impl InertialForce {
@@ -31,13 +40,31 @@ impl InertialForce {
             amplitude_n: 4.0 * reciprocating_mass_kg * crank_radius_m * omega * omega * rod_ratio,
             crank_rad_s: omega,
             unit_generalised: generalised_force(point_m, direction),
+            mass_factor: 4.0 * reciprocating_mass_kg * crank_radius_m * rod_ratio,
+            ramp: None,
+        }
+    }
+
+    /// The same engine running up linearly to `to_rpm` over `duration_s`.
+    pub fn ramp_to(self, to_rpm: f64, duration_s: f64) -> Self {
+        let to = 2.0 * std::f64::consts::PI * to_rpm / 60.0;
+        Self {
+            ramp: Some((to - self.crank_rad_s) / duration_s),
+            ..self
         }
     }
 
     /// F_in at time `t_s` (N).
     #[inline(always)]
     pub fn force(&self, t_s: f64) -> f64 {
-        self.amplitude_n * (2.0 * self.crank_rad_s * t_s).cos()
+        match self.ramp {
+            None => self.amplitude_n * (2.0 * self.crank_rad_s * t_s).cos(),
+            Some(accel) => {
+                let w = self.crank_rad_s + accel * t_s;
+                let phase = self.crank_rad_s * t_s + 0.5 * accel * t_s * t_s;
+                self.mass_factor * w * w * (2.0 * phase).cos()
+            }
+        }
     }
 }
 
