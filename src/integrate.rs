@@ -102,6 +102,8 @@ pub struct Outcome {
     pub qd: [f64; 6],
     /// The frame at the time of the last state (at T for a completed run).
     pub frame: FrameState,
+    /// Mount temperatures at the end (°C), with [`Run::heating`].
+    pub temperatures_c: Option<[f64; 4]>,
 }
 
 /// Everything one run needs besides the observer: the dynamics, the excitations and the step.
@@ -116,6 +118,46 @@ pub struct Run {
     pub steps: u64,
     /// Divergence bound on any mount deformation (m).
     pub divergence_limit_m: f64,
+    /// Lumped mount temperatures integrated alongside, when the model has heat capacities.
+    pub heating: Option<Heating>,
+}
+
+/// C·dT/dt = Pᵢ(t) − α·S·(T − T_amb) per mount (MODEL.md §5 made transient), Pᵢ the mount's
+/// dissipated power; T starts at T_amb.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heating {
+    /// Cᵢ (J/K).
+    pub capacity_j_k: [f64; 4],
+    /// αᵢSᵢ (W/K).
+    pub conductance_w_k: [f64; 4],
+    /// T_amb (°C).
+    pub ambient_c: f64,
+}
+
+impl Heating {
+    /// dT/dt (K/s) of every mount at temperatures `t` under the powers of `r`.
+    #[inline(always)]
+    fn rates(&self, t: &[f64; 4], r: &Rates) -> [f64; 4] {
+        [0, 1, 2, 3].map(|i| {
+            let p: f64 = r.dissipation_w[i].iter().sum();
+            (p - self.conductance_w_k[i] * (t[i] - self.ambient_c)) / self.capacity_j_k[i]
+        })
+    }
+
+    /// One RK4 step of the temperatures with the step's four stage evaluations.
+    #[inline(always)]
+    fn step(&self, t: &mut [f64; 4], dt: f64, stages: [&Rates; 4]) {
+        let k1 = self.rates(t, stages[0]);
+        let t2 = [0, 1, 2, 3].map(|i| t[i] + 0.5 * dt * k1[i]);
+        let k2 = self.rates(&t2, stages[1]);
+        let t3 = [0, 1, 2, 3].map(|i| t[i] + 0.5 * dt * k2[i]);
+        let k3 = self.rates(&t3, stages[2]);
+        let t4 = [0, 1, 2, 3].map(|i| t[i] + dt * k3[i]);
+        let k4 = self.rates(&t4, stages[3]);
+        for i in 0..4 {
+            t[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
 }
 
 impl Run {
@@ -140,6 +182,7 @@ impl Run {
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
         let mut f_start = force_at(0.0);
+        let mut temps = self.heating.map(|h| [h.ambient_c; 4]);
 
         for n in 0..self.steps {
             let t0 = n as f64 * dt;
@@ -174,6 +217,7 @@ impl Run {
                     q,
                     qd,
                     frame: frame_state,
+                    temperatures_c: temps,
                 };
             }
             observer.observe(&Sample {
@@ -232,6 +276,9 @@ impl Run {
             ledger.add(2.0 * w, &r2);
             ledger.add(2.0 * w, &r3);
             ledger.add(w, &r4);
+            if let (Some(h), Some(t)) = (&self.heating, &mut temps) {
+                h.step(t, dt, [&r1, &r2, &r3, &r4]);
+            }
             f_start = f_end;
 
             if !sum.is_finite() {
@@ -245,6 +292,7 @@ impl Run {
                     q,
                     qd,
                     frame: frame_state,
+                    temperatures_c: temps,
                 };
             }
         }
@@ -255,6 +303,7 @@ impl Run {
             q,
             qd,
             frame: frame_state,
+            temperatures_c: temps,
         }
     }
 }

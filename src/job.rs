@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde_json::{Value, json};
 
-use crate::integrate::{Divergence, Ending, HeatLedger, Observer, Run, Sample};
+use crate::integrate::{Divergence, Ending, HeatLedger, Heating, Observer, Run, Sample};
 use crate::modal::{self, Modes};
 use crate::model::Model;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
@@ -62,6 +62,8 @@ pub struct JobResult {
     pub energy: EnergyAudit,
     /// Steady temperature rise per mount P_av,i/(αᵢSᵢ) (K), when the model has `[thermal]`.
     pub temperature_rise_k: Option<[f64; 4]>,
+    /// Temperature rise per mount at the end of the run (K), with heat capacities.
+    pub temperature_final_rise_k: Option<[f64; 4]>,
     /// Partial coherence of the heat flux with the inputs, when spectral analysis is on and
     /// the job finished.
     pub coherence: Option<CoherenceSummary>,
@@ -129,6 +131,13 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         dt_s: model.dt_s,
         steps: model.steps,
         divergence_limit_m: model.divergence_limit_m,
+        heating: model.thermal.as_ref().and_then(|th| {
+            th.heat_capacity_j_k.map(|c| Heating {
+                capacity_j_k: c,
+                conductance_w_k: [0, 1, 2, 3].map(|i| th.alpha_w_m2k[i] * th.area_m2[i]),
+                ambient_c: th.ambient_c,
+            })
+        }),
     };
     let mut observers = Observers {
         flux: FluxStats::default(),
@@ -214,6 +223,10 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         modes: modal::modes(model),
         energy,
         temperature_rise_k,
+        temperature_final_rise_k: match (&outcome.temperatures_c, &model.thermal) {
+            (Some(t), Some(th)) => Some(t.map(|t| t - th.ambient_c)),
+            _ => None,
+        },
         coherence,
         warnings,
         trace: observers.trace,
@@ -277,6 +290,9 @@ impl JobResult {
         });
         if let Some(t) = self.temperature_rise_k {
             out["temperature_rise_k"] = json!(t.map(num));
+        }
+        if let Some(t) = self.temperature_final_rise_k {
+            out["temperature_final_rise_k"] = json!(t.map(num));
         }
         out
     }

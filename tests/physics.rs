@@ -359,3 +359,40 @@ fn a_run_up_uses_the_instantaneous_speed_and_phase() {
     let b = run(&plain, 2);
     assert_eq!(a.ledger, b.ledger);
 }
+
+#[test]
+fn mount_temperatures_follow_the_lumped_model() {
+    // Linear mounts, vertical sine at 8.5 Hz: the mean power P̄ of each mount is a quarter of
+    // the base-excited oscillator's closed form. With C = 2000 J/K and αS = 400 W/K
+    // (τ = 5 s), 30 s later the rise is P̄/(αS)·(1 − e^(−6)), the ripple and the start-up
+    // being small against it.
+    let (k1, c1, x, f) = (6200.0, 1.2e6, 0.002, 8.5);
+    let sets = [
+        "mounts.c2=0".to_string(),
+        "mounts.c3=0".to_string(),
+        "mounts.k2=0".to_string(),
+        format!("mounts.k1={k1}"),
+        "engine.enabled=false".to_string(),
+        "torque.enabled=false".to_string(),
+        "excitation.frame.kind=\"sine\"".to_string(),
+        format!("excitation.frame.amplitudes=[0, 0, {x}, 0, 0, 0]"),
+        format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
+        "spectral.enabled=false".to_string(),
+        "solver.steps=300000".to_string(),
+        "thermal.alpha=40.0".to_string(),
+        "thermal.area=10.0".to_string(),
+        "thermal.heat_capacity=2000.0".to_string(),
+        "thermal.ambient_c=25.0".to_string(),
+    ];
+    let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let r = run(&model("paper-classic", &refs), 0);
+    let per_mount = base_excited_power(1680.0, 4.0 * k1, 4.0 * c1, x, f) / 4.0;
+    let want = per_mount / 400.0 * (1.0 - (-6.0f64).exp());
+    let got = r.temperature_final_rise_k.unwrap();
+    for g in got {
+        assert!((g - want).abs() < 0.01 * want, "{g} K vs {want} K");
+    }
+    // The steady rise P_av/(αS) is the same power over the whole run.
+    let steady = r.temperature_rise_k.unwrap();
+    assert!((steady[0] - per_mount / 400.0).abs() < 0.02 * per_mount / 400.0);
+}

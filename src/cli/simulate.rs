@@ -323,6 +323,13 @@ fn summary(name: &str, r: &JobResult) -> String {
                 t[0], t[1], t[2], t[3]
             );
         }
+        if let Some(t) = r.temperature_final_rise_k {
+            let _ = writeln!(
+                s,
+                "  temperature rise at the end (K), mounts 1-4: {:.3} {:.3} {:.3} {:.3}",
+                t[0], t[1], t[2], t[3]
+            );
+        }
     }
     if let Some(c) = &r.coherence {
         s.push_str(&super::analyze::coherence_table(c));

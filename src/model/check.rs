@@ -40,6 +40,10 @@ pub struct Thermal {
     pub alpha_w_m2k: [f64; 4],
     /// Convection area Sᵢ (m²).
     pub area_m2: [f64; 4],
+    /// Heat capacity Cᵢ (J/K), for the transient C·dT/dt = Pᵢ − αS(T − T_amb).
+    pub heat_capacity_j_k: Option<[f64; 4]>,
+    /// Ambient and starting temperature (default: 20 °C).
+    pub ambient_c: f64,
 }
 
 /// Collects problems as (key, message) while the model is built.
@@ -210,21 +214,14 @@ impl ModelFile {
             None
         };
 
-        let thermal = self.thermal.as_ref().map(|th| {
-            if th.heat_capacity.is_some() {
-                warnings.push(
-                    "thermal.heat_capacity is not used yet: only the steady temperature rise \
-                     P_av/(α S) is computed"
-                        .to_string(),
-                );
-            }
-            if let Some(a) = th.ambient_c {
-                c.finite("thermal.ambient_c", a);
-            }
-            Thermal {
-                alpha_w_m2k: per_mount(&mut c, "thermal.alpha", &th.alpha),
-                area_m2: per_mount(&mut c, "thermal.area", &th.area),
-            }
+        let thermal = self.thermal.as_ref().map(|th| Thermal {
+            alpha_w_m2k: per_mount(&mut c, "thermal.alpha", &th.alpha),
+            area_m2: per_mount(&mut c, "thermal.area", &th.area),
+            heat_capacity_j_k: th
+                .heat_capacity
+                .as_ref()
+                .map(|hc| per_mount(&mut c, "thermal.heat_capacity", hc)),
+            ambient_c: c.finite("thermal.ambient_c", th.ambient_c.unwrap_or(20.0)),
         });
 
         if !c.problems.is_empty() {

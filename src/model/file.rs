@@ -326,7 +326,8 @@ pub struct ThermalFile {
     pub alpha: PerMount,
     /// Convection area S (m²).
     pub area: PerMount,
-    /// Heat capacity (J/K); used by the transient temperature model.
+    /// Heat capacity C (J/K): with it, each mount's temperature follows
+    /// C·dT/dt = Pᵢ(t) − α·S·(T − T_amb) during the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub heat_capacity: Option<PerMount>,
     /// Ambient temperature (°C; default: 20).

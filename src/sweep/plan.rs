@@ -12,7 +12,7 @@ use super::file::{Axis, Base, SeedScope, SweepError, SweepFile};
 use crate::model::{Model, ModelError, ModelSource, Place, Problem};
 
 /// Version of the results table's columns; part of every job key.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// One job of a plan: which design, which replicate, its seed and keys.
 #[derive(Debug, Clone, PartialEq)]

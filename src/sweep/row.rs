@@ -8,8 +8,9 @@ use crate::spectral::INPUTS;
 /// After CONTRACT.md's columns come two for the design limits of `rank`: `f_z_hz`, the natural
 /// frequency of the mode with the most of its kinetic energy in z (the paper's 9–11 Hz
 /// vertical resonance), and `temp_rise_max_k`, the largest steady temperature rise of a mount
-/// (null without `[thermal]`).
-pub const METRICS: [&str; 36] = [
+/// (null without `[thermal]`); then each mount's steady rise P_av,i/(αᵢSᵢ) and, with heat
+/// capacities, its rise at the end of the run.
+pub const METRICS: [&str; 44] = [
     "work_total_j",
     "heat_j",
     "heat_mount1_j",
@@ -46,6 +47,14 @@ pub const METRICS: [&str; 36] = [
     "force_rms_z_n",
     "f_z_hz",
     "temp_rise_max_k",
+    "temp_rise_mount1_k",
+    "temp_rise_mount2_k",
+    "temp_rise_mount3_k",
+    "temp_rise_mount4_k",
+    "temp_final_mount1_k",
+    "temp_final_mount2_k",
+    "temp_final_mount3_k",
+    "temp_final_mount4_k",
 ];
 
 /// The columns of a results table that identify a job rather than describe a design or a
@@ -117,6 +126,14 @@ impl JobRow {
             r.temperature_rise_k
                 .and_then(|t| v(t.iter().copied().fold(f64::NEG_INFINITY, f64::max))),
         );
+        match r.temperature_rise_k {
+            Some(t) => m.extend(t.map(v)),
+            None => m.extend([None; 4]),
+        }
+        match r.temperature_final_rise_k {
+            Some(t) => m.extend(t.map(v)),
+            None => m.extend([None; 4]),
+        }
         debug_assert_eq!(m.len(), METRICS.len());
         let (status, error) = match r.status {
             Status::Ok => ("ok", None),
