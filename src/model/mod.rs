@@ -247,7 +247,8 @@ impl ModelSource {
     }
 }
 
-/// A key below a leaf that is a table of its own making (none today; keeps the check exact).
+/// A key below a valid leaf (`[body.mass]` written as a table): reported by serde as a wrong
+/// type at that leaf rather than as an unknown key.
 fn is_inside_leaf(key: &str) -> bool {
     keys::valid_keys()
         .iter()
