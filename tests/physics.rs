@@ -114,25 +114,29 @@ fn base_excited_power(mass: f64, c: f64, k: f64, x: f64, f_hz: f64) -> f64 {
     0.5 * c * w * w * rel * rel
 }
 
+/// `--set`s for linear mounts (c₂ = c₃ = k₂ = 0, damping `k1`), engine and torque off, and a
+/// vertical frame sine of amplitude `x` (m) at `f` (Hz): a base-excited oscillator in z.
+fn linear_vertical_sine(k1: f64, x: f64, f: f64, steps: u64) -> Vec<String> {
+    vec![
+        "mounts.c2=0".to_string(),
+        "mounts.c3=0".to_string(),
+        "mounts.k2=0".to_string(),
+        format!("mounts.k1={k1}"),
+        "engine.enabled=false".to_string(),
+        "torque.enabled=false".to_string(),
+        "excitation.frame.kind=\"sine\"".to_string(),
+        format!("excitation.frame.amplitudes=[0, 0, {x}, 0, 0, 0]"),
+        format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
+        "spectral.enabled=false".to_string(),
+        format!("solver.steps={steps}"),
+    ]
+}
+
 #[test]
 fn linear_mounts_under_vertical_sine_dissipate_the_closed_form_power() {
     let (k1, c1, x) = (6200.0, 1.2e6, 0.002);
     for f in [5.0, 8.5, 20.0] {
-        let sets = |steps: u64| {
-            vec![
-                "mounts.c2=0".to_string(),
-                "mounts.c3=0".to_string(),
-                "mounts.k2=0".to_string(),
-                format!("mounts.k1={k1}"),
-                "engine.enabled=false".to_string(),
-                "torque.enabled=false".to_string(),
-                "excitation.frame.kind=\"sine\"".to_string(),
-                format!("excitation.frame.amplitudes=[0, 0, {x}, 0, 0, 0]"),
-                format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
-                "spectral.enabled=false".to_string(),
-                format!("solver.steps={steps}"),
-            ]
-        };
+        let sets = |steps: u64| linear_vertical_sine(k1, x, f, steps);
         // Both lengths are whole numbers of periods of 5, 8.5 and 20 Hz at Δt = 1e-4 s:
         // their difference cancels the transient and the start-up.
         let heat = |steps: u64| {
@@ -367,23 +371,16 @@ fn mount_temperatures_follow_the_lumped_model() {
     // (τ = 5 s), 30 s later the rise is P̄/(αS)·(1 − e^(−6)), the ripple and the start-up
     // being small against it.
     let (k1, c1, x, f) = (6200.0, 1.2e6, 0.002, 8.5);
-    let sets = [
-        "mounts.c2=0".to_string(),
-        "mounts.c3=0".to_string(),
-        "mounts.k2=0".to_string(),
-        format!("mounts.k1={k1}"),
-        "engine.enabled=false".to_string(),
-        "torque.enabled=false".to_string(),
-        "excitation.frame.kind=\"sine\"".to_string(),
-        format!("excitation.frame.amplitudes=[0, 0, {x}, 0, 0, 0]"),
-        format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
-        "spectral.enabled=false".to_string(),
-        "solver.steps=300000".to_string(),
-        "thermal.alpha=40.0".to_string(),
-        "thermal.area=10.0".to_string(),
-        "thermal.heat_capacity=2000.0".to_string(),
-        "thermal.ambient_c=25.0".to_string(),
-    ];
+    let mut sets = linear_vertical_sine(k1, x, f, 300_000);
+    sets.extend(
+        [
+            "thermal.alpha=40.0",
+            "thermal.area=10.0",
+            "thermal.heat_capacity=2000.0",
+            "thermal.ambient_c=25.0",
+        ]
+        .map(String::from),
+    );
     let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
     let r = run(&model("paper-classic", &refs), 0);
     let per_mount = base_excited_power(1680.0, 4.0 * k1, 4.0 * c1, x, f) / 4.0;
