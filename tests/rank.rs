@@ -90,6 +90,19 @@ fn meta() -> TableMeta {
     }
 }
 
+/// The hand-worked table as `dir/t.parquet`, as `mountsweep run` would write it.
+fn write_hand_table(dir: &std::path::Path) {
+    let keys = ["mounts.k1".to_string()];
+    write_table(
+        &dir.join("t.parquet"),
+        &table(),
+        &keys,
+        &meta(),
+        Kind::Table,
+    )
+    .unwrap();
+}
+
 fn ranked(limits: &Limits) -> rank::Ranking {
     let df = frame(&table(), &["mounts.k1".to_string()]).unwrap();
     rank::rank(df, "heat_j", limits).unwrap()
@@ -178,16 +191,7 @@ fn paired_differences_follow_the_replicates() {
 #[test]
 fn rank_through_the_binary_and_its_bad_input() {
     let dir = tempfile::tempdir().unwrap();
-    let meta = meta();
-    let keys = ["mounts.k1".to_string()];
-    write_table(
-        &dir.path().join("t.parquet"),
-        &table(),
-        &keys,
-        &meta,
-        Kind::Table,
-    )
-    .unwrap();
+    write_hand_table(dir.path());
     let out = mountsweep(
         &["rank", "t.parquet", "--json", "--csv", "all.csv"],
         dir.path(),
@@ -212,11 +216,12 @@ fn rank_through_the_binary_and_its_bad_input() {
     assert!(s.contains("… 3 more"), "{s}");
     assert!(s.contains("NOT distinguishable"), "{s}");
 
+    let keys = ["mounts.k1".to_string()];
     write_table(
         &dir.path().join("empty.parquet"),
         &[],
         &keys,
-        &meta,
+        &meta(),
         Kind::Table,
     )
     .unwrap();
@@ -256,16 +261,7 @@ fn rank_through_the_binary_and_its_bad_input() {
 #[test]
 fn limits_come_from_the_sweep_files_rank_table_and_flags_win() {
     let dir = tempfile::tempdir().unwrap();
-    let meta = meta();
-    let keys = ["mounts.k1".to_string()];
-    write_table(
-        &dir.path().join("t.parquet"),
-        &table(),
-        &keys,
-        &meta,
-        Kind::Table,
-    )
-    .unwrap();
+    write_hand_table(dir.path());
     std::fs::write(
         dir.path().join("s.toml"),
         "[rank]\nfz_band_hz = [9.0, 11.0]\nmax_deform_xy_mm = 1.5\n",
