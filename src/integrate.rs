@@ -4,41 +4,52 @@
 //! The state is y = (q, q̇, A, A_d,ij, W_frame, W_loads). The extra states do not feed back
 //! into the motion, so carrying them through RK4 is the RK4 quadrature of their powers with
 //! the stage weights 1, 2, 2, 1: the heat is exact to the integrator's order.
+//!
+//! The loop is generic over [`Real`]: a [`Run<f64>`] is one job, a `Run<Lanes<L>>` is L jobs
+//! of the same shape (same Δt, N, and engine and heat capacities on or off) advanced in step.
+//! Each lane has its own random stream; its draws are put into the lanes and used from there. A job that diverges is retired: its outcome is taken at that step, its
+//! observers are told, and its lane runs on unobserved, so the others are not disturbed.
 
+use crate::lanes::{Real, gather};
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, RandomStream};
 
 /// What an observer sees at the start tₙ of each step n = 0 … N−1: the state there and the
 /// first stage's evaluation of the right-hand side.
 #[derive(Debug, Clone, Copy)]
-pub struct Sample<'a> {
+pub struct Sample<'a, V = f64> {
     pub n: u64,
     pub t_s: f64,
-    pub q: &'a [f64; 6],
-    pub qd: &'a [f64; 6],
-    pub frame: &'a FrameState,
-    pub loads: Loads,
-    pub rates: &'a Rates,
+    pub q: &'a [V; 6],
+    pub qd: &'a [V; 6],
+    pub frame: &'a FrameState<V>,
+    pub loads: Loads<V>,
+    pub rates: &'a Rates<V>,
     /// The work integrals up to tₙ.
-    pub ledger: &'a HeatLedger,
+    pub ledger: &'a HeatLedger<V>,
 }
 
-/// Something that watches a job step by step (flux statistics, peaks, spectra, a trace).
-pub trait Observer {
-    fn observe(&mut self, sample: &Sample<'_>);
+/// Something that watches a job (or a batch of jobs) step by step (flux statistics, peaks,
+/// spectra, a trace).
+pub trait Observer<V = f64> {
+    fn observe(&mut self, sample: &Sample<'_, V>);
+
+    /// Lane `lane`'s job has ended (diverged) before this step's sample; what the observer
+    /// holds of it now is its result, and later samples of that lane are not the job's.
+    fn retire(&mut self, _lane: usize) {}
 }
 
 /// The work integrals of a job, integrated with the motion (J).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct HeatLedger {
+pub struct HeatLedger<V = f64> {
     /// A(T) = ∫ P dt, elastic and damping (paper eq 38).
-    pub work_j: f64,
+    pub work_j: V,
     /// ∫ (k₁v + k₂v|v|) v dt of mount i along axis j.
-    pub dissipated_j: [[f64; 3]; 4],
+    pub dissipated_j: [[V; 3]; 4],
     /// Work done by the frame on the mounts, ∫ −Σ fᵢ·(Jᵢq̇₀) dt.
-    pub frame_work_j: f64,
+    pub frame_work_j: V,
     /// Work done by the engine's inertial force and the drive torque, ∫ Q·q̇ dt.
-    pub load_work_j: f64,
+    pub load_work_j: V,
 }
 
 impl HeatLedger {
@@ -57,18 +68,30 @@ impl HeatLedger {
         let d = &self.dissipated_j;
         [0, 1, 2].map(|j| d[0][j] + d[1][j] + d[2][j] + d[3][j])
     }
+}
 
+impl<V: Real> HeatLedger<V> {
     /// self += w · (rates' powers).
     #[inline(always)]
-    fn add(&mut self, w: f64, r: &Rates) {
-        self.work_j += w * r.power_w;
+    fn add(&mut self, w: f64, r: &Rates<V>) {
+        self.work_j += r.power_w * w;
         for i in 0..4 {
             for j in 0..3 {
-                self.dissipated_j[i][j] += w * r.dissipation_w[i][j];
+                self.dissipated_j[i][j] += r.dissipation_w[i][j] * w;
             }
         }
-        self.frame_work_j += w * r.frame_power_w;
-        self.load_work_j += w * r.load_power_w;
+        self.frame_work_j += r.frame_power_w * w;
+        self.load_work_j += r.load_power_w * w;
+    }
+
+    /// Lane `i`'s ledger.
+    pub fn lane(&self, i: usize) -> HeatLedger {
+        HeatLedger {
+            work_j: self.work_j.lane(i),
+            dissipated_j: self.dissipated_j.map(|m| m.map(|x| x.lane(i))),
+            frame_work_j: self.frame_work_j.lane(i),
+            load_work_j: self.load_work_j.lane(i),
+        }
     }
 }
 
@@ -106,119 +129,193 @@ pub struct Outcome {
     pub temperatures_c: Option<[f64; 4]>,
 }
 
-/// Everything one run needs besides the observer: the dynamics, the excitations and the step.
+/// Everything a run needs besides the observer: the dynamics, the frame, one random stream and
+/// one divergence bound per lane, the step.
 #[derive(Debug, Clone)]
-pub struct Run {
-    pub dynamics: Dynamics,
-    pub frame: Frame,
-    pub rng: RandomStream,
+pub struct Run<V = f64> {
+    pub dynamics: Dynamics<V>,
+    pub frame: Frame<V>,
+    /// `V::LANES` of them, lane i's first.
+    pub rngs: Vec<RandomStream>,
+    /// Divergence bound on any mount deformation (m), per lane.
+    pub divergence_limits_m: Vec<f64>,
     /// Δt (s).
     pub dt_s: f64,
     /// N.
     pub steps: u64,
-    /// Divergence bound on any mount deformation (m).
-    pub divergence_limit_m: f64,
     /// Lumped mount temperatures integrated alongside, when the model has heat capacities.
-    pub heating: Option<Heating>,
+    pub heating: Option<Heating<V>>,
 }
 
 /// C·dT/dt = Pᵢ(t) − α·S·(T − T_amb) per mount (MODEL.md §5 made transient), Pᵢ the mount's
 /// dissipated power; T starts at T_amb.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Heating {
+pub struct Heating<V = f64> {
     /// Cᵢ (J/K).
-    pub capacity_j_k: [f64; 4],
+    pub capacity_j_k: [V; 4],
     /// αᵢSᵢ (W/K).
-    pub conductance_w_k: [f64; 4],
+    pub conductance_w_k: [V; 4],
     /// T_amb (°C).
-    pub ambient_c: f64,
+    pub ambient_c: V,
 }
 
-impl Heating {
+impl<V: Real> Heating<V> {
+    /// The heating of several jobs, lane i from `jobs[i]` (padded with the last).
+    pub fn side_by_side(jobs: &[Heating]) -> Self {
+        let [ambient_c] = gather(jobs, |h: &Heating| [h.ambient_c]);
+        Self {
+            capacity_j_k: gather(jobs, |h: &Heating| h.capacity_j_k),
+            conductance_w_k: gather(jobs, |h: &Heating| h.conductance_w_k),
+            ambient_c,
+        }
+    }
+
     /// dT/dt (K/s) of every mount at temperatures `t` under the powers of `r`.
     #[inline(always)]
-    fn rates(&self, t: &[f64; 4], r: &Rates) -> [f64; 4] {
-        [0, 1, 2, 3].map(|i| {
-            let p: f64 = r.dissipation_w[i].iter().sum();
-            (p - self.conductance_w_k[i] * (t[i] - self.ambient_c)) / self.capacity_j_k[i]
-        })
+    fn rates(&self, t: &[V; 4], r: &Rates<V>) -> [V; 4] {
+        let mut out = [V::splat(0.0); 4];
+        for i in 0..4 {
+            let d = &r.dissipation_w[i];
+            let p = d[0] + d[1] + d[2];
+            out[i] = (p - self.conductance_w_k[i] * (t[i] - self.ambient_c)) / self.capacity_j_k[i];
+        }
+        out
     }
 
     /// One RK4 step of the temperatures with the step's four stage evaluations.
     #[inline(always)]
-    fn step(&self, t: &mut [f64; 4], dt: f64, stages: [&Rates; 4]) {
+    fn step(&self, t: &mut [V; 4], dt: f64, stages: [&Rates<V>; 4]) {
+        let mut stage = *t;
         let k1 = self.rates(t, stages[0]);
-        let t2 = [0, 1, 2, 3].map(|i| t[i] + 0.5 * dt * k1[i]);
-        let k2 = self.rates(&t2, stages[1]);
-        let t3 = [0, 1, 2, 3].map(|i| t[i] + 0.5 * dt * k2[i]);
-        let k3 = self.rates(&t3, stages[2]);
-        let t4 = [0, 1, 2, 3].map(|i| t[i] + dt * k3[i]);
-        let k4 = self.rates(&t4, stages[3]);
         for i in 0..4 {
-            t[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            stage[i] = t[i] + k1[i] * (0.5 * dt);
+        }
+        let k2 = self.rates(&stage, stages[1]);
+        for i in 0..4 {
+            stage[i] = t[i] + k2[i] * (0.5 * dt);
+        }
+        let k3 = self.rates(&stage, stages[2]);
+        for i in 0..4 {
+            stage[i] = t[i] + k3[i] * dt;
+        }
+        let k4 = self.rates(&stage, stages[3]);
+        for i in 0..4 {
+            t[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (dt / 6.0);
         }
     }
 }
 
-impl Run {
-    /// Integrates from rest at q = q̇ = 0 (MODEL.md §4), calling `observer` at the start of
-    /// every step.
-    pub fn integrate<O: Observer>(mut self, observer: &mut O) -> Outcome {
+/// F_in at `t_s` (N), 0 without an engine.
+#[inline(always)]
+fn engine_force<V: Real>(dynamics: &Dynamics<V>, t_s: f64) -> V {
+    match &dynamics.engine {
+        Some(e) => e.force(t_s),
+        None => V::splat(0.0),
+    }
+}
+
+/// Lane `i`'s outcome from the batch's state (not inlined: it runs once per job).
+#[allow(clippy::too_many_arguments)]
+fn end_of<V: Real>(
+    i: usize,
+    ending: Ending,
+    steps_done: u64,
+    ledger: &HeatLedger<V>,
+    q: &[V; 6],
+    qd: &[V; 6],
+    frame: &FrameState<V>,
+    temps: &Option<[V; 4]>,
+) -> Outcome {
+    Outcome {
+        ending,
+        steps_done,
+        ledger: ledger.lane(i),
+        q: q.map(|x| x.lane(i)),
+        qd: qd.map(|x| x.lane(i)),
+        frame: frame.lane(i),
+        temperatures_c: temps.map(|t| t.map(|x| x.lane(i))),
+    }
+}
+
+impl<V: Real> Run<V> {
+    /// Integrates every lane from rest at q = q̇ = 0 (MODEL.md §4), calling `observer` at the
+    /// start of every step; one outcome per lane.
+    #[inline(always)]
+    pub fn integrate<O: Observer<V>>(mut self, observer: &mut O) -> Vec<Outcome> {
+        assert_eq!(self.rngs.len(), V::LANES, "one random stream per lane");
+        assert_eq!(self.divergence_limits_m.len(), V::LANES);
         let dt = self.dt_s;
         let dyn_ = &self.dynamics;
-        let mut q = [0.0f64; 6];
-        let mut qd = [0.0f64; 6];
-        let mut ledger = HeatLedger::default();
-        let mut frame_state = FrameState::default();
+        let zero = V::splat(0.0);
+        let mut q = [zero; 6];
+        let mut qd = [zero; 6];
+        let mut ledger = HeatLedger::<V>::default();
+        let mut frame_state = FrameState::<V>::default();
         let (mut r1, mut r2, mut r3, mut r4) = (
-            Rates::default(),
-            Rates::default(),
-            Rates::default(),
-            Rates::default(),
+            Rates::<V>::default(),
+            Rates::<V>::default(),
+            Rates::<V>::default(),
+            Rates::<V>::default(),
         );
-        let mut stage_q = [0.0f64; 6];
-        let mut stage_qd = [0.0f64; 6];
-        let force_at = |t: f64| dyn_.engine.as_ref().map_or(0.0, |e| e.force(t));
+        let mut stage_q = [zero; 6];
+        let mut stage_qd = [zero; 6];
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
-        let mut f_start = force_at(0.0);
+        let mut f_start = engine_force(dyn_, 0.0);
         let mut temps = self.heating.map(|h| [h.ambient_c; 4]);
+        let mut outcomes: Vec<Option<Outcome>> = vec![None; V::LANES];
+        let mut running = V::LANES;
+        let limits = V::from_fn(|i| self.divergence_limits_m[i]);
+        // Everything called from here is inlined (`inline(always)`, no closures), so that it
+        // is compiled with the instruction set of the kernel that calls `integrate`.
 
         for n in 0..self.steps {
             let t0 = n as f64 * dt;
             let th = (n as f64 + 0.5) * dt;
             let t1 = (n + 1) as f64 * dt;
-            self.frame.begin_step(n, &mut self.rng);
-            let u = self.rng.uniform();
-            let torque_nm = dyn_.torque.as_ref().map_or(0.0, |m| m.torque(u));
-            let f_half = force_at(th);
-            let f_end = force_at(t1);
+            self.frame.begin_step(n, &mut self.rngs);
+            let mut u = zero;
+            for (i, rng) in self.rngs.iter_mut().enumerate() {
+                u.set_lane(i, rng.uniform());
+            }
+            let torque = match &dyn_.torque {
+                Some(m) => m.torque(u),
+                None => zero,
+            };
+            let f_half = engine_force(dyn_, th);
+            let f_end = engine_force(dyn_, t1);
 
             // Stage 1 at tₙ: also the sample the observers and the divergence check see.
             self.frame.at(t0, 0.0, &mut frame_state);
             let loads = Loads {
                 f_in_n: f_start,
-                torque_nm,
+                torque_nm: torque,
             };
             dyn_.rates(&q, &qd, &frame_state, loads, &mut r1);
-            let peak = r1
-                .deformation_m
-                .iter()
-                .flatten()
-                .fold(0.0f64, |m, d| m.max(d.abs()));
-            if peak > self.divergence_limit_m {
-                return Outcome {
-                    ending: Ending::Diverged {
+            // A tree of maxima: shorter dependency chains than a fold, the same value.
+            let mut by_mount = [zero; 4];
+            for (m, d) in by_mount.iter_mut().zip(&r1.deformation_m) {
+                *m = d[0].abs().max(d[1].abs()).max(d[2].abs());
+            }
+            let peak = by_mount[0]
+                .max(by_mount[1])
+                .max(by_mount[2].max(by_mount[3]));
+            let scan = peak.any_greater(limits);
+            for i in (0..V::LANES).filter(|_| scan) {
+                let m = peak.lane(i);
+                if outcomes[i].is_none() && m > self.divergence_limits_m[i] {
+                    let ending = Ending::Diverged {
                         t_s: t0,
-                        reason: Divergence::Deformation { m: peak },
-                    },
-                    steps_done: n,
-                    ledger,
-                    q,
-                    qd,
-                    frame: frame_state,
-                    temperatures_c: temps,
-                };
+                        reason: Divergence::Deformation { m },
+                    };
+                    outcomes[i] =
+                        Some(end_of(i, ending, n, &ledger, &q, &qd, &frame_state, &temps));
+                    observer.retire(i);
+                    running -= 1;
+                }
+            }
+            if running == 0 {
+                break;
             }
             observer.observe(&Sample {
                 n,
@@ -235,19 +332,19 @@ impl Run {
             self.frame.at(th, 0.5, &mut frame_state);
             let loads = Loads {
                 f_in_n: f_half,
-                torque_nm,
+                torque_nm: torque,
             };
             for k in 0..6 {
-                stage_q[k] = q[k] + 0.5 * dt * qd[k];
-                stage_qd[k] = qd[k] + 0.5 * dt * r1.qdd[k];
+                stage_q[k] = q[k] + qd[k] * (0.5 * dt);
+                stage_qd[k] = qd[k] + r1.qdd[k] * (0.5 * dt);
             }
             let k2_q = stage_qd;
             dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r2);
 
             // Stage 3 at tₙ + Δt/2 from k₂.
             for k in 0..6 {
-                stage_q[k] = q[k] + 0.5 * dt * k2_q[k];
-                stage_qd[k] = qd[k] + 0.5 * dt * r2.qdd[k];
+                stage_q[k] = q[k] + k2_q[k] * (0.5 * dt);
+                stage_qd[k] = qd[k] + r2.qdd[k] * (0.5 * dt);
             }
             let k3_q = stage_qd;
             dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r3);
@@ -256,20 +353,20 @@ impl Run {
             self.frame.at(t1, 1.0, &mut frame_state);
             let loads = Loads {
                 f_in_n: f_end,
-                torque_nm,
+                torque_nm: torque,
             };
             for k in 0..6 {
-                stage_q[k] = q[k] + dt * k3_q[k];
-                stage_qd[k] = qd[k] + dt * r3.qdd[k];
+                stage_q[k] = q[k] + k3_q[k] * dt;
+                stage_qd[k] = qd[k] + r3.qdd[k] * dt;
             }
             let k4_q = stage_qd;
             dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r4);
 
             let w = dt / 6.0;
-            let mut sum = 0.0;
+            let mut sum = zero;
             for k in 0..6 {
-                q[k] += w * (qd[k] + 2.0 * k2_q[k] + 2.0 * k3_q[k] + k4_q[k]);
-                qd[k] += w * (r1.qdd[k] + 2.0 * r2.qdd[k] + 2.0 * r3.qdd[k] + r4.qdd[k]);
+                q[k] += (qd[k] + k2_q[k] * 2.0 + k3_q[k] * 2.0 + k4_q[k]) * w;
+                qd[k] += (r1.qdd[k] + r2.qdd[k] * 2.0 + r3.qdd[k] * 2.0 + r4.qdd[k]) * w;
                 sum += q[k] + qd[k];
             }
             ledger.add(w, &r1);
@@ -281,29 +378,46 @@ impl Run {
             }
             f_start = f_end;
 
-            if !sum.is_finite() {
-                return Outcome {
-                    ending: Ending::Diverged {
+            let scan = !sum.all_finite();
+            for i in (0..V::LANES).filter(|_| scan) {
+                if outcomes[i].is_none() && !sum.lane(i).is_finite() {
+                    let ending = Ending::Diverged {
                         t_s: t1,
                         reason: Divergence::NonFinite,
-                    },
-                    steps_done: n + 1,
-                    ledger,
-                    q,
-                    qd,
-                    frame: frame_state,
-                    temperatures_c: temps,
-                };
+                    };
+                    outcomes[i] = Some(end_of(
+                        i,
+                        ending,
+                        n + 1,
+                        &ledger,
+                        &q,
+                        &qd,
+                        &frame_state,
+                        &temps,
+                    ));
+                    observer.retire(i);
+                    running -= 1;
+                }
+            }
+            if running == 0 {
+                break;
             }
         }
-        Outcome {
-            ending: Ending::Completed,
-            steps_done: self.steps,
-            ledger,
-            q,
-            qd,
-            frame: frame_state,
-            temperatures_c: temps,
-        }
+        (0..V::LANES)
+            .map(|i| {
+                outcomes[i].unwrap_or_else(|| {
+                    end_of(
+                        i,
+                        Ending::Completed,
+                        self.steps,
+                        &ledger,
+                        &q,
+                        &qd,
+                        &frame_state,
+                        &temps,
+                    )
+                })
+            })
+            .collect()
     }
 }

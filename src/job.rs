@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde_json::{Value, json};
 
-use crate::integrate::{Divergence, Ending, HeatLedger, Heating, Observer, Run, Sample};
+use crate::integrate::{Divergence, Ending, HeatLedger, Heating, Observer, Outcome, Run, Sample};
 use crate::modal::{self, Modes};
 use crate::model::Model;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
@@ -101,10 +101,26 @@ impl Observer for Observers {
 }
 
 thread_local! {
-    /// The spectral estimator of this thread's last job, kept for the next one (STYLE.md:
-    /// no allocation per job in a sweep's hot path). Its state is reset before reuse, so a
-    /// job's numbers do not depend on what ran before it on the thread.
-    static WORKSPACE: std::cell::Cell<Option<HeatCoherence>> = const { std::cell::Cell::new(None) };
+    /// The spectral estimators of this thread's last jobs, kept for the next ones (STYLE.md:
+    /// no allocation per job in a sweep's hot path). Each is reset before reuse, so a job's
+    /// numbers do not depend on what ran before it on the thread.
+    static WORKSPACE: std::cell::RefCell<Vec<HeatCoherence>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A spectral estimator for a job of `model`, from this thread's workspace when one fits.
+pub(crate) fn spectral_estimator(model: &Model) -> Option<HeatCoherence> {
+    model
+        .nperseg
+        .map(|n| HeatCoherence::reuse(WORKSPACE.with_borrow_mut(|w| w.pop()), n, model.dt_s))
+}
+
+/// Gives an estimator back to this thread's workspace (at most one batch's worth is kept).
+pub(crate) fn keep_estimator(c: HeatCoherence) {
+    WORKSPACE.with_borrow_mut(|w| {
+        if w.len() < 8 {
+            w.push(c);
+        }
+    });
 }
 
 /// The dynamics of a checked model.
@@ -121,38 +137,63 @@ pub fn dynamics(model: &Model) -> Dynamics {
     }
 }
 
+/// The lumped mount temperatures of `model`, when it gives heat capacities.
+pub fn heating(model: &Model) -> Option<Heating> {
+    model.thermal.as_ref().and_then(|th| {
+        th.heat_capacity_j_k.map(|c| Heating {
+            capacity_j_k: c,
+            conductance_w_k: [0, 1, 2, 3].map(|i| th.alpha_w_m2k[i] * th.area_m2[i]),
+            ambient_c: th.ambient_c,
+        })
+    })
+}
+
+/// What jobs must share to be advanced side by side: the step, the number of steps, the
+/// frame's kind (and the uniform kind's sample interval), and whether the engine, the torque
+/// and the heat capacities are there — the branches of the step loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shape {
+    dt_bits: u64,
+    steps: u64,
+    frame: (u8, u64),
+    engine: bool,
+    torque: bool,
+    heating: bool,
+}
+
+impl Shape {
+    pub fn of(model: &Model) -> Self {
+        Self {
+            dt_bits: model.dt_s.to_bits(),
+            steps: model.steps,
+            frame: model.frame.shape(),
+            engine: model.engine.is_some(),
+            torque: model.torque.is_some(),
+            heating: heating(model).is_some(),
+        }
+    }
+}
+
 /// Runs one job of `model` with the random stream seeded by `seed`.
 pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
     let started = Instant::now();
     let run = Run {
         dynamics: dynamics(model),
         frame: Frame::new(model.frame.clone(), model.dt_s),
-        rng: RandomStream::new(seed),
+        rngs: vec![RandomStream::new(seed)],
+        divergence_limits_m: vec![model.divergence_limit_m],
         dt_s: model.dt_s,
         steps: model.steps,
-        divergence_limit_m: model.divergence_limit_m,
-        heating: model.thermal.as_ref().and_then(|th| {
-            th.heat_capacity_j_k.map(|c| Heating {
-                capacity_j_k: c,
-                conductance_w_k: [0, 1, 2, 3].map(|i| th.alpha_w_m2k[i] * th.area_m2[i]),
-                ambient_c: th.ambient_c,
-            })
-        }),
+        heating: heating(model),
     };
     let mut observers = Observers {
         flux: FluxStats::default(),
         motion: MotionStats::default(),
         trace: options.trace_every.map(|k| Trace::new(k, model.steps)),
         curves: options.curves.then(|| Curves::new(model.steps, 4000)),
-        spectral: model
-            .nperseg
-            .map(|n| HeatCoherence::reuse(WORKSPACE.take(), n, model.dt_s)),
+        spectral: spectral_estimator(model),
     };
-    let outcome = run.integrate(&mut observers);
-    let coherence = match (&outcome.ending, &observers.spectral) {
-        (Ending::Completed, Some(c)) => Some(c.summary()),
-        _ => None,
-    };
+    let outcome = run.integrate(&mut observers).remove(0);
     let spectra = match (&outcome.ending, &observers.spectral, options.curves) {
         (Ending::Completed, Some(c), true) => {
             let s = c.spectra();
@@ -161,10 +202,39 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         }
         _ => None,
     };
-    if let Some(c) = observers.spectral.take() {
-        WORKSPACE.set(Some(c));
+    let mut result = finish(
+        model,
+        seed,
+        &outcome,
+        observers.flux,
+        observers.motion,
+        observers.spectral,
+        started.elapsed().as_secs_f64(),
+    );
+    result.trace = observers.trace;
+    result.curves = observers.curves;
+    result.spectra = spectra;
+    result
+}
+
+/// A job's result from its outcome and what its observers saw; `spectral` goes back to the
+/// thread's workspace.
+pub(crate) fn finish(
+    model: &Model,
+    seed: u64,
+    outcome: &Outcome,
+    flux: FluxStats,
+    motion: MotionStats,
+    spectral: Option<HeatCoherence>,
+    elapsed_s: f64,
+) -> JobResult {
+    let coherence = match (&outcome.ending, &spectral) {
+        (Ending::Completed, Some(c)) => Some(c.summary()),
+        _ => None,
+    };
+    if let Some(c) = spectral {
+        keep_estimator(c);
     }
-    let elapsed_s = started.elapsed().as_secs_f64();
 
     let mut warnings = model.warnings.clone();
     let status = match outcome.ending {
@@ -218,8 +288,8 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         dt_s: model.dt_s,
         elapsed_s,
         ledger: outcome.ledger,
-        flux: observers.flux,
-        motion: observers.motion,
+        flux,
+        motion,
         modes: modal::modes(model),
         energy,
         temperature_rise_k,
@@ -229,9 +299,9 @@ pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
         },
         coherence,
         warnings,
-        trace: observers.trace,
-        curves: observers.curves,
-        spectra,
+        trace: None,
+        curves: None,
+        spectra: None,
     }
 }
 

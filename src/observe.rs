@@ -2,25 +2,40 @@
 //! deformation and transmitted force (MODEL.md §6), and a thinned time-series trace.
 
 use crate::integrate::{Observer, Sample};
+use crate::lanes::Real;
 
-/// Min, max, mean and RMS of the heat flux over the samples P(tₙ), n = 0 … N−1 (W).
+/// Min, max, mean and RMS of the heat flux over the samples P(tₙ), n = 0 … N−1 (W), of one
+/// job or of several side by side.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FluxStats {
-    pub min_w: f64,
-    pub max_w: f64,
-    sum: f64,
-    sum_sq: f64,
+pub struct FluxStats<V = f64> {
+    pub min_w: V,
+    pub max_w: V,
+    sum: V,
+    sum_sq: V,
     count: u64,
 }
 
-impl Default for FluxStats {
+impl<V: Real> Default for FluxStats<V> {
     fn default() -> Self {
         Self {
-            min_w: f64::INFINITY,
-            max_w: f64::NEG_INFINITY,
-            sum: 0.0,
-            sum_sq: 0.0,
+            min_w: V::splat(f64::INFINITY),
+            max_w: V::splat(f64::NEG_INFINITY),
+            sum: V::splat(0.0),
+            sum_sq: V::splat(0.0),
             count: 0,
+        }
+    }
+}
+
+impl<V: Real> FluxStats<V> {
+    /// Lane `i`'s statistics.
+    pub fn lane(&self, i: usize) -> FluxStats {
+        FluxStats {
+            min_w: self.min_w.lane(i),
+            max_w: self.max_w.lane(i),
+            sum: self.sum.lane(i),
+            sum_sq: self.sum_sq.lane(i),
+            count: self.count,
         }
     }
 }
@@ -39,9 +54,9 @@ impl FluxStats {
     }
 }
 
-impl Observer for FluxStats {
+impl<V: Real> Observer<V> for FluxStats<V> {
     #[inline(always)]
-    fn observe(&mut self, s: &Sample<'_>) {
+    fn observe(&mut self, s: &Sample<'_, V>) {
         let p = s.rates.power_w;
         self.min_w = self.min_w.min(p);
         self.max_w = self.max_w.max(p);
@@ -54,11 +69,23 @@ impl Observer for FluxStats {
 /// Peak and mean-square deformation of each mount axis, and the mean square of the total
 /// force the frame receives along each axis.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct MotionStats {
-    peak_m: [[f64; 3]; 4],
-    sum_sq_m2: [[f64; 3]; 4],
-    force_sum_sq_n2: [f64; 3],
+pub struct MotionStats<V = f64> {
+    peak_m: [[V; 3]; 4],
+    sum_sq_m2: [[V; 3]; 4],
+    force_sum_sq_n2: [V; 3],
     count: u64,
+}
+
+impl<V: Real> MotionStats<V> {
+    /// Lane `i`'s statistics.
+    pub fn lane(&self, i: usize) -> MotionStats {
+        MotionStats {
+            peak_m: self.peak_m.map(|m| m.map(|x| x.lane(i))),
+            sum_sq_m2: self.sum_sq_m2.map(|m| m.map(|x| x.lane(i))),
+            force_sum_sq_n2: self.force_sum_sq_n2.map(|x| x.lane(i)),
+            count: self.count,
+        }
+    }
 }
 
 impl MotionStats {
@@ -84,9 +111,9 @@ impl MotionStats {
     }
 }
 
-impl Observer for MotionStats {
+impl<V: Real> Observer<V> for MotionStats<V> {
     #[inline(always)]
-    fn observe(&mut self, s: &Sample<'_>) {
+    fn observe(&mut self, s: &Sample<'_, V>) {
         let d = &s.rates.deformation_m;
         let f = &s.rates.force_n;
         for i in 0..4 {

@@ -191,7 +191,7 @@ fn sigterm_keeps_the_finished_jobs_and_a_rerun_completes_the_shard() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("long.toml"),
-        "name = \"long\"\nreplicates = 30\n[set]\n\"solver.steps\" = 30000\n\"spectral.enabled\" = false\n",
+        "name = \"long\"\nreplicates = 120\n[set]\n\"solver.steps\" = 60000\n\"spectral.enabled\" = false\n",
     )
     .unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_mountsweep"))
@@ -240,7 +240,7 @@ fn sigterm_keeps_the_finished_jobs_and_a_rerun_completes_the_shard() {
         &dir.path()
             .join("results/long.shards/long-shard-1-of-2.parquet"),
     );
-    assert_eq!(table.height(), 15);
+    assert_eq!(table.height(), 60);
 }
 
 #[test]

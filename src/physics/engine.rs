@@ -2,25 +2,25 @@
 //! masses (paper eqs 28–29) and the drive-torque reaction (paper eq 30).
 
 use super::mounts::generalised_force;
+use crate::lanes::{Real, cos, gather};
 
-/// F_in(t) = 4 m_r r ω² λ cos(2ωt) along the cylinder axis (−sin γ, 0, cos γ) at point E.
+/// F_in(t) = 4 m_r r ω² λ cos(2ωt) along the cylinder axis (−sin γ, 0, cos γ) at point E,
+/// of one job or of several side by side.
 ///
 /// In a run-up the crank speed changes linearly, ω(t) = ω₀ + (ω₁ − ω₀) t/T, and the force
 /// uses the instantaneous speed and phase: F_in = 4 m_r r λ ω(t)² cos 2φ(t), with
-/// φ(t) = ω₀ t + (ω₁ − ω₀) t²/(2T).
+/// φ(t) = ω₀ t + (ω₁ − ω₀) t²/(2T). A constant speed is the run-up with ω₁ = ω₀.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InertialForce {
-    /// 4 m_r r ω² λ (N) at the start. The paper's eq 28 drops r, which its own legend lists;
-    /// we keep it.
-    pub amplitude_n: f64,
-    /// Crank speed ω = 2π n / 60 (rad/s) at the start; the force turns at 2ω.
-    pub crank_rad_s: f64,
+pub struct InertialForce<V = f64> {
+    /// 4 m_r r λ (kg m): the amplitude is this times ω². The paper's eq 28 drops r, which its
+    /// own legend lists; we keep it.
+    pub mass_factor: V,
+    /// Crank speed ω₀ = 2π n / 60 (rad/s) at the start; the force turns at 2ω.
+    pub crank_rad_s: V,
+    /// The crank's acceleration (ω₁ − ω₀)/T (rad/s²), 0 at constant speed.
+    pub accel_rad_s2: V,
     /// J_Eᵀ (−sin γ, 0, cos γ): the generalised force of a unit force at E (1, m).
-    pub unit_generalised: [f64; 6],
-    /// 4 m_r r λ (kg m): the amplitude is this times ω².
-    pub mass_factor: f64,
-    /// A run-up: the crank acceleration (ω₁ − ω₀)/T (rad/s²).
-    pub ramp: Option<f64>,
+    pub unit_generalised: [V; 6],
 }
 
 impl InertialForce {
@@ -37,11 +37,10 @@ impl InertialForce {
         let omega = 2.0 * std::f64::consts::PI * speed_rpm / 60.0;
         let direction = [-angle_rad.sin(), 0.0, angle_rad.cos()];
         Self {
-            amplitude_n: 4.0 * reciprocating_mass_kg * crank_radius_m * omega * omega * rod_ratio,
-            crank_rad_s: omega,
-            unit_generalised: generalised_force(point_m, direction),
             mass_factor: 4.0 * reciprocating_mass_kg * crank_radius_m * rod_ratio,
-            ramp: None,
+            crank_rad_s: omega,
+            accel_rad_s2: 0.0,
+            unit_generalised: generalised_force(point_m, direction),
         }
     }
 
@@ -49,39 +48,64 @@ impl InertialForce {
     pub fn ramp_to(self, to_rpm: f64, duration_s: f64) -> Self {
         let to = 2.0 * std::f64::consts::PI * to_rpm / 60.0;
         Self {
-            ramp: Some((to - self.crank_rad_s) / duration_s),
+            accel_rad_s2: (to - self.crank_rad_s) / duration_s,
             ..self
+        }
+    }
+
+    /// 4 m_r r ω₀² λ (N), the amplitude at the start.
+    pub fn amplitude_n(&self) -> f64 {
+        self.mass_factor * self.crank_rad_s * self.crank_rad_s
+    }
+}
+
+impl<V: Real> InertialForce<V> {
+    /// The engines of several jobs, lane i from `jobs[i]` (padded with the last).
+    pub fn side_by_side(jobs: &[InertialForce]) -> Self {
+        let [mass_factor, crank_rad_s, accel_rad_s2] = gather(jobs, |e: &InertialForce| {
+            [e.mass_factor, e.crank_rad_s, e.accel_rad_s2]
+        });
+        Self {
+            mass_factor,
+            crank_rad_s,
+            accel_rad_s2,
+            unit_generalised: gather(jobs, |e: &InertialForce| e.unit_generalised),
         }
     }
 
     /// F_in at time `t_s` (N).
     #[inline(always)]
-    pub fn force(&self, t_s: f64) -> f64 {
-        match self.ramp {
-            None => self.amplitude_n * (2.0 * self.crank_rad_s * t_s).cos(),
-            Some(accel) => {
-                let w = self.crank_rad_s + accel * t_s;
-                let phase = self.crank_rad_s * t_s + 0.5 * accel * t_s * t_s;
-                self.mass_factor * w * w * (2.0 * phase).cos()
-            }
-        }
+    pub fn force(&self, t_s: f64) -> V {
+        let w = self.crank_rad_s + self.accel_rad_s2 * t_s;
+        let phase = self.crank_rad_s * t_s + self.accel_rad_s2 * (0.5 * t_s) * t_s;
+        self.mass_factor * w * w * cos(phase * 2.0)
     }
 }
 
-/// M(t) = −Mₑ i₀ i_m (1 − m/2 + m·U) on the roll coordinate, U uniform on [0, 1).
+/// M(t) = −Mₑ i₀ i_m (1 − m/2 + m·U) on the roll coordinate, U uniform on [0, 1), of one job
+/// or of several side by side.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DriveTorque {
+pub struct DriveTorque<V = f64> {
     /// Mₑ i₀ i_m (N m).
-    pub mean_nm: f64,
+    pub mean_nm: V,
     /// Modulation m (the paper's 0.1 gives the factor 0.95 + 0.1 U).
-    pub modulation: f64,
+    pub modulation: V,
 }
 
-impl DriveTorque {
+impl<V: Real> DriveTorque<V> {
+    /// The torques of several jobs, lane i from `jobs[i]` (padded with the last).
+    pub fn side_by_side(jobs: &[DriveTorque]) -> Self {
+        let [mean_nm, modulation] = gather(jobs, |m: &DriveTorque| [m.mean_nm, m.modulation]);
+        Self {
+            mean_nm,
+            modulation,
+        }
+    }
+
     /// The torque (N m) for the uniform draw `u`.
     #[inline(always)]
-    pub fn torque(&self, u: f64) -> f64 {
-        -self.mean_nm * (1.0 - 0.5 * self.modulation + self.modulation * u)
+    pub fn torque(&self, u: V) -> V {
+        -self.mean_nm * (V::splat(1.0) - self.modulation * 0.5 + self.modulation * u)
     }
 }
 
@@ -93,7 +117,11 @@ mod tests {
     fn paper_defaults_give_the_hand_computed_amplitude() {
         // 4 · 2.6 kg · 0.065 m · (136.136 s⁻¹)² · 0.283 = 0.676 · 18532.9 · 0.283 = 3545.5 N.
         let f = InertialForce::new(1300.0, 2.6, 0.065, 0.283, [0.3, 0.0, 0.1], 0.0);
-        assert!((f.amplitude_n - 3545.5).abs() < 0.1, "{}", f.amplitude_n);
+        assert!(
+            (f.amplitude_n() - 3545.5).abs() < 0.1,
+            "{}",
+            f.amplitude_n()
+        );
         // Vertical force at E = (0.3, 0, 0.1): heave 1 and pitch moment a_E = 0.3.
         assert_eq!(f.unit_generalised, [0.0, 0.0, 1.0, 0.0, 0.3, 0.0]);
     }

@@ -4,77 +4,119 @@
 //! Q_mounts = −Σᵢ Jᵢᵀ fᵢ is the generalised force that virtual work gives for the kinematics
 //! of paper eqs 20–22 **(decision, MODEL.md §2)**, so the model conserves energy exactly when
 //! the damping is zero.
+//!
+//! Generic over [`Real`]: one job, or several of the same shape side by side.
 
 use super::engine::{DriveTorque, InertialForce};
 use super::excitation::FrameState;
 use super::mounts::{Mount, generalised_force};
+use crate::lanes::{Real, gather};
 
 /// The powertrain's dynamics, with everything that does not change during a job precomputed.
 #[derive(Debug, Clone)]
-pub struct Dynamics {
-    pub mounts: [Mount; 4],
+pub struct Dynamics<V = f64> {
+    pub mounts: [Mount<V>; 4],
     /// 1/M for the three translations (1/kg).
-    pub inv_mass: f64,
+    pub inv_mass: V,
     /// The inverse of the 3×3 inertia tensor (1/(kg m²)).
-    pub inv_inertia: [[f64; 3]; 3],
-    pub engine: Option<InertialForce>,
-    pub torque: Option<DriveTorque>,
+    pub inv_inertia: [[V; 3]; 3],
+    /// The engine's inertial force, when it runs.
+    pub engine: Option<InertialForce<V>>,
+    /// The drive torque, when it acts.
+    pub torque: Option<DriveTorque<V>>,
 }
 
 /// The external loads at one stage: the engine's inertial force and the drive torque.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Loads {
+pub struct Loads<V = f64> {
     /// F_in (N) along the cylinder axis.
-    pub f_in_n: f64,
+    pub f_in_n: V,
     /// M (N m) about the crankshaft (roll).
-    pub torque_nm: f64,
+    pub torque_nm: V,
 }
 
 /// One evaluation of the right-hand side: accelerations, mount states and powers.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Rates {
+pub struct Rates<V = f64> {
     /// q̈ (m/s², rad/s²).
-    pub qdd: [f64; 6],
+    pub qdd: [V; 6],
     /// Deformation dᵢⱼ of mount i along axis j (m).
-    pub deformation_m: [[f64; 3]; 4],
+    pub deformation_m: [[V; 3]; 4],
     /// Force fᵢⱼ = elastic + damping in mount i along axis j (N); the frame receives +fᵢⱼ.
-    pub force_n: [[f64; 3]; 4],
+    pub force_n: [[V; 3]; 4],
     /// Heat flux P = Σ fᵢⱼ vᵢⱼ, elastic and damping (W, paper eq 39).
-    pub power_w: f64,
+    pub power_w: V,
     /// Dissipated power (k₁v + k₂v|v|)·v of mount i along axis j (W).
-    pub dissipation_w: [[f64; 3]; 4],
+    pub dissipation_w: [[V; 3]; 4],
     /// Power the frame puts in, −Σ fᵢ·(Jᵢ q̇₀) (W).
-    pub frame_power_w: f64,
+    pub frame_power_w: V,
     /// Power of the engine's inertial force and of the drive torque, Q·q̇ (W).
-    pub load_power_w: f64,
+    pub load_power_w: V,
 }
 
-impl Dynamics {
+impl<V: Real> Dynamics<V> {
+    /// The dynamics of several jobs of the same shape (all with an engine or all without),
+    /// lane i from `jobs[i]`, padded with the last.
+    pub fn side_by_side(jobs: &[Dynamics]) -> Self {
+        assert!(
+            jobs.iter()
+                .all(|d| d.engine.is_some() == jobs[0].engine.is_some()
+                    && d.torque.is_some() == jobs[0].torque.is_some()),
+            "a batch's jobs share their shape"
+        );
+        let [inv_mass] = gather(jobs, |d: &Dynamics| [d.inv_mass]);
+        let inertia = gather(jobs, |d: &Dynamics| {
+            let m = &d.inv_inertia;
+            [
+                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+            ]
+        });
+        let mounts: [Mount<V>; 4] = std::array::from_fn(|i| {
+            let column: Vec<Mount> = jobs.iter().map(|d| d.mounts[i]).collect();
+            Mount::side_by_side(&column)
+        });
+        Self {
+            mounts,
+            inv_mass,
+            inv_inertia: [0, 1, 2]
+                .map(|r| [inertia[3 * r], inertia[3 * r + 1], inertia[3 * r + 2]]),
+            engine: jobs[0].engine.map(|_| {
+                let engines: Vec<InertialForce> = jobs.iter().filter_map(|d| d.engine).collect();
+                InertialForce::side_by_side(&engines)
+            }),
+            torque: jobs[0].torque.map(|_| {
+                let torques: Vec<DriveTorque> = jobs.iter().filter_map(|d| d.torque).collect();
+                DriveTorque::side_by_side(&torques)
+            }),
+        }
+    }
+
     /// Evaluates the right-hand side at state (q, q̇) with the frame at `frame` and the loads
     /// `loads`, writing into `out`.
     #[inline(always)]
     pub fn rates(
         &self,
-        q: &[f64; 6],
-        qd: &[f64; 6],
-        frame: &FrameState,
-        loads: Loads,
-        out: &mut Rates,
+        q: &[V; 6],
+        qd: &[V; 6],
+        frame: &FrameState<V>,
+        loads: Loads<V>,
+        out: &mut Rates<V>,
     ) {
-        let mut dq = [0.0; 6];
-        let mut dv = [0.0; 6];
+        let zero = V::splat(0.0);
+        let mut dq = [zero; 6];
+        let mut dv = [zero; 6];
         for k in 0..6 {
             dq[k] = q[k] - frame.q0[k];
             dv[k] = qd[k] - frame.qd0[k];
         }
-        let mut qf = [0.0; 6];
-        let mut power = 0.0;
-        let mut frame_power = 0.0;
+        let mut qf = [zero; 6];
+        let mut power = zero;
+        let mut frame_power = zero;
         for (i, mount) in self.mounts.iter().enumerate() {
             let d = mount.deformation(&dq);
             let v = mount.deformation(&dv);
             let v0 = mount.deformation(&frame.qd0);
-            let mut f = [0.0; 3];
+            let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
                 let damping = law.damping(v[j]);
@@ -90,15 +132,14 @@ impl Dynamics {
                 qf[k] -= g[k];
             }
         }
+        let mut load_power = zero;
         if let Some(engine) = &self.engine {
+            let direction = &engine.unit_generalised;
             for k in 0..6 {
-                qf[k] += loads.f_in_n * engine.unit_generalised[k];
+                qf[k] += loads.f_in_n * direction[k];
             }
-        }
-        let mut load_power = 0.0;
-        if let Some(engine) = &self.engine {
             for k in 0..6 {
-                load_power += loads.f_in_n * engine.unit_generalised[k] * qd[k];
+                load_power += loads.f_in_n * direction[k] * qd[k];
             }
         }
         qf[3] += loads.torque_nm;

@@ -6,6 +6,7 @@
 //! The torque's U is drawn even when the torque is off, so that switching the torque leaves
 //! the frame's excitation the same. A draw is U = (next_u64 >> 11) · 2⁻⁵³, uniform on [0, 1).
 
+use crate::lanes::{Real, gather};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -31,11 +32,22 @@ pub enum FrameMotion {
     None,
 }
 
-/// The frame's position (m, rad) and velocity (m/s, rad/s) at one instant.
+/// The frame's position (m, rad) and velocity (m/s, rad/s) at one instant, of one job or of
+/// several side by side.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FrameState {
-    pub q0: [f64; 6],
-    pub qd0: [f64; 6],
+pub struct FrameState<V = f64> {
+    pub q0: [V; 6],
+    pub qd0: [V; 6],
+}
+
+impl<V: Real> FrameState<V> {
+    /// Lane `i`'s state.
+    pub fn lane(&self, i: usize) -> FrameState {
+        FrameState {
+            q0: self.q0.map(|x| x.lane(i)),
+            qd0: self.qd0.map(|x| x.lane(i)),
+        }
+    }
 }
 
 /// The job's random stream (see the module docs for the order of draws).
@@ -54,97 +66,206 @@ impl RandomStream {
     }
 }
 
-/// The frame motion as a job samples it, step by step.
+impl FrameMotion {
+    /// What jobs must share for their frames to advance side by side: the kind, and for
+    /// `uniform` the sample interval (so that every lane draws at the same steps).
+    pub fn shape(&self) -> (u8, u64) {
+        match self {
+            FrameMotion::Uniform {
+                steps_per_sample, ..
+            } => (0, *steps_per_sample),
+            FrameMotion::Sine { .. } => (1, 0),
+            FrameMotion::None => (2, 0),
+        }
+    }
+}
+
+/// The frame motion as a job (or a batch of jobs of one [`FrameMotion::shape`]) samples it,
+/// step by step.
 ///
 /// For `uniform`, it holds the two samples bounding the current interval; [`Frame::begin_step`]
 /// must be called once per step, in order, before the stage evaluations of that step.
 #[derive(Debug, Clone)]
-pub struct Frame {
-    motion: FrameMotion,
-    start: [f64; 6],
-    slope: [f64; 6],
-    /// Position of the step's start within the interval, and the step's length, as fractions
-    /// of the interval.
-    offset: f64,
-    width: f64,
-    interval_s: f64,
-    end: [f64; 6],
+pub struct Frame<V = f64> {
+    kind: Kind<V>,
+}
+
+#[derive(Debug, Clone)]
+enum Kind<V> {
+    Uniform {
+        /// Peak-to-peak Aₖ per channel (m, rad).
+        amplitudes: [V; 6],
+        steps_per_sample: u64,
+        /// 1/Δtₑ (1/s).
+        inv_interval: f64,
+        start: [V; 6],
+        end: [V; 6],
+        slope: [V; 6],
+        /// Position of the step's start within the interval, and the step's length, as
+        /// fractions of the interval.
+        offset: f64,
+        width: f64,
+        /// The step's place in its interval, n mod steps_per_sample.
+        within: u64,
+    },
+    Sine {
+        amplitudes: [V; 6],
+        /// 2π fₖ (rad/s).
+        omega: [V; 6],
+        phases_rad: [V; 6],
+    },
+    None,
 }
 
 impl Frame {
-    /// `dt_s` is the integration step.
+    /// One job's frame; `dt_s` is the integration step.
     pub fn new(motion: FrameMotion, dt_s: f64) -> Self {
-        let interval_s = match &motion {
+        Self::side_by_side(&[motion], dt_s)
+    }
+}
+
+impl<V: Real> Frame<V> {
+    /// The frames of several jobs of one shape, lane i from `motions[i]` (padded with the
+    /// last); `dt_s` is the integration step.
+    ///
+    /// # Panics
+    /// If the motions differ in [`FrameMotion::shape`].
+    pub fn side_by_side(motions: &[FrameMotion], dt_s: f64) -> Self {
+        let shape = motions[0].shape();
+        assert!(
+            motions.iter().all(|m| m.shape() == shape),
+            "a batch's frames share their shape"
+        );
+        let zero = [V::splat(0.0); 6];
+        let kind = match &motions[0] {
             FrameMotion::Uniform {
                 steps_per_sample, ..
-            } => *steps_per_sample as f64 * dt_s,
-            _ => dt_s,
+            } => Kind::Uniform {
+                amplitudes: gather(motions, |m| match m {
+                    FrameMotion::Uniform { amplitudes, .. } => *amplitudes,
+                    _ => unreachable!("checked above"),
+                }),
+                steps_per_sample: *steps_per_sample,
+                inv_interval: 1.0 / (*steps_per_sample as f64 * dt_s),
+                start: zero,
+                end: zero,
+                slope: zero,
+                offset: 0.0,
+                width: 1.0,
+                within: 0,
+            },
+            FrameMotion::Sine { .. } => {
+                let part = |which: usize| {
+                    gather(motions, |m| match m {
+                        FrameMotion::Sine {
+                            amplitudes,
+                            frequencies_hz,
+                            phases_rad,
+                        } => match which {
+                            0 => *amplitudes,
+                            1 => frequencies_hz.map(|f| 2.0 * std::f64::consts::PI * f),
+                            _ => *phases_rad,
+                        },
+                        _ => unreachable!("checked above"),
+                    })
+                };
+                Kind::Sine {
+                    amplitudes: part(0),
+                    omega: part(1),
+                    phases_rad: part(2),
+                }
+            }
+            FrameMotion::None => Kind::None,
         };
-        Self {
-            motion,
-            start: [0.0; 6],
-            slope: [0.0; 6],
-            offset: 0.0,
-            width: 1.0,
-            interval_s,
-            end: [0.0; 6],
-        }
+        Self { kind }
     }
 
-    /// Prepares step `n`, drawing a new sample from `rng` when an interval starts.
+    /// Prepares step `n`, drawing new samples from the lanes' streams when an interval starts.
+    /// Steps come in order from 0.
     #[inline(always)]
-    pub fn begin_step(&mut self, n: u64, rng: &mut RandomStream) {
-        if let FrameMotion::Uniform {
+    pub fn begin_step(&mut self, n: u64, rngs: &mut [RandomStream]) {
+        if let Kind::Uniform {
             amplitudes,
             steps_per_sample,
-        } = &self.motion
+            inv_interval,
+            start,
+            end,
+            slope,
+            offset,
+            width,
+            within,
+        } = &mut self.kind
         {
-            let within = n % steps_per_sample;
-            if within == 0 {
-                self.start = self.end;
-                for k in 0..6 {
-                    self.end[k] = amplitudes[k] * (rng.uniform() - 0.5);
+            // n mod steps_per_sample, without a division every step.
+            if n == 0 {
+                *within = 0;
+            } else {
+                *within += 1;
+                if *within == *steps_per_sample {
+                    *within = 0;
                 }
-                let inv = 1.0 / self.interval_s;
+            }
+            let within = *within;
+            if within == 0 {
+                *start = *end;
+                let mut u = [V::splat(0.0); 6];
+                for (i, rng) in rngs.iter_mut().enumerate() {
+                    for uk in u.iter_mut() {
+                        uk.set_lane(i, rng.uniform());
+                    }
+                }
                 for k in 0..6 {
-                    self.slope[k] = (self.end[k] - self.start[k]) * inv;
+                    end[k] = amplitudes[k] * (u[k] - V::splat(0.5));
+                }
+                for k in 0..6 {
+                    slope[k] = (end[k] - start[k]) * *inv_interval;
                 }
             }
             let per = *steps_per_sample as f64;
-            self.offset = within as f64 / per;
-            self.width = 1.0 / per;
+            *offset = within as f64 / per;
+            *width = 1.0 / per;
         }
     }
 
     /// The frame at stage time `t_s`, a fraction `stage` ∈ {0, ½, 1} through the current step.
     #[inline(always)]
-    pub fn at(&self, t_s: f64, stage: f64, out: &mut FrameState) {
-        match &self.motion {
-            FrameMotion::Uniform { .. } => {
-                let frac = self.offset + stage * self.width;
+    pub fn at(&self, t_s: f64, stage: f64, out: &mut FrameState<V>) {
+        match &self.kind {
+            Kind::Uniform {
+                start,
+                end,
+                slope,
+                offset,
+                width,
+                ..
+            } => {
+                let frac = offset + stage * width;
                 for k in 0..6 {
-                    out.q0[k] = self.start[k] + (self.end[k] - self.start[k]) * frac;
-                    out.qd0[k] = self.slope[k];
+                    out.q0[k] = start[k] + (end[k] - start[k]) * frac;
+                    out.qd0[k] = slope[k];
                 }
             }
-            FrameMotion::Sine {
+            Kind::Sine {
                 amplitudes,
-                frequencies_hz,
+                omega,
                 phases_rad,
             } => {
                 for k in 0..6 {
-                    if amplitudes[k] == 0.0 {
-                        out.q0[k] = 0.0;
-                        out.qd0[k] = 0.0;
-                        continue;
+                    for i in 0..V::LANES {
+                        let a = amplitudes[k].lane(i);
+                        let (q0, qd0) = if a == 0.0 {
+                            (0.0, 0.0)
+                        } else {
+                            let w = omega[k].lane(i);
+                            let (s, c) = (w * t_s + phases_rad[k].lane(i)).sin_cos();
+                            (a * s, a * w * c)
+                        };
+                        out.q0[k].set_lane(i, q0);
+                        out.qd0[k].set_lane(i, qd0);
                     }
-                    let w = 2.0 * std::f64::consts::PI * frequencies_hz[k];
-                    let (s, c) = (w * t_s + phases_rad[k]).sin_cos();
-                    out.q0[k] = amplitudes[k] * s;
-                    out.qd0[k] = amplitudes[k] * w * c;
                 }
             }
-            FrameMotion::None => *out = FrameState::default(),
+            Kind::None => *out = FrameState::default(),
         }
     }
 }
@@ -164,7 +285,7 @@ mod tests {
         let mut reference = RandomStream::new(7);
         let first: Vec<f64> = (0..6).map(|_| reference.uniform() - 0.5).collect();
         let mut s = FrameState::default();
-        frame.begin_step(0, &mut rng);
+        frame.begin_step(0, std::slice::from_mut(&mut rng));
         frame.at(0.0, 0.0, &mut s);
         assert_eq!(s.q0, [0.0; 6], "the frame starts at rest position");
         frame.at(0.5, 1.0, &mut s);
@@ -173,7 +294,7 @@ mod tests {
             assert!((s.q0[k] - first[k] / 2.0).abs() < 1e-15);
             assert!((s.qd0[k] - first[k]).abs() < 1e-15);
         }
-        frame.begin_step(1, &mut rng);
+        frame.begin_step(1, std::slice::from_mut(&mut rng));
         frame.at(1.0, 1.0, &mut s);
         for k in 0..6 {
             assert!((s.q0[k] - first[k]).abs() < 1e-15);

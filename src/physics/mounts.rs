@@ -1,35 +1,42 @@
 //! One mount: where it sits, how it deforms when the powertrain and the frame move (paper
 //! eqs 20–22), and the Kelvin force it answers with (paper eqs 26–27).
+//!
+//! Generic over [`Real`]: `Mount` is one job's mount, `Mount<Lanes<L>>` the same mount of L
+//! jobs side by side.
+
+use crate::lanes::{Real, gather};
 
 /// The force law of one mount along one of its axes (MODEL.md §2):
 /// f = c₁d + c₂d² + c₃d³ + k₁v + k₂v|v|.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KelvinLaw {
+pub struct KelvinLaw<V = f64> {
     /// Linear stiffness c₁ (N/m).
-    pub c1: f64,
+    pub c1: V,
     /// Quadratic stiffness c₂ (N/m²).
-    pub c2: f64,
+    pub c2: V,
     /// Cubic stiffness c₃ (N/m³).
-    pub c3: f64,
+    pub c3: V,
     /// Linear damping k₁ (N s/m).
-    pub k1: f64,
+    pub k1: V,
     /// Quadratic damping k₂ (N s²/m²).
-    pub k2: f64,
+    pub k2: V,
 }
 
-impl KelvinLaw {
+impl<V: Real> KelvinLaw<V> {
     /// Elastic force c₁d + c₂d² + c₃d³ (N) at deformation `d` (m).
     #[inline(always)]
-    pub fn elastic(&self, d: f64) -> f64 {
+    pub fn elastic(&self, d: V) -> V {
         d * (self.c1 + d * (self.c2 + d * self.c3))
     }
 
     /// Damping force k₁v + k₂v|v| (N) at deformation rate `v` (m/s).
     #[inline(always)]
-    pub fn damping(&self, v: f64) -> f64 {
+    pub fn damping(&self, v: V) -> V {
         v * (self.k1 + self.k2 * v.abs())
     }
+}
 
+impl KelvinLaw {
     /// Elastic energy stored at deformation `d`: ∫₀ᵈ f_el = c₁d²/2 + c₂d³/3 + c₃d⁴/4 (J).
     pub fn elastic_energy(&self, d: f64) -> f64 {
         d * d * (self.c1 / 2.0 + d * (self.c2 / 3.0 + d * self.c3 / 4.0))
@@ -38,18 +45,33 @@ impl KelvinLaw {
 
 /// One mount: its point on the powertrain and its law along each body axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mount {
+pub struct Mount<V = f64> {
     /// rᵢ = (aᵢ, bᵢ, cᵢ) from the centre of gravity (m).
-    pub position_m: [f64; 3],
+    pub position_m: [V; 3],
     /// Laws along x, y, z.
-    pub axes: [KelvinLaw; 3],
+    pub axes: [KelvinLaw<V>; 3],
 }
 
-impl Mount {
+impl<V: Real> Mount<V> {
+    /// The same mount of several jobs, lane i from `jobs[i]` (padded with the last).
+    pub fn side_by_side(jobs: &[Mount]) -> Self {
+        let law = |j: usize| {
+            let [c1, c2, c3, k1, k2] = gather(jobs, |m: &Mount| {
+                let a = &m.axes[j];
+                [a.c1, a.c2, a.c3, a.k1, a.k2]
+            });
+            KelvinLaw { c1, c2, c3, k1, k2 }
+        };
+        Self {
+            position_m: gather(jobs, |m: &Mount| m.position_m),
+            axes: [law(0), law(1), law(2)],
+        }
+    }
+
     /// dᵢ = Jᵢ Δq (paper eqs 20–22): the deformation (m) for a relative displacement Δq
     /// (m, rad), or the deformation rate for a relative velocity.
     #[inline(always)]
-    pub fn deformation(&self, dq: &[f64; 6]) -> [f64; 3] {
+    pub fn deformation(&self, dq: &[V; 6]) -> [V; 3] {
         let [a, b, c] = self.position_m;
         [
             dq[0] + b * dq[5] - c * dq[4],
@@ -57,7 +79,9 @@ impl Mount {
             dq[2] + a * dq[4] - b * dq[3],
         ]
     }
+}
 
+impl Mount {
     /// Jᵢ, the 3×6 matrix of [`Mount::deformation`].
     pub fn jacobian(&self) -> [[f64; 6]; 3] {
         jacobian(self.position_m)
@@ -75,7 +99,7 @@ pub fn jacobian([a, b, c]: [f64; 3]) -> [[f64; 6]; 3] {
 
 /// Jᵀ f: the generalised force (N, N m) of a force `f` (N) applied at point `r` (m).
 #[inline(always)]
-pub fn generalised_force([a, b, c]: [f64; 3], f: [f64; 3]) -> [f64; 6] {
+pub fn generalised_force<V: Real>([a, b, c]: [V; 3], f: [V; 3]) -> [V; 6] {
     [
         f[0],
         f[1],

@@ -12,6 +12,7 @@ pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition};
 pub use welch::{CrossSpectra, WelchMatrix, welch_record};
 
 use crate::integrate::{Observer, Sample};
+use crate::lanes::Real;
 
 /// The job's inputs in conditioning order (CONTRACT.md), the output (the heat flux P) after.
 pub const INPUTS: [&str; 8] = [
@@ -62,20 +63,28 @@ impl HeatCoherence {
     }
 }
 
+impl HeatCoherence {
+    /// Feeds lane `lane` of a (batch's) sample.
+    #[inline(always)]
+    pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
+        let q0 = &s.frame.q0;
+        self.welch.push(&[
+            q0[0].lane(lane),
+            q0[1].lane(lane),
+            q0[2].lane(lane),
+            q0[3].lane(lane),
+            q0[4].lane(lane),
+            q0[5].lane(lane),
+            s.loads.f_in_n.lane(lane),
+            s.loads.torque_nm.lane(lane),
+            s.rates.power_w.lane(lane),
+        ]);
+    }
+}
+
 impl Observer for HeatCoherence {
     #[inline(always)]
     fn observe(&mut self, s: &Sample<'_>) {
-        let q0 = &s.frame.q0;
-        self.welch.push(&[
-            q0[0],
-            q0[1],
-            q0[2],
-            q0[3],
-            q0[4],
-            q0[5],
-            s.loads.f_in_n,
-            s.loads.torque_nm,
-            s.rates.power_w,
-        ]);
+        self.observe_lane(s, 0);
     }
 }

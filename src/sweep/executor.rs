@@ -2,8 +2,11 @@
 //! display for the whole sweep, each finished job written to a part file as soon as it
 //! arrives, and the consolidated table at the end.
 //!
-//! Parallelism is over jobs only, never inside one; results are collected by plan index, so
-//! every column but `elapsed_s` is the same whatever the thread count.
+//! Parallelism is over batches of jobs, never inside one: each thread advances up to one SIMD
+//! width of jobs side by side ([`crate::batch`]), whose numbers are the single job's bit for
+//! bit. Results are collected by plan index, so every column but `elapsed_s` is the same
+//! whatever the thread count and batch width. A job's `elapsed_s` is its batch's wall time
+//! divided by the batch's jobs.
 
 use std::collections::HashMap;
 use std::io::IsTerminal;
@@ -18,7 +21,8 @@ use rayon::prelude::*;
 use super::plan::{JobSpec, Plan};
 use super::row::JobRow;
 use super::store::{self, StoreError, TableMeta};
-use crate::job::{self, JobOptions};
+use crate::batch;
+use crate::lanes::Simd;
 
 /// The longest a finished job waits for others to share its part file.
 pub const PART_INTERVAL: Duration = Duration::from_millis(250);
@@ -81,26 +85,45 @@ pub enum RunError {
     Pool { threads: usize, message: String },
 }
 
-/// Runs one job of the plan; an invalid model or a panic becomes an `error` row.
-pub fn run_job(plan: &Plan, spec: &JobSpec) -> JobRow {
+/// Runs jobs of the plan together ([`batch::run`]: jobs of one shape side by side in SIMD
+/// lanes); an invalid model becomes an `error` row, and a panic makes every job of the batch
+/// that panicked an `error` row. Rows in the order of `specs`.
+pub fn run_jobs(plan: &Plan, specs: &[JobSpec]) -> Vec<JobRow> {
     let started = Instant::now();
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        plan.model(spec)
-            .map(|model| job::run(&model, spec.seed, JobOptions::default()))
-    }));
-    let elapsed = started.elapsed().as_secs_f64();
-    match outcome {
-        Ok(Ok(result)) => JobRow::from_result(spec, &result),
-        Ok(Err(e)) => JobRow::from_error(spec, e.to_string(), elapsed),
+    let models: Vec<Result<crate::model::Model, String>> = specs
+        .iter()
+        .map(|spec| plan.model(spec).map_err(|e| e.to_string()))
+        .collect();
+    let runnable: Vec<(&crate::model::Model, u64)> = models
+        .iter()
+        .zip(specs)
+        .filter_map(|(m, spec)| m.as_ref().ok().map(|m| (m, spec.seed)))
+        .collect();
+    let outcome = catch_unwind(AssertUnwindSafe(|| batch::run(&runnable)));
+    let elapsed = started.elapsed().as_secs_f64() / specs.len().max(1) as f64;
+    let mut results = match outcome {
+        Ok(results) => results.into_iter().map(Ok).collect::<Vec<_>>(),
         Err(panic) => {
             let what = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_string());
-            JobRow::from_error(spec, format!("the job panicked: {what}"), elapsed)
+            vec![Err(format!("the job panicked: {what}")); runnable.len()]
         }
     }
+    .into_iter();
+    models
+        .iter()
+        .zip(specs)
+        .map(|(model, spec)| match model {
+            Err(e) => JobRow::from_error(spec, e.clone(), 0.0),
+            Ok(_) => match results.next().expect("a result per runnable job") {
+                Ok(result) => JobRow::from_result(spec, &result),
+                Err(e) => JobRow::from_error(spec, e, elapsed),
+            },
+        })
+        .collect()
 }
 
 /// Progress for the whole sweep: an indicatif bar on a terminal, else a plain line about every
@@ -223,25 +246,32 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
             std::process::id()
         );
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
+        // As many jobs side by side as the CPU has lanes, but no fewer batches than threads.
+        let batch = pending
+            .len()
+            .div_ceil(options.threads)
+            .clamp(1, Simd::best().lanes());
         let (tx, rx) = mpsc::channel::<JobRow>();
         let failures = AtomicU64::new(0);
         let result: Result<(), RunError> = std::thread::scope(|scope| {
             let (stop, failures, pending) = (&stop, &failures, &pending);
             scope.spawn(move || {
                 pool.install(|| {
-                    pending.par_iter().for_each_with(tx, |tx, &index| {
+                    pending.par_chunks(batch).for_each_with(tx, |tx, indices| {
                         if stop.load(Ordering::Relaxed) || interrupted() {
                             return;
                         }
-                        let row = run_job(plan, &plan.job(index));
-                        if row.failed() {
-                            let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
-                            if options.max_fails.is_some_and(|m| n >= m) {
-                                stop.store(true, Ordering::Relaxed);
+                        let specs: Vec<JobSpec> = indices.iter().map(|&i| plan.job(i)).collect();
+                        for row in run_jobs(plan, &specs) {
+                            if row.failed() {
+                                let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
+                                if options.max_fails.is_some_and(|m| n >= m) {
+                                    stop.store(true, Ordering::Relaxed);
+                                }
                             }
+                            // The receiver only goes away on a write error, which ends the run.
+                            let _ = tx.send(row);
                         }
-                        // The receiver only goes away on a write error, which ends the run.
-                        let _ = tx.send(row);
                     });
                 });
             });

@@ -1,0 +1,138 @@
+//! The lane-batched kernel against the scalar job: every lane's numbers must be the scalar
+//! path's bit for bit, on every SIMD path this CPU has, for both presets, with jobs that
+//! diverge in the same batch as jobs that finish.
+
+use mountsweep::batch;
+use mountsweep::job::{self, JobOptions, JobResult};
+use mountsweep::lanes::Simd;
+use mountsweep::model::{Model, ModelSource};
+
+fn model(preset: &str, sets: &[&str]) -> Model {
+    let mut source = ModelSource::preset(preset).unwrap();
+    // Long enough for a few spectral segments and for the divergences below to happen.
+    for set in ["solver.steps=20000", "spectral.nperseg=2048"]
+        .iter()
+        .chain(sets)
+    {
+        source.set_arg(set).unwrap();
+    }
+    source.build().unwrap()
+}
+
+/// The result as text with every number at full precision, the wall time left out.
+fn fingerprint(r: &JobResult) -> String {
+    let mut json = r.json();
+    json["elapsed_s"] = serde_json::Value::Null;
+    let mut text = json.to_string();
+    text.push_str(&format!(
+        " heat={:x} work={:x} fmin={:x} fmax={:x} rms={:x} frame={:x}",
+        r.ledger.heat_j().to_bits(),
+        r.ledger.work_j.to_bits(),
+        r.flux.min_w.to_bits(),
+        r.flux.max_w.to_bits(),
+        r.flux.rms_w().to_bits(),
+        r.ledger.frame_work_j.to_bits(),
+    ));
+    text
+}
+
+fn jobs(preset: &str) -> Vec<(Model, u64)> {
+    vec![
+        (model(preset, &[]), 1),
+        (model(preset, &["mounts.c1=900000"]), 2),
+        // Diverges on the deformation limit partway through.
+        (model(preset, &["solver.divergence_limit=0.0004"]), 3),
+        (
+            model(
+                preset,
+                &["mounts.k1=300", "excitation.frame.amplitude=0.02"],
+            ),
+            4,
+        ),
+        (model(preset, &["engine.speed_rpm=[800, 3000]"]), 5),
+        (model(preset, &["mounts.c3=1e7"]), 6),
+        (model(preset, &[]), 7),
+        (
+            model(
+                preset,
+                &["torque.modulation=0.3", "solver.divergence_limit=0.002"],
+            ),
+            8,
+        ),
+        (model(preset, &["mounts.c2=0"]), 9),
+    ]
+}
+
+fn check_every_path(preset: &str) {
+    let jobs = jobs(preset);
+    let scalar: Vec<String> = jobs
+        .iter()
+        .map(|(m, s)| fingerprint(&job::run(m, *s, JobOptions::default())))
+        .collect();
+    assert!(
+        scalar.iter().any(|f| f.contains("\"diverged\"")),
+        "the set must hold a diverging job"
+    );
+    assert!(scalar.iter().any(|f| f.contains("\"ok\"")));
+    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
+    for simd in Simd::available() {
+        // 9 jobs: full batches and a padded last one on every width.
+        let batched = batch::run_with(simd, &refs);
+        assert_eq!(batched.len(), jobs.len());
+        for (i, r) in batched.iter().enumerate() {
+            assert_eq!(
+                fingerprint(r),
+                scalar[i],
+                "{preset}, job {i}, {} path",
+                simd.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn lanes_equal_the_scalar_job_bit_for_bit_classic() {
+    check_every_path("paper-classic");
+}
+
+#[test]
+fn lanes_equal_the_scalar_job_bit_for_bit_hydraulic() {
+    check_every_path("paper-hydraulic");
+}
+
+#[test]
+fn heat_capacities_and_a_still_frame_batch_too() {
+    let base = [
+        "thermal.alpha=[20, 20, 20, 20]",
+        "thermal.area=[0.01, 0.01, 0.01, 0.01]",
+        "thermal.heat_capacity=[50, 60, 70, 80]",
+    ];
+    let with = |extra: &[&str]| {
+        let sets: Vec<&str> = base.iter().chain(extra).copied().collect();
+        model("paper-classic", &sets)
+    };
+    let jobs = [
+        (with(&[]), 11),
+        (with(&["excitation.frame.kind=\"none\""]), 12),
+        (with(&["thermal.ambient_c=40"]), 13),
+    ];
+    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
+    // A still frame is another shape: `run` groups the jobs and keeps their order.
+    for (i, r) in batch::run(&refs).iter().enumerate() {
+        let scalar = job::run(&jobs[i].0, jobs[i].1, JobOptions::default());
+        assert!(r.temperature_final_rise_k.is_some());
+        assert_eq!(fingerprint(r), fingerprint(&scalar), "job {i}");
+    }
+    let same_shape = [&refs[0], &refs[2]].map(|r| *r);
+    for simd in Simd::available() {
+        for (i, r) in batch::run_with(simd, &same_shape).iter().enumerate() {
+            let scalar = job::run(same_shape[i].0, same_shape[i].1, JobOptions::default());
+            assert_eq!(
+                fingerprint(r),
+                fingerprint(&scalar),
+                "job {i}, {}",
+                simd.name()
+            );
+        }
+    }
+}
