@@ -1,7 +1,9 @@
-//! A whole sweep through the executor: 16 paper-length jobs (classic and hydraulic mounts,
-//! 8 replicates, spectral analysis on) at 1 and 2 threads, into a temporary folder. Targets
-//! (issue 4): 2 threads ≥ 1.9× the throughput of 1; the engine's own time (planning, hashing,
-//! writing) under 2 % of the jobs' compute — printed after each run.
+//! A whole sweep through the executor, into a temporary folder, at 1 and 2 threads:
+//! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
+//! 64 paper-length jobs with spectral analysis off. Targets (issues 4 and 6): 2 threads ≥ 1.9×
+//! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
+//! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
+//! scalar job's (benches/batch.rs).
 
 use std::path::Path;
 
@@ -14,9 +16,22 @@ fn main() {
 const PAPER: &str = "name = \"bench\"\nbase = \"paper-classic\"\nseed = 2026\nreplicates = 8\n\
     [[axis]]\nzip = { \"mounts.k1\" = [620.0, 62000.0], \"mounts.k2\" = [1.0, 100.0] }\n";
 
+const PAPER_64: &str = "name = \"bench64\"\nbase = \"paper-classic\"\nseed = 2026\n\
+    replicates = 8\n[set]\n\"spectral.enabled\" = false\n[[axis]]\n\
+    key = \"mounts.k1\"\nlinspace = [300.0, 3000.0, 8]\n";
+
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
-    let file = SweepFile::parse(Path::new("bench.toml"), PAPER).expect("a valid sweep");
+    sweep_bench(bencher, PAPER, threads);
+}
+
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn paper_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(bencher, PAPER_64, threads);
+}
+
+fn sweep_bench(bencher: divan::Bencher, text: &str, threads: usize) {
+    let file = SweepFile::parse(Path::new("bench.toml"), text).expect("a valid sweep");
     let plan = Plan::expand(file).expect("a valid plan");
     let dir = tempfile::tempdir().expect("a temporary folder");
     bencher.bench_local(|| {
@@ -31,8 +46,10 @@ fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
         };
         let s = sweep::run(&plan, &options).expect("the sweep runs");
         eprintln!(
-            "  {threads} thread(s): {:.2} jobs/s, engine {:.3} s = {:.2} % of {:.2} s compute",
+            "  {} jobs, {threads} thread(s): {:.2} jobs/s, {:.1} ms CPU per job, engine {:.3} s = {:.2} % of {:.2} s compute",
+            s.ran,
             s.ran as f64 / s.wall_s,
+            1e3 * s.compute_s / s.ran as f64,
             s.engine_s,
             100.0 * s.engine_s / s.compute_s,
             s.compute_s
