@@ -135,10 +135,13 @@ fn batch<const L: usize>(
     let motions: Vec<FrameMotion> = jobs.iter().map(|(m, _)| m.frame.clone()).collect();
     let heating: Vec<Heating> = jobs.iter().filter_map(|(m, _)| job::heating(m)).collect();
     let (model0, _) = jobs[0];
+    let mut rngs: Vec<RandomStream> = (0..L).map(|i| RandomStream::new(lane_job(i).1)).collect();
+    let duration_s = model0.steps as f64 * model0.dt_s;
+    let frame = Frame::side_by_side(&motions, model0.dt_s, duration_s, &mut rngs);
     let run = Run {
         dynamics: Dynamics::side_by_side(&dynamics),
-        frame: Frame::side_by_side(&motions, model0.dt_s),
-        rngs: (0..L).map(|i| RandomStream::new(lane_job(i).1)).collect(),
+        frame,
+        rngs,
         divergence_limits_m: (0..L).map(|i| lane_job(i).0.divergence_limit_m).collect(),
         dt_s: model0.dt_s,
         steps: model0.steps,

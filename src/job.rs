@@ -177,10 +177,17 @@ impl Shape {
 /// Runs one job of `model` with the random stream seeded by `seed`.
 pub fn run(model: &Model, seed: u64, options: JobOptions) -> JobResult {
     let started = Instant::now();
+    let mut rng = RandomStream::new(seed);
+    let frame = Frame::new(
+        model.frame.clone(),
+        model.dt_s,
+        model.steps as f64 * model.dt_s,
+        &mut rng,
+    );
     let run = Run {
         dynamics: dynamics(model),
-        frame: Frame::new(model.frame.clone(), model.dt_s),
-        rngs: vec![RandomStream::new(seed)],
+        frame,
+        rngs: vec![rng],
         divergence_limits_m: vec![model.divergence_limit_m],
         dt_s: model.dt_s,
         steps: model.steps,

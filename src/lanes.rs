@@ -108,6 +108,7 @@ impl<const L: usize> Default for Lanes<L> {
 
 macro_rules! lanewise {
     ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
+        #[allow(clippy::assign_op_pattern)]
         impl<const L: usize> $trait for Lanes<L> {
             type Output = Self;
             #[inline(always)]
@@ -118,6 +119,7 @@ macro_rules! lanewise {
                 self
             }
         }
+        #[allow(clippy::assign_op_pattern)]
         impl<const L: usize> $assign for Lanes<L> {
             #[inline(always)]
             fn $assign_method(&mut self, rhs: Self) {
@@ -246,8 +248,10 @@ pub fn gather<V: Real, T, const N: usize>(items: &[T], f: impl Fn(&T) -> [f64; N
 /// have 33 bits, so kπ/2 is exact for |k| < 2²⁰), then the minimax kernels `__kernel_cos` and
 /// `__kernel_sin` on |r| ≤ π/4, and the quadrant picked arithmetically.
 #[inline(always)]
+// The kernels' coefficients are fdlibm's as printed there.
+#[allow(clippy::excessive_precision)]
 pub fn cos<V: Real>(x: V) -> V {
-    const INV_PIO2: f64 = 6.366_197_723_675_813_4e-1;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     const PIO2_1: f64 = 1.570_796_326_734_125_6;
     const PIO2_2: f64 = 6.077_100_506_303_966e-11;
     const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;

@@ -136,3 +136,57 @@ fn heat_capacities_and_a_still_frame_batch_too() {
         }
     }
 }
+
+#[test]
+fn synthesised_frames_batch_too() {
+    let jobs = [
+        (
+            model(
+                "paper-classic",
+                &[
+                    "excitation.frame.kind=\"psd\"",
+                    "excitation.frame.psd.z0=[[1.0, 0.5], [80.0, 0.5]]",
+                    "excitation.frame.psd.roll0=[[2.0, 0.1], [40.0, 0.1]]",
+                    "solver.steps=40000",
+                ],
+            ),
+            21,
+        ),
+        (
+            model(
+                "paper-classic",
+                &["excitation.frame.kind=\"road\"", "solver.steps=40000"],
+            ),
+            22,
+        ),
+        (
+            model(
+                "paper-hydraulic",
+                &[
+                    "excitation.frame.kind=\"road\"",
+                    "solver.steps=40000",
+                    "mounts.c1=2e6",
+                ],
+            ),
+            23,
+        ),
+    ];
+    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
+    for (i, r) in batch::run(&refs).iter().enumerate() {
+        let scalar = job::run(&jobs[i].0, jobs[i].1, JobOptions::default());
+        assert!(scalar.is_ok());
+        assert_eq!(fingerprint(r), fingerprint(&scalar), "job {i}");
+    }
+    let roads = [refs[1], refs[2]];
+    for simd in Simd::available() {
+        for (i, r) in batch::run_with(simd, &roads).iter().enumerate() {
+            let scalar = job::run(roads[i].0, roads[i].1, JobOptions::default());
+            assert_eq!(
+                fingerprint(r),
+                fingerprint(&scalar),
+                "road {i}, {}",
+                simd.name()
+            );
+        }
+    }
+}

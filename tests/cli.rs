@@ -599,3 +599,92 @@ fn check_dt_shows_the_uniform_kinds_growth_and_a_smooth_excitations_convergence(
     assert!(!sine["warnings"].to_string().contains("not converged"));
     assert_eq!(sine["dt_check"]["dt_s"], 5e-5);
 }
+
+#[test]
+fn bad_psd_and_road_settings_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let psd = "excitation.frame.kind=\"psd\"";
+    let road = "excitation.frame.kind=\"road\"";
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &[
+                "--set",
+                psd,
+                "--set",
+                "excitation.frame.psd.z0=[[10.0, 1.0], [5.0, 1.0]]",
+            ],
+            &["`excitation.frame.psd.z0`", "point 2", "must increase"],
+        ),
+        (
+            &[
+                "--set",
+                psd,
+                "--set",
+                "excitation.frame.psd.x0=[[10.0, -1.0], [20.0, 1.0]]",
+            ],
+            &["`excitation.frame.psd.x0`", "point 1", "G ≥ 0"],
+        ),
+        (
+            &[
+                "--set",
+                psd,
+                "--set",
+                "excitation.frame.psd.z0=[[10.0, 1.0]]",
+            ],
+            &["`excitation.frame.psd.z0`", "at least 2 points"],
+        ),
+        (
+            &[
+                "--set",
+                psd,
+                "--set",
+                "excitation.frame.psd.z0=[[10.0, 1.0], [800.0, 1.0]]",
+            ],
+            &["`excitation.frame.psd.band_hz`", "Nyquist", "500 Hz"],
+        ),
+        (
+            &["--set", road, "--set", "excitation.frame.road.class=\"Z\""],
+            &["`excitation.frame.road.class`", "\"A\" … \"H\"", "\"Z\""],
+        ),
+        (
+            &[
+                "--set",
+                road,
+                "--set",
+                "excitation.frame.road.gd_n0=1e-4",
+                "--set",
+                "excitation.frame.road.class=\"B\"",
+            ],
+            &["`excitation.frame.road.gd_n0`", "not both"],
+        ),
+        (
+            &["--set", road, "--set", "excitation.frame.road.speed_kmh=0"],
+            &["`excitation.frame.road.speed_kmh`", "got 0"],
+        ),
+        (
+            &[
+                "--set",
+                road,
+                "--set",
+                "excitation.frame.road.powertrain_position_m=9",
+            ],
+            &["`excitation.frame.road.powertrain_position_m`", "wheelbase"],
+        ),
+        (
+            &["--set", "excitation.frame.road.sped_kmh=40"],
+            &["excitation.frame.road.sped_kmh", "speed_kmh"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let out = simulate(args, dir.path());
+        assert_bad_input(&out, needles);
+    }
+    // A model file with the same mistake names the file and the line.
+    std::fs::write(
+        dir.path().join("m.toml"),
+        "[excitation.frame]\nkind = \"psd\"\n\n[excitation.frame.psd]\nz0 = [[10.0, 1.0], [5.0, 1.0]]\n",
+    )
+    .unwrap();
+    let out = simulate(&["--model", "m.toml"], dir.path());
+    assert_bad_input(&out, &["m.toml", ":5", "excitation.frame.psd.z0"]);
+}

@@ -1,10 +1,15 @@
 //! Validation: a [`ModelFile`] becomes a [`Model`] only when every number in it makes sense.
 //! Each problem is reported against its dotted key, all of them at once.
 
-use super::file::{Coefficients, FrameKind, ModelFile, MountOverride, PerMount, Speed};
+use super::file::{
+    Coefficients, FrameKind, ModelFile, MountOverride, PerMount, PsdFile, RoadFile, Speed,
+};
+use crate::physics::FRAME_CHANNELS;
 use crate::physics::engine::{DriveTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
 use crate::physics::mounts::{KelvinLaw, Mount};
+use crate::physics::road::{self, QuarterCar, Road};
+use crate::physics::synthesis::{self, PsdTable};
 
 /// A checked model: everything a job needs, in SI units, with per-mount, per-axis
 /// coefficients resolved.
@@ -190,7 +195,8 @@ impl ModelFile {
         let divergence_limit_m =
             c.positive("solver.divergence_limit", self.solver.divergence_limit);
 
-        let frame = self.check_frame(&mut c, dt_s, &mut warnings);
+        let duration_s = dt_s * self.solver.steps as f64;
+        let frame = self.check_frame(&mut c, dt_s, duration_s, &mut warnings);
 
         let nperseg = if self.spectral.enabled {
             let n = self.spectral.nperseg;
@@ -322,7 +328,13 @@ impl ModelFile {
         mounts
     }
 
-    fn check_frame(&self, c: &mut Checker, dt_s: f64, warnings: &mut Vec<String>) -> FrameMotion {
+    fn check_frame(
+        &self,
+        c: &mut Checker,
+        dt_s: f64,
+        duration_s: f64,
+        warnings: &mut Vec<String>,
+    ) -> FrameMotion {
         let f = &self.excitation.frame;
         let amplitude = c.non_negative("excitation.frame.amplitude", f.amplitude);
         let amplitudes = match &f.amplitudes {
@@ -406,7 +418,224 @@ impl ModelFile {
                 ignored("phases_rad", f.phases_rad.is_some());
                 FrameMotion::None
             }
+            FrameKind::Psd | FrameKind::Road => {
+                ignored("frequencies_hz", f.frequencies_hz.is_some());
+                ignored("phases_rad", f.phases_rad.is_some());
+                ignored("amplitudes", f.amplitudes.is_some());
+                let interval_s = c.positive(
+                    "excitation.frame.sample_interval",
+                    f.sample_interval.unwrap_or(1e-3),
+                );
+                if f.kind == FrameKind::Psd {
+                    ignored("road", f.road.is_some());
+                    check_psd(c, f.psd.as_ref(), interval_s, duration_s, warnings)
+                } else {
+                    ignored("psd", f.psd.is_some());
+                    let road = f.road.clone().unwrap_or_default();
+                    check_road(c, &road, interval_s, duration_s)
+                }
+            }
         }
+    }
+}
+
+/// The band `key` as given, or `default`; inside (0, 1/(2Δ)) and holding at least one bin of
+/// the synthesis grid.
+fn check_band(
+    c: &mut Checker,
+    key: &str,
+    given: Option<&Vec<f64>>,
+    default: (f64, f64),
+    interval_s: f64,
+    duration_s: f64,
+) -> (f64, f64) {
+    let (lo, hi) = match given {
+        Some(v) => {
+            let [lo, hi] = c.vector::<2>(key, v, |x| x > 0.0, "a frequency > 0 Hz");
+            (lo, hi)
+        }
+        None => default,
+    };
+    let nyquist = 0.5 / interval_s;
+    let df = 1.0 / (synthesis::grid_len(duration_s, interval_s) as f64 * interval_s);
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        c.fail(
+            key,
+            format!("expected [f_lo, f_hi] with f_lo < f_hi, got [{lo}, {hi}]"),
+        );
+    } else if hi >= nyquist {
+        c.fail(
+            key,
+            format!(
+                "f_hi = {hi} Hz is not below the grid's Nyquist frequency {nyquist} Hz; lower it \
+                 or lower excitation.frame.sample_interval"
+            ),
+        );
+    } else if (hi / df).floor() < (lo / df).ceil().max(1.0) {
+        c.fail(
+            key,
+            format!(
+                "[{lo}, {hi}] Hz holds no frequency of the synthesis grid (spacing {df:.3e} Hz \
+                 for this run length); widen the band or lengthen the run"
+            ),
+        );
+    }
+    (lo, hi)
+}
+
+fn check_psd(
+    c: &mut Checker,
+    psd: Option<&PsdFile>,
+    interval_s: f64,
+    duration_s: f64,
+    warnings: &mut Vec<String>,
+) -> FrameMotion {
+    let none = PsdFile::default();
+    let psd = psd.unwrap_or(&none);
+    let given = [
+        &psd.x0,
+        &psd.y0,
+        &psd.z0,
+        &psd.roll0,
+        &psd.pitch0,
+        &psd.yaw0,
+    ];
+    let mut tables: [Option<PsdTable>; 6] = Default::default();
+    for (k, table) in given.iter().enumerate() {
+        let Some(rows) = table else { continue };
+        let key = format!("excitation.frame.psd.{}", FRAME_CHANNELS[k]);
+        let mut points = Vec::with_capacity(rows.len());
+        for (i, row) in rows.iter().enumerate() {
+            match row.as_slice() {
+                [f, g] if f.is_finite() && *f > 0.0 && g.is_finite() && *g >= 0.0 => {
+                    if points.last().is_some_and(|&(last, _)| *f <= last) {
+                        c.fail(
+                            &key,
+                            format!(
+                                "point {}: frequencies must increase, got {f} Hz after {} Hz",
+                                i + 1,
+                                points.last().map_or(0.0, |p: &(f64, f64)| p.0)
+                            ),
+                        );
+                    }
+                    points.push((*f, *g));
+                }
+                _ => c.fail(
+                    &key,
+                    format!("point {}: expected [f_hz > 0, G ≥ 0], got {row:?}", i + 1),
+                ),
+            }
+        }
+        if points.len() < 2 {
+            c.fail(
+                &key,
+                format!(
+                    "expected at least 2 points [[f_hz, G], …], got {}",
+                    points.len()
+                ),
+            );
+        }
+        tables[k] = Some(PsdTable { points });
+    }
+    let span = tables
+        .iter()
+        .flatten()
+        .filter_map(|t| Some((t.points.first()?.0, t.points.last()?.0)))
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), (a, b)| {
+            (lo.min(a), hi.max(b))
+        });
+    if tables.iter().all(Option::is_none) {
+        warnings.push(
+            "kind `psd` with no table under [excitation.frame.psd]: the frame is still".into(),
+        );
+        return FrameMotion::None;
+    }
+    let band_hz = check_band(
+        c,
+        "excitation.frame.psd.band_hz",
+        psd.band_hz.as_ref(),
+        span,
+        interval_s,
+        duration_s,
+    );
+    if band_hz.1 > 0.125 / interval_s {
+        warnings.push(format!(
+            "the psd band reaches {} Hz, above 1/(8·sample_interval) = {} Hz: cubic Hermite \
+             interpolation loses accuracy there; lower excitation.frame.sample_interval",
+            band_hz.1,
+            0.125 / interval_s
+        ));
+    }
+    FrameMotion::Psd {
+        tables,
+        band_hz,
+        interval_s,
+    }
+}
+
+fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -> FrameMotion {
+    let key = |k: &str| format!("excitation.frame.road.{k}");
+    let gd_n0_m3 = match (&r.class, r.gd_n0) {
+        (Some(_), Some(_)) => {
+            c.fail(&key("gd_n0"), "give road.class or road.gd_n0, not both");
+            0.0
+        }
+        (None, Some(g)) => c.positive(&key("gd_n0"), g),
+        (class, None) => {
+            let name = class.as_deref().unwrap_or("C");
+            match road::CLASSES
+                .iter()
+                .find(|(n, _)| n.eq_ignore_ascii_case(name))
+            {
+                Some((_, g)) => *g,
+                None => {
+                    c.fail(
+                        &key("class"),
+                        format!("expected an ISO 8608 class \"A\" … \"H\", got {name:?}"),
+                    );
+                    0.0
+                }
+            }
+        }
+    };
+    let speed_m_s = c.positive(&key("speed_kmh"), r.speed_kmh) / 3.6;
+    let wheelbase_m = c.positive(&key("wheelbase_m"), r.wheelbase_m);
+    let powertrain_behind_front_m = c.number(
+        &key("powertrain_position_m"),
+        r.powertrain_position_m,
+        |x| (0.0..=wheelbase_m).contains(&x),
+        "a distance behind the front axle between 0 and the wheelbase",
+    );
+    let quarter = QuarterCar {
+        sprung_mass_kg: c.positive(&key("sprung_mass_kg"), r.sprung_mass_kg),
+        unsprung_mass_kg: c.positive(&key("unsprung_mass_kg"), r.unsprung_mass_kg),
+        tyre_stiffness_n_m: c.positive(&key("tyre_stiffness"), r.tyre_stiffness),
+        suspension_stiffness_n_m: c.positive(&key("suspension_stiffness"), r.suspension_stiffness),
+        suspension_damping_n_s_m: c.non_negative(&key("suspension_damping"), r.suspension_damping),
+    };
+    let default_band = (
+        0.011 * speed_m_s,
+        (2.83 * speed_m_s).min(0.125 / interval_s),
+    );
+    let band_hz = check_band(
+        c,
+        &key("band_hz"),
+        r.band_hz.as_ref(),
+        default_band,
+        interval_s,
+        duration_s,
+    );
+    FrameMotion::Road {
+        road: Road {
+            gd_n0_m3,
+            speed_m_s,
+            wheelbase_m,
+            track_m: c.positive(&key("track_m"), r.track_m),
+            powertrain_behind_front_m,
+            quarter,
+            band_hz,
+        },
+        interval_s,
     }
 }
 
@@ -415,6 +644,8 @@ fn kind_name(kind: FrameKind) -> &'static str {
         FrameKind::Uniform => "uniform",
         FrameKind::Sine => "sine",
         FrameKind::None => "none",
+        FrameKind::Psd => "psd",
+        FrameKind::Road => "road",
     }
 }
 

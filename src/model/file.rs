@@ -237,6 +237,10 @@ pub enum FrameKind {
     Sine,
     /// The frame is still.
     None,
+    /// Per-channel acceleration PSD tables, synthesised with seeded phases.
+    Psd,
+    /// An ISO 8608 road through the truck's quarter-vehicles.
+    Road,
 }
 
 /// The frame-motion table `[excitation.frame]`.
@@ -260,6 +264,88 @@ pub struct FrameFile {
     /// Sine: phase per channel (default: 0 rad).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub phases_rad: Option<Vec<f64>>,
+    /// Psd: the acceleration PSD tables.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psd: Option<PsdFile>,
+    /// Road: the road and the truck.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub road: Option<RoadFile>,
+}
+
+/// `[excitation.frame.psd]`: one-sided acceleration PSD tables [[f_hz, G], …] per channel,
+/// G in (m/s²)²/Hz for x0 y0 z0 and (rad/s²)²/Hz for roll0 pitch0 yaw0; a channel left out is
+/// still.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct PsdFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x0: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y0: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z0: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub roll0: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pitch0: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yaw0: Option<Vec<Vec<f64>>>,
+    /// The band synthesised [f_lo, f_hi] (default: the tables' span, Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<Vec<f64>>,
+}
+
+/// `[excitation.frame.road]`: an ISO 8608 road and a 12 t two-axle truck (defaults below).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoadFile {
+    /// ISO 8608 class "A" … "H" (default: "C" unless `gd_n0` is given).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub class: Option<String>,
+    /// G_d(n₀) directly, instead of a class (m³).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gd_n0: Option<f64>,
+    /// Vehicle speed (default: 60 km/h).
+    pub speed_kmh: f64,
+    /// Wheelbase (default: 4.5 m).
+    pub wheelbase_m: f64,
+    /// Track width (default: 2.0 m).
+    pub track_m: f64,
+    /// Powertrain centre of gravity behind the front axle (default: 1.2 m).
+    pub powertrain_position_m: f64,
+    /// Sprung mass per corner (default: 2500 kg).
+    pub sprung_mass_kg: f64,
+    /// Unsprung mass per corner (default: 450 kg).
+    pub unsprung_mass_kg: f64,
+    /// Tyre stiffness per corner (default: 1.8e6 N/m).
+    pub tyre_stiffness: f64,
+    /// Suspension stiffness per corner (default: 3.0e5 N/m).
+    pub suspension_stiffness: f64,
+    /// Suspension damping per corner (default: 1.2e4 N s/m).
+    pub suspension_damping: f64,
+    /// The band synthesised [f_lo, f_hi] (default: ISO 8608's 0.011–2.83 cycle/m at the
+    /// speed, capped at 1/(8·sample_interval); Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<Vec<f64>>,
+}
+
+impl Default for RoadFile {
+    fn default() -> Self {
+        Self {
+            class: None,
+            gd_n0: None,
+            speed_kmh: 60.0,
+            wheelbase_m: 4.5,
+            track_m: 2.0,
+            powertrain_position_m: 1.2,
+            sprung_mass_kg: 2500.0,
+            unsprung_mass_kg: 450.0,
+            tyre_stiffness: 1.8e6,
+            suspension_stiffness: 3.0e5,
+            suspension_damping: 1.2e4,
+            band_hz: None,
+        }
+    }
 }
 
 impl Default for FrameFile {
@@ -271,6 +357,8 @@ impl Default for FrameFile {
             sample_interval: None,
             frequencies_hz: None,
             phases_rad: None,
+            psd: None,
+            road: None,
         }
     }
 }

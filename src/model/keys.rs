@@ -89,6 +89,21 @@ fn full_example() -> ModelFile {
                 sample_interval: Some(0.0),
                 frequencies_hz: Some(vec![0.0; 6]),
                 phases_rad: Some(vec![0.0; 6]),
+                psd: Some(super::file::PsdFile {
+                    x0: Some(vec![]),
+                    y0: Some(vec![]),
+                    z0: Some(vec![]),
+                    roll0: Some(vec![]),
+                    pitch0: Some(vec![]),
+                    yaw0: Some(vec![]),
+                    band_hz: Some(vec![]),
+                }),
+                road: Some(super::file::RoadFile {
+                    class: Some(String::new()),
+                    gd_n0: Some(0.0),
+                    band_hz: Some(vec![]),
+                    ..super::file::RoadFile::default()
+                }),
                 ..FrameFile::default()
             },
         },
@@ -150,6 +165,14 @@ pub fn unit(key: &str) -> &'static str {
         "area" => "m²",
         "heat_capacity" => "J/K",
         "ambient_c" => "°C",
+        "band_hz" => "Hz",
+        "speed_kmh" => "km/h",
+        "wheelbase_m" | "track_m" | "powertrain_position_m" => "m",
+        "sprung_mass_kg" | "unsprung_mass_kg" => "kg",
+        "tyre_stiffness" | "suspension_stiffness" => "N/m",
+        "suspension_damping" => "N s/m",
+        "gd_n0" => "m³",
+        "x0" | "y0" | "z0" | "roll0" | "pitch0" | "yaw0" => "[[Hz, (m/s²)²/Hz or (rad/s²)²/Hz]]",
         _ => "",
     }
 }

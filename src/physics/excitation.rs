@@ -6,6 +6,8 @@
 //! The torque's U is drawn even when the torque is off, so that switching the torque leaves
 //! the frame's excitation the same. A draw is U = (next_u64 >> 11) · 2⁻⁵³, uniform on [0, 1).
 
+use super::road::Road;
+use super::synthesis::{self, Grid, PsdTable, hermite};
 use crate::lanes::{Real, gather};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
@@ -30,6 +32,17 @@ pub enum FrameMotion {
     },
     /// The frame is still.
     None,
+    /// Per channel an acceleration PSD, synthesised on a grid ([`super::synthesis`]); a
+    /// channel without a table is still.
+    Psd {
+        tables: [Option<PsdTable>; 6],
+        /// The band synthesised (Hz).
+        band_hz: (f64, f64),
+        /// Grid interval Δ (s).
+        interval_s: f64,
+    },
+    /// An ISO 8608 road through the truck's quarter-vehicles ([`super::road`]).
+    Road { road: Road, interval_s: f64 },
 }
 
 /// The frame's position (m, rad) and velocity (m/s, rad/s) at one instant, of one job or of
@@ -76,6 +89,8 @@ impl FrameMotion {
             } => (0, *steps_per_sample),
             FrameMotion::Sine { .. } => (1, 0),
             FrameMotion::None => (2, 0),
+            FrameMotion::Psd { interval_s, .. } => (3, interval_s.to_bits()),
+            FrameMotion::Road { interval_s, .. } => (4, interval_s.to_bits()),
         }
     }
 }
@@ -115,22 +130,34 @@ enum Kind<V> {
         phases_rad: [V; 6],
     },
     None,
+    /// Displacement and velocity on a grid, read by cubic Hermite interpolation.
+    Grid {
+        interval_s: f64,
+        q0: Vec<[V; 6]>,
+        qd0: Vec<[V; 6]>,
+    },
 }
 
 impl Frame {
-    /// One job's frame; `dt_s` is the integration step.
-    pub fn new(motion: FrameMotion, dt_s: f64) -> Self {
-        Self::side_by_side(&[motion], dt_s)
+    /// One job's frame for a run of `duration_s` with step `dt_s`; a synthesised kind draws
+    /// its phases from `rng` here, before the first step.
+    pub fn new(motion: FrameMotion, dt_s: f64, duration_s: f64, rng: &mut RandomStream) -> Self {
+        Self::side_by_side(&[motion], dt_s, duration_s, std::slice::from_mut(rng))
     }
 }
 
 impl<V: Real> Frame<V> {
     /// The frames of several jobs of one shape, lane i from `motions[i]` (padded with the
-    /// last); `dt_s` is the integration step.
+    /// last) with random stream `rngs[i]`, for a run of `duration_s` with step `dt_s`.
     ///
     /// # Panics
     /// If the motions differ in [`FrameMotion::shape`].
-    pub fn side_by_side(motions: &[FrameMotion], dt_s: f64) -> Self {
+    pub fn side_by_side(
+        motions: &[FrameMotion],
+        dt_s: f64,
+        duration_s: f64,
+        rngs: &mut [RandomStream],
+    ) -> Self {
         let shape = motions[0].shape();
         assert!(
             motions.iter().all(|m| m.shape() == shape),
@@ -176,6 +203,32 @@ impl<V: Real> Frame<V> {
                 }
             }
             FrameMotion::None => Kind::None,
+            FrameMotion::Psd { interval_s, .. } | FrameMotion::Road { interval_s, .. } => {
+                let grids: Vec<Grid> = rngs
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(i, rng)| match &motions[i.min(motions.len() - 1)] {
+                        FrameMotion::Psd {
+                            tables, band_hz, ..
+                        } => synthesis::psd_grid(tables, *band_hz, *interval_s, duration_s, rng),
+                        FrameMotion::Road { road, .. } => {
+                            synthesis::road_grid(road, *interval_s, duration_s, rng)
+                        }
+                        _ => unreachable!("checked above"),
+                    })
+                    .collect();
+                let points = grids[0].q0.len();
+                let column = |of: fn(&Grid) -> &Vec<[f64; 6]>| -> Vec<[V; 6]> {
+                    (0..points)
+                        .map(|j| gather(&grids, |g: &Grid| of(g)[j]))
+                        .collect()
+                };
+                Kind::Grid {
+                    interval_s: *interval_s,
+                    q0: column(|g| &g.q0),
+                    qd0: column(|g| &g.qd0),
+                }
+            }
         };
         Self { kind }
     }
@@ -266,6 +319,24 @@ impl<V: Real> Frame<V> {
                 }
             }
             Kind::None => *out = FrameState::default(),
+            Kind::Grid {
+                interval_s,
+                q0,
+                qd0,
+            } => {
+                let at = t_s / interval_s;
+                let j = (at.floor() as usize).min(q0.len() - 2);
+                let s = at - j as f64;
+                let (w, dw) = hermite(s);
+                let h = *interval_s;
+                let inv_h = 1.0 / h;
+                let (a, b, c, d) = (&q0[j], &qd0[j], &q0[j + 1], &qd0[j + 1]);
+                for k in 0..6 {
+                    let (hv0, hv1) = (b[k] * h, d[k] * h);
+                    out.q0[k] = a[k] * w[0] + hv0 * w[1] + c[k] * w[2] + hv1 * w[3];
+                    out.qd0[k] = (a[k] * dw[0] + hv0 * dw[1] + c[k] * dw[2] + hv1 * dw[3]) * inv_h;
+                }
+            }
         }
     }
 }
@@ -280,8 +351,8 @@ mod tests {
             amplitudes: [1.0; 6],
             steps_per_sample: 2,
         };
-        let mut frame = Frame::new(motion, 0.5);
         let mut rng = RandomStream::new(7);
+        let mut frame = Frame::new(motion, 0.5, 1.0, &mut rng);
         let mut reference = RandomStream::new(7);
         let first: Vec<f64> = (0..6).map(|_| reference.uniform() - 0.5).collect();
         let mut s = FrameState::default();

@@ -5,6 +5,8 @@ pub mod engine;
 pub mod eom;
 pub mod excitation;
 pub mod mounts;
+pub mod road;
+pub mod synthesis;
 
 /// Names of the six generalised coordinates, in order (MODEL.md §1).
 pub const COORDINATES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];

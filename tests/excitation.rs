@@ -1,0 +1,218 @@
+//! The synthesised frame motions (kinds `psd` and `road`) against what they stand for: the
+//! mean power a flat acceleration PSD puts into a linear mount system, the Welch spectrum of the
+//! synthesised signals against their tables, the quarter-vehicle's algebraic response against
+//! a time-domain simulation of the same two masses, and time-step convergence.
+
+use std::f64::consts::PI;
+
+use mountsweep::batch;
+use mountsweep::job::{self, JobOptions};
+use mountsweep::model::{Model, ModelSource};
+use mountsweep::physics::excitation::RandomStream;
+use mountsweep::physics::road::{QuarterCar, Road};
+use mountsweep::physics::synthesis::{self, PsdTable};
+use mountsweep::spectral::welch_record;
+use mountsweep::sweep::{Plan, SweepFile};
+
+fn model(sets: &[&str]) -> Model {
+    let mut source = ModelSource::preset("paper-classic").unwrap();
+    for s in sets {
+        source.set_arg(s).unwrap();
+    }
+    source.build().unwrap()
+}
+
+/// Mean power dissipated by mass M on vertical stiffness K and damping C under base
+/// acceleration with one-sided PSD G over [f₁, f₂]: C ∫ G ω² M² / |K − Mω² + iCω|² df
+/// (relative velocity per base acceleration), by the midpoint rule on 2·10⁶ points.
+fn base_excited_power(m: f64, k: f64, c: f64, g: f64, f1: f64, f2: f64) -> f64 {
+    let n = 2_000_000;
+    let h = (f2 - f1) / n as f64;
+    (0..n)
+        .map(|i| {
+            let w = 2.0 * PI * (f1 + (i as f64 + 0.5) * h);
+            let re = k - m * w * w;
+            let im = c * w;
+            c * g * w * w * m * m / (re * re + im * im) * h
+        })
+        .sum()
+}
+
+#[test]
+fn a_flat_acceleration_psd_dissipates_m_g_over_4() {
+    let g = 0.8;
+    let m = model(&[
+        "excitation.frame.kind=\"psd\"",
+        "excitation.frame.psd.z0=[[0.5, 0.8], [100.0, 0.8]]",
+        "engine.enabled=false",
+        "torque.enabled=false",
+        "mounts.c2=0",
+        "mounts.c3=0",
+        "mounts.k2=0",
+        "mounts.k1=6200",
+        "spectral.enabled=false",
+    ]);
+    let seeds: Vec<(&Model, u64)> = (1..=8).map(|s| (&m, s)).collect();
+    let t = m.steps as f64 * m.dt_s;
+    let powers: Vec<f64> = batch::run(&seeds)
+        .iter()
+        .map(|r| r.ledger.heat_j() / t)
+        .collect();
+    let n = powers.len() as f64;
+    let mean = powers.iter().sum::<f64>() / n;
+    let sd = (powers.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let se = sd / n.sqrt();
+    // Symmetric mounts, z₀ only: pure heave on 4 c₁ and 4 k₁.
+    let band = base_excited_power(1680.0, 4.0 * 1.2e6, 4.0 * 6200.0, g, 0.5, 100.0);
+    let ideal = 1680.0 * g / 4.0;
+    assert!((band - ideal).abs() < 0.02 * ideal, "{band} vs {ideal}");
+    eprintln!(
+        "psd power: {mean:.2} ± {se:.2} W over 8 seeds; band theory {band:.2} W; M·G/4 {ideal} W"
+    );
+    assert!(
+        se < 0.03 * band,
+        "too few seeds for a meaningful check: se {se}"
+    );
+    assert!(
+        (mean - band).abs() < 4.0 * se + 0.005 * band,
+        "mean {mean} W ± {se} (8 seeds) vs {band} W (M·G/4 = {ideal} W)"
+    );
+}
+
+/// Welch's estimate of `signal` against `theory` over bins in [lo, hi], in groups of 16 bins:
+/// each group's mean ratio within 5 standard errors of 1 (relative error of one bin ≈ 1/√n_d).
+fn matches_spectrum(signal: Vec<f64>, fs: f64, theory: impl Fn(f64) -> f64, lo: f64, hi: f64) {
+    let nperseg = 1024;
+    let s = welch_record(&[signal], nperseg, fs);
+    let ratios: Vec<f64> = (1..s.bins())
+        .filter(|&k| (lo..=hi).contains(&s.frequency_hz(k)))
+        .map(|k| s.get(k, 0, 0).re / theory(s.frequency_hz(k)))
+        .collect();
+    assert!(ratios.len() >= 32, "{} bins", ratios.len());
+    let tolerance = 5.0 / ((s.averages * 16) as f64).sqrt();
+    for group in ratios.chunks(16).filter(|g| g.len() == 16) {
+        let mean = group.iter().sum::<f64>() / 16.0;
+        assert!(
+            (mean - 1.0).abs() < tolerance,
+            "ratio {mean} (± {tolerance})"
+        );
+    }
+}
+
+#[test]
+fn the_synthesised_velocity_has_the_tables_spectrum() {
+    let table = PsdTable {
+        points: vec![(2.0, 0.5), (20.0, 2.0), (80.0, 0.2)],
+    };
+    let mut tables: [Option<PsdTable>; 6] = Default::default();
+    tables[2] = Some(table.clone());
+    let interval = 1e-3;
+    let grid = synthesis::psd_grid(
+        &tables,
+        (2.0, 80.0),
+        interval,
+        400.0,
+        &mut RandomStream::new(3),
+    );
+    let v: Vec<f64> = grid.qd0.iter().map(|r| r[2]).collect();
+    // Velocity PSD = G_a/ω²; away from the band edges by a few Welch bins.
+    matches_spectrum(
+        v,
+        1.0 / interval,
+        |f| table.at(f) / (2.0 * PI * f).powi(2),
+        5.0,
+        75.0,
+    );
+    assert!(
+        grid.q0.iter().all(|r| r[0] == 0.0 && r[5] == 0.0),
+        "other channels still"
+    );
+}
+
+fn road() -> Road {
+    let m = model(&["excitation.frame.kind=\"road\""]);
+    match m.frame {
+        mountsweep::physics::excitation::FrameMotion::Road { road, .. } => road,
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_road_profile_has_the_iso_8608_class_c_spectrum() {
+    let r = road();
+    assert_eq!(r.gd_n0_m3, 256e-6, "class C by default");
+    assert!((r.speed_m_s - 60.0 / 3.6).abs() < 1e-12);
+    let interval = 1e-3;
+    let profile = synthesis::road_profile(&r, interval, 400.0, &mut RandomStream::new(5));
+    // G_d(f) = G_d(n₀) n₀² v / f², computed here from the standard's numbers.
+    let v = 60.0 / 3.6;
+    let theory = |f: f64| 256e-6 * 0.01 * v / (f * f);
+    matches_spectrum(profile, 1.0 / interval, theory, 2.0, 40.0);
+}
+
+/// The quarter-vehicle's two masses integrated in time (RK4, 20 µs) under r = sin ωt: the
+/// sprung mass's steady amplitude against |H(f)|.
+#[test]
+fn the_quarter_vehicle_matches_its_frequency_response() {
+    let q = road().quarter;
+    let QuarterCar {
+        sprung_mass_kg: ms,
+        unsprung_mass_kg: mu,
+        tyre_stiffness_n_m: kt,
+        suspension_stiffness_n_m: ks,
+        suspension_damping_n_s_m: cs,
+    } = q;
+    for f in [0.7, 1.6, 4.0, 10.9, 25.0] {
+        let w = 2.0 * PI * f;
+        let rates = |t: f64, y: [f64; 4]| {
+            let [zs, vs, zu, vu] = y;
+            let r = (w * t).sin();
+            let fs = ks * (zs - zu) + cs * (vs - vu);
+            [vs, -fs / ms, vu, (fs - kt * (zu - r)) / mu]
+        };
+        let h = 2e-5;
+        let mut y = [0.0; 4];
+        let mut t = 0.0;
+        let settle = 12.0;
+        let mut peak: f64 = 0.0;
+        while t < settle + 4.0 {
+            let k1 = rates(t, y);
+            let k2 = rates(t + h / 2.0, std::array::from_fn(|i| y[i] + h / 2.0 * k1[i]));
+            let k3 = rates(t + h / 2.0, std::array::from_fn(|i| y[i] + h / 2.0 * k2[i]));
+            let k4 = rates(t + h, std::array::from_fn(|i| y[i] + h * k3[i]));
+            for i in 0..4 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            t += h;
+            if t > settle {
+                peak = peak.max(y[0].abs());
+            }
+        }
+        let gain = q.response(f).norm();
+        assert!(
+            (peak - gain).abs() < 2e-3 * gain + 1e-6,
+            "{f} Hz: simulated {peak}, |H| = {gain}"
+        );
+    }
+}
+
+/// The shipped sweeps' first job at Δt and at Δt/2: the heat moves by less than 0.1 %.
+#[test]
+fn synthesised_kinds_converge_in_the_time_step() {
+    for sweep in ["sweeps/psd.toml", "sweeps/road.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(sweep);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let plan = Plan::expand(SweepFile::parse(&path, &text).unwrap()).unwrap();
+        let spec = plan.job(0);
+        let mut m = plan.model(&spec).unwrap();
+        m.nperseg = None;
+        let coarse = job::run(&m, spec.seed, JobOptions::default());
+        m.dt_s /= 2.0;
+        m.steps *= 2;
+        let fine = job::run(&m, spec.seed, JobOptions::default());
+        let change = (fine.ledger.heat_j() - coarse.ledger.heat_j()) / coarse.ledger.heat_j();
+        assert!(coarse.is_ok() && fine.is_ok());
+        eprintln!("{sweep}: heat change at Δt/2 {:+.5} %", 100.0 * change);
+        assert!(change.abs() < 1e-3, "{sweep}: {:.4} %", 100.0 * change);
+    }
+}
