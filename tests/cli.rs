@@ -95,8 +95,12 @@ fn every_validation_error_exits_2_with_the_key_and_what_was_expected() {
         ),
         (&["--set", "body.mass"], &["expected KEY=VALUE"]),
         (
-            &["--set", "excitation.frame.kind=psd"],
+            &["--set", "excitation.frame.kind=file"],
             &["`excitation.frame.kind`", "`uniform`"],
+        ),
+        (
+            &["--set", "excitation.frame.kind=psd"],
+            &["`excitation.frame.psd`", "at least one table"],
         ),
         (
             &["--set", "excitation.frame.sample_interval=1.5e-4"],

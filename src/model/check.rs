@@ -545,8 +545,10 @@ fn check_psd(
             (lo.min(a), hi.max(b))
         });
     if tables.iter().all(Option::is_none) {
-        warnings.push(
-            "kind `psd` with no table under [excitation.frame.psd]: the frame is still".into(),
+        c.fail(
+            "excitation.frame.psd",
+            "kind `psd` needs at least one table, e.g. z0 = [[2.0, 0.05], [100.0, 0.05]] \
+             (Hz, (m/s²)²/Hz); channels x0 y0 z0 roll0 pitch0 yaw0",
         );
         return FrameMotion::None;
     }
