@@ -118,7 +118,7 @@ fn a_sharded_sweep_on_slurm_equals_the_single_machine_run() {
     let cluster = Cluster::start(&dir.join("cluster"));
     std::fs::write(
         dir.join("g.toml"),
-        "name = \"g\"\nseed = 11\nreplicates = 8\n[set]\n\"solver.steps\" = 400000\n\
+        "name = \"g\"\nseed = 11\nreplicates = 24\n[set]\n\"solver.steps\" = 500000\n\
          \"spectral.nperseg\" = 2048\n[[axis]]\nkey = \"mounts.k1\"\n\
          values = [620.0, 2000.0, 6200.0, 20000.0]\n",
     )
@@ -136,7 +136,7 @@ fn a_sharded_sweep_on_slurm_equals_the_single_machine_run() {
     cluster.submit(&text(&script.stdout), dir);
     cluster.drain();
     let merged = read(&dir.join("results/g.parquet"));
-    assert_eq!(merged.height(), 32);
+    assert_eq!(merged.height(), 96);
     assert!(
         merged.equals_missing(&reference),
         "Slurm's table differs from the single run"
@@ -147,7 +147,9 @@ fn a_sharded_sweep_on_slurm_equals_the_single_machine_run() {
     std::fs::remove_dir_all(dir.join("results")).unwrap();
     let script = mountsweep(&["slurm", "g.toml", "--shards", "4"], dir);
     let (array, merge) = cluster.submit(&text(&script.stdout), dir);
-    // Cancel as soon as the task runs: its eight jobs take about a second.
+    // Cancel as soon as the task runs: its 24 jobs are three batches of eight (one SIMD width
+    // on one CPU) of about a second each, and a stopped run finishes only the batch in
+    // flight.
     let task = format!("{array}_2");
     let started = Instant::now();
     loop {
