@@ -155,7 +155,7 @@ pub fn heating(model: &Model) -> Option<Heating> {
 pub struct Shape {
     dt_bits: u64,
     steps: u64,
-    frame: (u8, u64),
+    frame: (u8, u64, usize),
     engine: bool,
     torque: bool,
     heating: bool,

@@ -139,6 +139,16 @@ fn heat_capacities_and_a_still_frame_batch_too() {
 
 #[test]
 fn synthesised_frames_batch_too() {
+    let path = format!(
+        "excitation.frame.file.path={:?}",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/frame-signal.csv")
+    );
+    let signal = [
+        "excitation.frame.kind=\"file\"",
+        "excitation.frame.file.quantity=\"acceleration\"",
+        "solver.steps=40000",
+        path.as_str(),
+    ];
     let jobs = [
         (
             model(
@@ -170,6 +180,8 @@ fn synthesised_frames_batch_too() {
             ),
             23,
         ),
+        (model("paper-classic", &signal), 24),
+        (model("paper-hydraulic", &signal), 25),
     ];
     let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
     for (i, r) in batch::run(&refs).iter().enumerate() {
@@ -177,16 +189,17 @@ fn synthesised_frames_batch_too() {
         assert!(scalar.is_ok());
         assert_eq!(fingerprint(r), fingerprint(&scalar), "job {i}");
     }
-    let roads = [refs[1], refs[2]];
-    for simd in Simd::available() {
-        for (i, r) in batch::run_with(simd, &roads).iter().enumerate() {
-            let scalar = job::run(roads[i].0, roads[i].1, JobOptions::default());
-            assert_eq!(
-                fingerprint(r),
-                fingerprint(&scalar),
-                "road {i}, {}",
-                simd.name()
-            );
+    for same in [[refs[1], refs[2]], [refs[3], refs[4]]] {
+        for simd in Simd::available() {
+            for (i, r) in batch::run_with(simd, &same).iter().enumerate() {
+                let scalar = job::run(same[i].0, same[i].1, JobOptions::default());
+                assert_eq!(
+                    fingerprint(r),
+                    fingerprint(&scalar),
+                    "job {i}, {}",
+                    simd.name()
+                );
+            }
         }
     }
 }

@@ -95,8 +95,12 @@ fn every_validation_error_exits_2_with_the_key_and_what_was_expected() {
         ),
         (&["--set", "body.mass"], &["expected KEY=VALUE"]),
         (
+            &["--set", "excitation.frame.kind=tarmac"],
+            &["`excitation.frame.kind`", "`uniform`", "`file`"],
+        ),
+        (
             &["--set", "excitation.frame.kind=file"],
-            &["`excitation.frame.kind`", "`uniform`"],
+            &["`excitation.frame.file.path`", "needs the path"],
         ),
         (
             &["--set", "excitation.frame.kind=psd"],
@@ -691,4 +695,102 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
     .unwrap();
     let out = simulate(&["--model", "m.toml"], dir.path());
     assert_bad_input(&out, &["m.toml", ":5", "excitation.frame.psd.z0"]);
+}
+
+#[test]
+fn bad_signal_files_exit_2_naming_the_file_and_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).unwrap();
+    let good_rows: String = (0..40)
+        .map(|j| format!("{},{}\n", j as f64 * 0.01, 0.0))
+        .collect();
+    write(
+        "unsorted.csv",
+        "t_s,z0\n0.00,0\n0.02,0\n0.01,0\n0.03,0\n0.04,0\n",
+    );
+    write(
+        "repeat.csv",
+        "t_s,z0\n0.00,0\n0.01,0\n0.01,0\n0.02,0\n0.03,0\n",
+    );
+    write("nan.csv", "t_s,z0\n0.00,0\n0.01,NaN\n0.02,0\n0.03,0\n");
+    write("word.csv", "t_s,z0\n0.00,0\n0.01,abc\n0.02,0\n0.03,0\n");
+    write(
+        "channel.csv",
+        &format!("t_s,z0,bounce\n{}", good_rows.replace('\n', ",0\n")),
+    );
+    write("few.csv", "t_s,z0\n0.00,0\n0.01,0\n0.02,0\n");
+    write(
+        "uneven.csv",
+        "t_s,z0\n0.00,0\n0.01,0\n0.025,0\n0.03,0\n0.04,0\n",
+    );
+    write("notime.csv", &format!("time,z0\n{good_rows}"));
+    write("short.csv", &format!("t_s,z0\n{good_rows}"));
+    let file = |name: &str| {
+        vec![
+            "--set".to_string(),
+            "excitation.frame.kind=\"file\"".to_string(),
+            "--set".to_string(),
+            format!("excitation.frame.file.path=\"{name}\""),
+            "--set".to_string(),
+            "solver.steps=5000".to_string(),
+        ]
+    };
+    let cases: &[(&str, &[&str])] = &[
+        ("unsorted.csv", &["unsorted.csv", "line 4", "sort by time"]),
+        ("repeat.csv", &["repeat.csv", "line 4", "repeats"]),
+        ("nan.csv", &["nan.csv:3", "`z0`", "not a finite number"]),
+        ("word.csv", &["word.csv:3", "`abc` is not a number"]),
+        (
+            "channel.csv",
+            &["channel.csv", "`bounce` is not a frame channel", "x0 y0 z0"],
+        ),
+        ("few.csv", &["few.csv", "3 samples", "at least 4"]),
+        ("uneven.csv", &["uneven.csv", "line 4", "evenly spaced"]),
+        (
+            "notime.csv",
+            &["notime.csv", "no time column `t_s`", "time_column"],
+        ),
+        (
+            "short.csv",
+            &["short.csv", "lasts 0.39 s", "shorter than the run"],
+        ),
+        ("missing.csv", &["cannot read missing.csv"]),
+    ];
+    for (name, needles) in cases {
+        let args = file(name);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = simulate(&refs, dir.path());
+        let mut all = vec!["`excitation.frame.file.path`"];
+        all.extend_from_slice(needles);
+        assert_bad_input(&out, &all);
+    }
+    let mut args = file("short.csv");
+    args.extend([
+        "--set".into(),
+        "excitation.frame.file.quantity=\"jerk\"".into(),
+    ]);
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    assert_bad_input(
+        &simulate(&refs, dir.path()),
+        &["`excitation.frame.file.quantity`", "\"jerk\""],
+    );
+    // A model file's relative path is beside the model file, wherever it is run from.
+    std::fs::create_dir(dir.path().join("m")).unwrap();
+    write("m/sig.csv", &format!("t_s,z0_m\n{}", good_rows));
+    write(
+        "m/model.toml",
+        "[excitation.frame]\nkind = \"file\"\n[excitation.frame.file]\npath = \"sig.csv\"\n[solver]\nsteps = 5000\n",
+    );
+    let out = mountsweep(
+        &[
+            "simulate",
+            "--model",
+            "m/model.toml",
+            "--set",
+            "spectral.enabled=false",
+        ],
+        dir.path(),
+    );
+    assert!(!out.status.success());
+    assert_bad_input(&out, &["m/sig.csv", "shorter than the run"]);
 }

@@ -196,10 +196,10 @@ fn the_quarter_vehicle_matches_its_frequency_response() {
     }
 }
 
-/// The shipped sweeps' first job at Δt and at Δt/2: the heat moves by less than 0.1 %.
+/// The shipped sweeps' first job (the file one reads sweeps/frame-signal.csv) at Δt and at Δt/2: the heat moves by less than 0.1 %.
 #[test]
 fn synthesised_kinds_converge_in_the_time_step() {
-    for sweep in ["sweeps/psd.toml", "sweeps/road.toml"] {
+    for sweep in ["sweeps/psd.toml", "sweeps/road.toml", "sweeps/file.toml"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(sweep);
         let text = std::fs::read_to_string(&path).unwrap();
         let plan = Plan::expand(SweepFile::parse(&path, &text).unwrap()).unwrap();
@@ -214,5 +214,70 @@ fn synthesised_kinds_converge_in_the_time_step() {
         assert!(coarse.is_ok() && fine.is_ok());
         eprintln!("{sweep}: heat change at Δt/2 {:+.5} %", 100.0 * change);
         assert!(change.abs() < 1e-3, "{sweep}: {:.4} %", 100.0 * change);
+    }
+}
+
+/// A CSV signal of `rows` (t, z0) into `dir`.
+fn write_signal(dir: &std::path::Path, name: &str, rows: impl Iterator<Item = (f64, f64)>) {
+    let mut text = String::from("t_s,z0\n");
+    for (t, z) in rows {
+        text.push_str(&format!("{t:.6},{z:e}\n"));
+    }
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+/// A sampled 6 Hz vertical sine, as displacement and as acceleration, against kind `sine`
+/// with its exact velocity: the heat within 0.1 %.
+#[test]
+fn a_measured_sine_gives_the_heat_of_the_sine_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let (amp, f, h) = (0.001, 6.0, 5e-4);
+    let w = 2.0 * PI * f;
+    // 4.0 s: 24 whole cycles, 8001 samples.
+    let n = 8001;
+    write_signal(
+        dir.path(),
+        "d.csv",
+        (0..n).map(|j| (j as f64 * h, amp * (w * j as f64 * h).sin())),
+    );
+    write_signal(
+        dir.path(),
+        "a.csv",
+        (0..n - 1).map(|j| (j as f64 * h, -amp * w * w * (w * j as f64 * h).sin())),
+    );
+    let common = [
+        "engine.enabled=false",
+        "torque.enabled=false",
+        "solver.steps=39000",
+        "spectral.enabled=false",
+    ];
+    let with = |extra: Vec<String>| {
+        let mut sets: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+        sets.extend(extra);
+        let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let m = model(&refs);
+        job::run(&m, 1, JobOptions::default()).ledger.heat_j()
+    };
+    let sine = with(vec![
+        "excitation.frame.kind=\"sine\"".into(),
+        format!("excitation.frame.amplitudes=[0, 0, {amp}, 0, 0, 0]"),
+        format!("excitation.frame.frequencies_hz=[0, 0, {f}, 0, 0, 0]"),
+    ]);
+    for (file, quantity) in [("d.csv", "displacement"), ("a.csv", "acceleration")] {
+        let path = dir.path().join(file);
+        let heat = with(vec![
+            "excitation.frame.kind=\"file\"".into(),
+            format!(
+                "excitation.frame.file.path={:?}",
+                path.display().to_string()
+            ),
+            format!("excitation.frame.file.quantity=\"{quantity}\""),
+        ]);
+        let change = (heat - sine) / sine;
+        eprintln!(
+            "{quantity}: heat {heat:.6e} J vs sine {sine:.6e} J ({:+.4} %)",
+            100.0 * change
+        );
+        assert!(change.abs() < 1e-3, "{quantity}: {heat} vs {sine}");
     }
 }

@@ -2,14 +2,19 @@
 //! Each problem is reported against its dotted key, all of them at once.
 
 use super::file::{
-    Coefficients, FrameKind, ModelFile, MountOverride, PerMount, PsdFile, RoadFile, Speed,
+    Coefficients, FrameKind, ModelFile, MountOverride, PerMount, PsdFile, RoadFile, SignalFile,
+    Speed,
 };
+use std::sync::Arc;
+
 use crate::physics::FRAME_CHANNELS;
 use crate::physics::engine::{DriveTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
+use crate::physics::measured::{self, Quantity};
 use crate::physics::mounts::{KelvinLaw, Mount};
 use crate::physics::road::{self, QuarterCar, Road};
 use crate::physics::synthesis::{self, PsdTable};
+use crate::signals::Signals;
 
 /// A checked model: everything a job needs, in SI units, with per-mount, per-axis
 /// coefficients resolved.
@@ -418,6 +423,15 @@ impl ModelFile {
                 ignored("phases_rad", f.phases_rad.is_some());
                 FrameMotion::None
             }
+            FrameKind::File => {
+                ignored("frequencies_hz", f.frequencies_hz.is_some());
+                ignored("phases_rad", f.phases_rad.is_some());
+                ignored("amplitudes", f.amplitudes.is_some());
+                ignored("sample_interval", f.sample_interval.is_some());
+                ignored("psd", f.psd.is_some());
+                ignored("road", f.road.is_some());
+                check_signal_file(c, f.file.as_ref(), duration_s)
+            }
             FrameKind::Psd | FrameKind::Road => {
                 ignored("frequencies_hz", f.frequencies_hz.is_some());
                 ignored("phases_rad", f.phases_rad.is_some());
@@ -575,6 +589,142 @@ fn check_psd(
     }
 }
 
+/// The channel a signal file's column stands for: CONTRACT.md's names, bare or with the unit
+/// suffix a trace gives them (`x0_m`, `roll0_rad`).
+fn channel_of(name: &str) -> Option<usize> {
+    let bare = name
+        .strip_suffix("_m")
+        .or_else(|| name.strip_suffix("_rad"))
+        .unwrap_or(name);
+    FRAME_CHANNELS.iter().position(|c| *c == bare)
+}
+
+fn check_signal_file(c: &mut Checker, file: Option<&SignalFile>, duration_s: f64) -> FrameMotion {
+    let none = SignalFile::default();
+    let file = file.unwrap_or(&none);
+    let key = "excitation.frame.file.path";
+    let quantity = match file.quantity.as_str() {
+        "displacement" => Quantity::Displacement,
+        "acceleration" => Quantity::Acceleration,
+        other => {
+            c.fail(
+                "excitation.frame.file.quantity",
+                format!("expected \"displacement\" or \"acceleration\", got {other:?}"),
+            );
+            Quantity::Displacement
+        }
+    };
+    let highpass_hz = c.positive("excitation.frame.file.highpass_hz", file.highpass_hz);
+    let Some(path) = &file.path else {
+        c.fail(key, "kind `file` needs the path of a CSV or Parquet file");
+        return FrameMotion::None;
+    };
+    let signals = match Signals::read(std::path::Path::new(path)) {
+        Ok(s) => s,
+        Err(e) => {
+            c.fail(key, e.to_string());
+            return FrameMotion::None;
+        }
+    };
+    let mut fail = |message: String| c.fail(key, format!("{path}: {message}"));
+    let Some(ti) = signals.names.iter().position(|n| *n == file.time_column) else {
+        fail(format!(
+            "no time column `{}` (the columns are {}); set excitation.frame.file.time_column",
+            file.time_column,
+            signals.names.join(", ")
+        ));
+        return FrameMotion::None;
+    };
+    let mut channels: [Option<Vec<f64>>; 6] = Default::default();
+    for (i, name) in signals.names.iter().enumerate() {
+        if i == ti {
+            continue;
+        }
+        match channel_of(name) {
+            Some(k) if channels[k].is_some() => {
+                fail(format!("two columns for channel {}", FRAME_CHANNELS[k]));
+                return FrameMotion::None;
+            }
+            Some(k) => channels[k] = Some(signals.columns[i].clone()),
+            None => {
+                fail(format!(
+                    "column `{name}` is not a frame channel: expected {} (or the time column `{}`)",
+                    FRAME_CHANNELS.join(" "),
+                    file.time_column
+                ));
+                return FrameMotion::None;
+            }
+        }
+    }
+    if channels.iter().all(Option::is_none) {
+        fail(format!("no channel column besides `{}`", file.time_column));
+        return FrameMotion::None;
+    }
+    let t = &signals.columns[ti];
+    if t.len() < 4 {
+        fail(format!("{} samples; at least 4 are needed", t.len()));
+        return FrameMotion::None;
+    }
+    // Where sample j is: its line in a CSV file (the header is line 1), its row in Parquet.
+    let csv = !path.ends_with(".parquet");
+    let at = |j: usize| {
+        if csv {
+            format!("line {}", j + 2)
+        } else {
+            format!("row {}", j + 1)
+        }
+    };
+    for j in 1..t.len() {
+        if t[j] == t[j - 1] {
+            fail(format!(
+                "{}: time {} s repeats the sample before",
+                at(j),
+                t[j]
+            ));
+            return FrameMotion::None;
+        }
+        if t[j] < t[j - 1] {
+            fail(format!(
+                "{}: time {} s comes before the sample before's {} s; sort by time",
+                at(j),
+                t[j],
+                t[j - 1]
+            ));
+            return FrameMotion::None;
+        }
+    }
+    let n = t.len();
+    let interval_s = (t[n - 1] - t[0]) / (n - 1) as f64;
+    if let Some(j) = (1..n).find(|&j| ((t[j] - t[j - 1]) - interval_s).abs() > 1e-6 * interval_s) {
+        fail(format!(
+            "{}: a step of {:e} s where the record's is {interval_s:e} s; the times must be \
+             evenly spaced (resample the record)",
+            at(j),
+            t[j] - t[j - 1]
+        ));
+        return FrameMotion::None;
+    }
+    let record_s = t[n - 1] - t[0];
+    if record_s < duration_s {
+        c.fail(
+            key,
+            format!(
+                "{path}: the record lasts {record_s} s, shorter than the run's {duration_s} s \
+                 (solver.steps × solver.dt); shorten the run"
+            ),
+        );
+        return FrameMotion::None;
+    }
+    FrameMotion::File {
+        grid: Arc::new(measured::grid_from_samples(
+            interval_s,
+            &channels,
+            quantity,
+            highpass_hz,
+        )),
+    }
+}
+
 fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -> FrameMotion {
     let key = |k: &str| format!("excitation.frame.road.{k}");
     let gd_n0_m3 = match (&r.class, r.gd_n0) {
@@ -648,6 +798,7 @@ fn kind_name(kind: FrameKind) -> &'static str {
         FrameKind::None => "none",
         FrameKind::Psd => "psd",
         FrameKind::Road => "road",
+        FrameKind::File => "file",
     }
 }
 

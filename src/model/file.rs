@@ -241,6 +241,8 @@ pub enum FrameKind {
     Psd,
     /// An ISO 8608 road through the truck's quarter-vehicles.
     Road,
+    /// A measured signal from CSV or Parquet.
+    File,
 }
 
 /// The frame-motion table `[excitation.frame]`.
@@ -270,6 +272,37 @@ pub struct FrameFile {
     /// Road: the road and the truck.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub road: Option<RoadFile>,
+    /// File: the measured signal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<SignalFile>,
+}
+
+/// `[excitation.frame.file]`: measured frame motion, CSV (a header row of names) or Parquet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SignalFile {
+    /// The file; a relative path is relative to the model or sweep file that names it, or to
+    /// the current folder for `--set` (required).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// The time column, evenly spaced and increasing (default: "t_s", s).
+    pub time_column: String,
+    /// What the channel columns hold: "displacement" (m, rad) or "acceleration" (m/s², rad/s²)
+    /// (default: "displacement").
+    pub quantity: String,
+    /// Acceleration: the high-pass corner of the double integration (default: 0.5 Hz).
+    pub highpass_hz: f64,
+}
+
+impl Default for SignalFile {
+    fn default() -> Self {
+        Self {
+            path: None,
+            time_column: "t_s".into(),
+            quantity: "displacement".into(),
+            highpass_hz: 0.5,
+        }
+    }
 }
 
 /// `[excitation.frame.psd]`: one-sided acceleration PSD tables [[f_hz, G], …] per channel,
@@ -359,6 +392,7 @@ impl Default for FrameFile {
             phases_rad: None,
             psd: None,
             road: None,
+            file: None,
         }
     }
 }

@@ -104,6 +104,10 @@ fn full_example() -> ModelFile {
                     band_hz: Some(vec![]),
                     ..super::file::RoadFile::default()
                 }),
+                file: Some(super::file::SignalFile {
+                    path: Some(String::new()),
+                    ..super::file::SignalFile::default()
+                }),
                 ..FrameFile::default()
             },
         },
@@ -172,6 +176,7 @@ pub fn unit(key: &str) -> &'static str {
         "tyre_stiffness" | "suspension_stiffness" => "N/m",
         "suspension_damping" => "N s/m",
         "gd_n0" => "m³",
+        "highpass_hz" => "Hz",
         "x0" | "y0" | "z0" | "roll0" | "pitch0" | "yaw0" => "[[Hz, (m/s²)²/Hz or (rad/s²)²/Hz]]",
         _ => "",
     }
@@ -295,6 +300,22 @@ pub fn line_of(text: &str, offset: usize) -> usize {
         .filter(|&&b| b == b'\n')
         .count()
         + 1
+}
+
+/// The key whose value is a path to a signal file: relative to the file that gives it.
+pub const SIGNAL_PATH_KEY: &str = "excitation.frame.file.path";
+
+/// `value` with a relative path string made relative to `folder` (a path given in a model or
+/// sweep file means a path beside that file).
+pub fn beside(value: &Value, folder: &std::path::Path) -> Value {
+    match value {
+        Value::String(s)
+            if std::path::Path::new(s).is_relative() && !folder.as_os_str().is_empty() =>
+        {
+            Value::String(folder.join(s).to_string_lossy().into_owned())
+        }
+        other => other.clone(),
+    }
 }
 
 #[cfg(test)]

@@ -133,6 +133,15 @@ impl ModelSource {
                 message: e.message().trim().to_string(),
             }
         })?;
+        let mut table = table;
+        let folder = path.parent().unwrap_or(Path::new(""));
+        if let Some(Value::Table(t)) = table.get_mut("excitation")
+            && let Some(Value::Table(t)) = t.get_mut("frame")
+            && let Some(Value::Table(t)) = t.get_mut("file")
+            && let Some(v) = t.get_mut("path")
+        {
+            *v = keys::beside(v, folder);
+        }
         Ok(Self {
             table,
             origin: Origin::File {

@@ -6,6 +6,8 @@
 //! The torque's U is drawn even when the torque is off, so that switching the torque leaves
 //! the frame's excitation the same. A draw is U = (next_u64 >> 11) · 2⁻⁵³, uniform on [0, 1).
 
+use std::sync::Arc;
+
 use super::road::Road;
 use super::synthesis::{self, Grid, PsdTable, hermite};
 use crate::lanes::{Real, gather};
@@ -43,6 +45,8 @@ pub enum FrameMotion {
     },
     /// An ISO 8608 road through the truck's quarter-vehicles ([`super::road`]).
     Road { road: Road, interval_s: f64 },
+    /// A measured signal, made into a grid when the model was checked ([`super::measured`]).
+    File { grid: Arc<Grid> },
 }
 
 /// The frame's position (m, rad) and velocity (m/s, rad/s) at one instant, of one job or of
@@ -81,16 +85,18 @@ impl RandomStream {
 
 impl FrameMotion {
     /// What jobs must share for their frames to advance side by side: the kind, and for
-    /// `uniform` the sample interval (so that every lane draws at the same steps).
-    pub fn shape(&self) -> (u8, u64) {
+    /// `uniform` the sample interval (so that every lane draws at the same steps), for the grid
+    /// kinds the grid's interval (and a file's length).
+    pub fn shape(&self) -> (u8, u64, usize) {
         match self {
             FrameMotion::Uniform {
                 steps_per_sample, ..
-            } => (0, *steps_per_sample),
-            FrameMotion::Sine { .. } => (1, 0),
-            FrameMotion::None => (2, 0),
-            FrameMotion::Psd { interval_s, .. } => (3, interval_s.to_bits()),
-            FrameMotion::Road { interval_s, .. } => (4, interval_s.to_bits()),
+            } => (0, *steps_per_sample, 0),
+            FrameMotion::Sine { .. } => (1, 0, 0),
+            FrameMotion::None => (2, 0, 0),
+            FrameMotion::Psd { interval_s, .. } => (3, interval_s.to_bits(), 0),
+            FrameMotion::Road { interval_s, .. } => (4, interval_s.to_bits(), 0),
+            FrameMotion::File { grid } => (5, grid.interval_s.to_bits(), grid.q0.len()),
         }
     }
 }
@@ -217,17 +223,17 @@ impl<V: Real> Frame<V> {
                         _ => unreachable!("checked above"),
                     })
                     .collect();
-                let points = grids[0].q0.len();
-                let column = |of: fn(&Grid) -> &Vec<[f64; 6]>| -> Vec<[V; 6]> {
-                    (0..points)
-                        .map(|j| gather(&grids, |g: &Grid| of(g)[j]))
-                        .collect()
-                };
-                Kind::Grid {
-                    interval_s: *interval_s,
-                    q0: column(|g| &g.q0),
-                    qd0: column(|g| &g.qd0),
-                }
+                grids_kind(&grids.iter().collect::<Vec<_>>(), *interval_s)
+            }
+            FrameMotion::File { grid } => {
+                let grids: Vec<&Grid> = motions
+                    .iter()
+                    .map(|m| match m {
+                        FrameMotion::File { grid } => &**grid,
+                        _ => unreachable!("checked above"),
+                    })
+                    .collect();
+                grids_kind(&grids, grid.interval_s)
             }
         };
         Self { kind }
@@ -338,6 +344,21 @@ impl<V: Real> Frame<V> {
                 }
             }
         }
+    }
+}
+
+/// The grid kind of several lanes' grids of one length and interval.
+fn grids_kind<V: Real>(grids: &[&Grid], interval_s: f64) -> Kind<V> {
+    let points = grids[0].q0.len();
+    let column = |of: fn(&Grid) -> &Vec<[f64; 6]>| -> Vec<[V; 6]> {
+        (0..points)
+            .map(|j| gather(grids, |g: &&Grid| of(g)[j]))
+            .collect()
+    };
+    Kind::Grid {
+        interval_s,
+        q0: column(|g| &g.q0),
+        qd0: column(|g| &g.qd0),
     }
 }
 

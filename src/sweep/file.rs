@@ -282,6 +282,11 @@ impl Parser {
                     let at = format!("set.{k}");
                     if !keys::is_valid_key(k) {
                         self.fail(&at, k, keys::unknown_key_problem(k));
+                    } else if k == keys::SIGNAL_PATH_KEY {
+                        set.push((
+                            k.clone(),
+                            keys::beside(v, self.path.parent().unwrap_or(Path::new(""))),
+                        ));
                     } else {
                         set.push((k.clone(), v.clone()));
                     }

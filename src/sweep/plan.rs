@@ -113,6 +113,17 @@ impl Plan {
         h.update(canonical.as_bytes());
         h.update(crate::VERSION.as_bytes());
         h.update(&SCHEMA_VERSION.to_le_bytes());
+        // A measured signal is part of the model: a changed file must not reuse old results.
+        if let Some(Ok(bytes)) = base
+            .model_file()
+            .ok()
+            .and_then(|m| m.excitation.frame.file)
+            .and_then(|f| f.path)
+            .map(std::fs::read)
+        {
+            h.update(b"signal\0");
+            h.update(blake3::hash(&bytes).as_bytes());
+        }
         let fingerprint = hex(&h.finalize());
 
         let radix: Vec<u64> = file.axes.iter().map(|a| a.len() as u64).collect();
