@@ -794,3 +794,49 @@ fn bad_signal_files_exit_2_naming_the_file_and_the_line() {
     assert!(!out.status.success());
     assert_bad_input(&out, &["m/sig.csv", "shorter than the run"]);
 }
+
+/// The shipped CSV signal and the same numbers as Parquet drive the same job, bit for bit.
+#[test]
+fn a_parquet_signal_gives_what_its_csv_gives() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/frame-signal.csv");
+    let text = std::fs::read_to_string(csv).unwrap();
+    let names: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for line in text.lines().skip(1) {
+        for (c, v) in line.split(',').enumerate() {
+            cols[c].push(v.parse().unwrap());
+        }
+    }
+    let height = cols[0].len();
+    let columns = names
+        .iter()
+        .zip(&cols)
+        .map(|(n, v)| polars::prelude::Column::new((*n).into(), v.as_slice()))
+        .collect();
+    let mut df = polars::prelude::DataFrame::new(height, columns).unwrap();
+    let file = std::fs::File::create(dir.path().join("s.parquet")).unwrap();
+    polars_io::parquet::write::ParquetWriter::new(file)
+        .finish(&mut df)
+        .unwrap();
+    let heat = |path: &str| {
+        let out = simulate(
+            &[
+                "--set",
+                "excitation.frame.kind=\"file\"",
+                "--set",
+                &format!("excitation.frame.file.path={path:?}"),
+                "--set",
+                "excitation.frame.file.quantity=\"acceleration\"",
+                "--json",
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", text_of(&out));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        j["heat_j"].as_f64().unwrap()
+    };
+    let (a, b) = (heat(csv), heat("s.parquet"));
+    assert!(a > 0.0);
+    assert_eq!(a.to_bits(), b.to_bits());
+}
