@@ -34,7 +34,7 @@ impl HeatCoherence {
     }
 
     /// Like [`new`](Self::new), but reusing the estimator of an earlier job when it has the
-    /// same shape: its FFT plan and its two megabytes of buffers, which a sweep would otherwise
+    /// same shape: its FFT plan and its 2.5 MB of buffers, which a sweep would otherwise
     /// plan and allocate (and fault in) for every job.
     pub fn reuse(earlier: Option<Self>, nperseg: usize, dt_s: f64) -> Self {
         match earlier {
