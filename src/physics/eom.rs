@@ -111,11 +111,9 @@ impl<V: Real> Dynamics<V> {
         }
         let mut qf = [zero; 6];
         let mut power = zero;
-        let mut frame_power = zero;
         for (i, mount) in self.mounts.iter().enumerate() {
             let d = mount.deformation(&dq);
             let v = mount.deformation(&dv);
-            let v0 = mount.deformation(&frame.qd0);
             let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
@@ -123,7 +121,6 @@ impl<V: Real> Dynamics<V> {
                 f[j] = law.elastic(d[j]) + damping;
                 out.dissipation_w[i][j] = damping * v[j];
                 power += f[j] * v[j];
-                frame_power -= f[j] * v0[j];
             }
             out.deformation_m[i] = d;
             out.force_n[i] = f;
@@ -131,6 +128,12 @@ impl<V: Real> Dynamics<V> {
             for k in 0..6 {
                 qf[k] -= g[k];
             }
+        }
+        // The frame's power into the mounts, −Σᵢ fᵢ·(Jᵢq̇₀) = −(Σᵢ Jᵢᵀfᵢ)·q̇₀ = Q_mounts·q̇₀:
+        // six products instead of each mount's deformation rate from the frame alone.
+        let mut frame_power = zero;
+        for k in 0..6 {
+            frame_power += qf[k] * frame.qd0[k];
         }
         let mut load_power = zero;
         if let Some(engine) = &self.engine {
