@@ -76,10 +76,15 @@ impl RandomStream {
         Self(ChaCha8Rng::seed_from_u64(seed))
     }
 
-    /// U uniform on [0, 1) with 53 random bits.
+    /// U uniform on [0, 1): the stream's next 32-bit word times 2⁻³².
+    ///
+    /// 32 bits, not 53: a resolution of 2.3e-10 is far below anything the excitations
+    /// resolve (2.3e-12 m on the paper's 0.01 m amplitude), and it takes half the stream's
+    /// bytes and a conversion the vector unit does without AVX-512DQ. The lane-batched step
+    /// draws seven numbers per lane per step; this made it 12–20 % faster.
     #[inline(always)]
     pub fn uniform(&mut self) -> f64 {
-        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.next_u32() as f64 * (1.0 / (1u64 << 32) as f64)
     }
 }
 
@@ -390,6 +395,17 @@ mod tests {
         frame.at(1.0, 1.0, &mut s);
         for k in 0..6 {
             assert!((s.q0[k] - first[k]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn uniform_is_the_chacha8_word_times_two_to_the_minus_32() {
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut reference = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+        let mut rng = RandomStream::new(99);
+        for _ in 0..1000 {
+            let word = reference.next_u32();
+            assert_eq!(rng.uniform(), word as f64 / 4_294_967_296.0);
         }
     }
 
