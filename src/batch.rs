@@ -13,7 +13,7 @@ use std::time::Instant;
 use crate::integrate::Heating;
 use crate::integrate::{Observer, Outcome, Run, Sample};
 use crate::job::{self, JobResult, Shape};
-use crate::lanes::{Lanes, Real, Simd};
+use crate::lanes::{Aligned, Lanes, Real, Simd, Width};
 use crate::model::Model;
 use crate::observe::{FluxStats, MotionStats};
 use crate::physics::eom::Dynamics;
@@ -128,7 +128,10 @@ pub fn run_with(simd: Simd, jobs: &[(&Model, u64)]) -> Vec<JobResult> {
 fn batch<const L: usize>(
     jobs: &[(&Model, u64)],
     kernel: impl FnOnce(Run<Lanes<L>>, &mut BatchObservers<Lanes<L>>) -> Vec<Outcome>,
-) -> Vec<JobResult> {
+) -> Vec<JobResult>
+where
+    Width<L>: Aligned,
+{
     let started = Instant::now();
     let lane_job = |i: usize| jobs[i.min(jobs.len() - 1)];
     let dynamics: Vec<Dynamics> = jobs.iter().map(|(m, _)| job::dynamics(m)).collect();

@@ -95,21 +95,63 @@ impl Real for f64 {
 }
 
 /// L jobs' values of one quantity, lane i for job i.
+///
+/// Aligned like a vector register of L lanes (16, 32 or 64 bytes), so that the kernel's loads
+/// and stores never straddle two cache lines: with the array's own 8-byte alignment the same
+/// AVX-512 batch ran up to 10 % slower depending on where its state landed on the stack.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(transparent)]
-pub struct Lanes<const L: usize>(pub [f64; L]);
+#[repr(C)]
+pub struct Lanes<const L: usize>(pub [f64; L], [<Width<L> as Aligned>::As; 0])
+where
+    Width<L>: Aligned;
 
-impl<const L: usize> Default for Lanes<L> {
+/// The lane counts there are kernels for, each with the alignment of its register.
+pub struct Width<const L: usize>;
+
+/// Gives [`Lanes`] its alignment through a zero-length array of `As`.
+pub trait Aligned {
+    type As: Copy + std::fmt::Debug + PartialEq;
+}
+
+macro_rules! aligned {
+    ($lanes:literal, $name:ident, $bytes:literal) => {
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[repr(align($bytes))]
+        pub struct $name;
+        impl Aligned for Width<$lanes> {
+            type As = $name;
+        }
+    };
+}
+
+aligned!(2, Align16, 16);
+aligned!(4, Align32, 32);
+aligned!(8, Align64, 64);
+
+impl<const L: usize> Lanes<L>
+where
+    Width<L>: Aligned,
+{
+    #[inline(always)]
+    pub const fn new(values: [f64; L]) -> Self {
+        Self(values, [])
+    }
+}
+
+impl<const L: usize> Default for Lanes<L>
+where
+    Width<L>: Aligned,
+{
     #[inline(always)]
     fn default() -> Self {
-        Self([0.0; L])
+        Self::new([0.0; L])
     }
 }
 
 macro_rules! lanewise {
     ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
         #[allow(clippy::assign_op_pattern)]
-        impl<const L: usize> $trait for Lanes<L> {
+        impl<const L: usize> $trait for Lanes<L> where Width<L>: Aligned {
             type Output = Self;
             #[inline(always)]
             fn $method(mut self, rhs: Self) -> Self {
@@ -120,7 +162,7 @@ macro_rules! lanewise {
             }
         }
         #[allow(clippy::assign_op_pattern)]
-        impl<const L: usize> $assign for Lanes<L> {
+        impl<const L: usize> $assign for Lanes<L> where Width<L>: Aligned {
             #[inline(always)]
             fn $assign_method(&mut self, rhs: Self) {
                 for i in 0..L {
@@ -136,7 +178,10 @@ lanewise!(Sub, sub, SubAssign, sub_assign, -);
 lanewise!(Mul, mul, MulAssign, mul_assign, *);
 lanewise!(Div, div, DivAssign, div_assign, /);
 
-impl<const L: usize> Mul<f64> for Lanes<L> {
+impl<const L: usize> Mul<f64> for Lanes<L>
+where
+    Width<L>: Aligned,
+{
     type Output = Self;
     #[inline(always)]
     fn mul(mut self, rhs: f64) -> Self {
@@ -147,7 +192,10 @@ impl<const L: usize> Mul<f64> for Lanes<L> {
     }
 }
 
-impl<const L: usize> Neg for Lanes<L> {
+impl<const L: usize> Neg for Lanes<L>
+where
+    Width<L>: Aligned,
+{
     type Output = Self;
     #[inline(always)]
     fn neg(mut self) -> Self {
@@ -158,17 +206,20 @@ impl<const L: usize> Neg for Lanes<L> {
     }
 }
 
-impl<const L: usize> Real for Lanes<L> {
+impl<const L: usize> Real for Lanes<L>
+where
+    Width<L>: Aligned,
+{
     const LANES: usize = L;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
-        Self([x; L])
+        Self::new([x; L])
     }
 
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self(std::array::from_fn(f))
+        Self::new(std::array::from_fn(f))
     }
 
     #[inline(always)]
@@ -367,8 +418,8 @@ mod tests {
 
     #[test]
     fn lanes_do_what_each_scalar_does() {
-        let a = Lanes([1.5, -2.0, 0.1, f64::NAN]);
-        let b = Lanes([0.3, 4.0, -0.7, 2.0]);
+        let a = Lanes::new([1.5, -2.0, 0.1, f64::NAN]);
+        let b = Lanes::new([0.3, 4.0, -0.7, 2.0]);
         let r = (a * b + a / b - -a) * 0.25;
         for i in 0..4 {
             let s = (a.0[i] * b.0[i] + a.0[i] / b.0[i] - -a.0[i]) * 0.25;
@@ -376,12 +427,12 @@ mod tests {
         }
         assert_eq!(a.max(b).0, [1.5, 4.0, 0.1, 2.0]);
         assert_eq!(a.min(b).0[3], 2.0);
-        assert_eq!(Lanes([-0.5, 2.0]).abs().0, [0.5, 2.0]);
-        assert!(Lanes([1.0, -3.0]).all_finite());
-        assert!(!Lanes([1.0, f64::INFINITY]).all_finite());
-        assert!(!Lanes([f64::NAN, 1.0]).all_finite());
-        assert!(Lanes([1.0, 3.0]).any_greater(Lanes([2.0, 2.0])));
-        assert!(!Lanes([1.0, f64::NAN]).any_greater(Lanes([2.0, 2.0])));
+        assert_eq!(Lanes::new([-0.5, 2.0]).abs().0, [0.5, 2.0]);
+        assert!(Lanes::new([1.0, -3.0]).all_finite());
+        assert!(!Lanes::new([1.0, f64::INFINITY]).all_finite());
+        assert!(!Lanes::new([f64::NAN, 1.0]).all_finite());
+        assert!(Lanes::new([1.0, 3.0]).any_greater(Lanes::new([2.0, 2.0])));
+        assert!(!Lanes::new([1.0, f64::NAN]).any_greater(Lanes::new([2.0, 2.0])));
     }
 
     #[test]
@@ -408,7 +459,7 @@ mod tests {
             worst = worst.max((cos(x + 1e-9) - (x + 1e-9).cos()).abs());
         }
         assert!(worst <= 2.5e-16, "{worst:e}");
-        let lanes = cos(Lanes([0.0, 1.0, 2.0, 3.0]));
+        let lanes = cos(Lanes::new([0.0, 1.0, 2.0, 3.0]));
         for i in 0..4 {
             assert_eq!(lanes.0[i].to_bits(), cos(i as f64).to_bits());
         }
