@@ -4,7 +4,7 @@
 //! step of every frame sample interval, the six frame channels x0 y0 z0 roll0 pitch0 yaw0 of
 //! the sample that ends the interval (kind `uniform` only); then, every step, the torque's U.
 //! The torque's U is drawn even when the torque is off, so that switching the torque leaves
-//! the frame's excitation the same. A draw is U = (next_u64 >> 11) · 2⁻⁵³, uniform on [0, 1).
+//! the frame's excitation the same. A draw is U = next_u32 · 2⁻³², uniform on [0, 1).
 
 use std::sync::Arc;
 
