@@ -112,6 +112,92 @@ fn streaming_equals_the_whole_record_bit_for_bit() {
     }
 }
 
+/// Welch's matrix the plain way — each segment's mean removed, the periodic Hann window,
+/// realfft, conj(Xᵢ)Xⱼ summed segment after segment, then scaled — written here without the
+/// estimator's ring, split spectra, twiddle pass or two-segment batches.
+fn plain_welch(
+    record: &[Vec<f64>],
+    nperseg: usize,
+    fs: f64,
+) -> (usize, Vec<Vec<realfft::num_complex::Complex64>>) {
+    use realfft::num_complex::Complex64;
+    let c = record.len();
+    let step = nperseg - nperseg / 2;
+    let window: Vec<f64> = (0..nperseg)
+        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / nperseg as f64).cos())
+        .collect();
+    let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(nperseg);
+    let bins = nperseg / 2 + 1;
+    let mut sums = vec![vec![Complex64::new(0.0, 0.0); c * c]; bins];
+    let mut segments = 0;
+    let mut start = 0;
+    while start + nperseg <= record[0].len() {
+        let spectra: Vec<Vec<Complex64>> = record
+            .iter()
+            .map(|x| {
+                let x = &x[start..start + nperseg];
+                let mean = x.iter().sum::<f64>() / nperseg as f64;
+                let mut seg: Vec<f64> =
+                    x.iter().zip(&window).map(|(v, w)| (v - mean) * w).collect();
+                let mut out = fft.make_output_vec();
+                fft.process(&mut seg, &mut out).unwrap();
+                out
+            })
+            .collect();
+        for (k, row) in sums.iter_mut().enumerate() {
+            for i in 0..c {
+                for j in 0..c {
+                    row[i * c + j] += spectra[i][k].conj() * spectra[j][k];
+                }
+            }
+        }
+        segments += 1;
+        start += step;
+    }
+    let scale = 1.0 / (fs * window.iter().map(|w| w * w).sum::<f64>());
+    for (k, row) in sums.iter_mut().enumerate() {
+        let one_sided = if k == 0 || (k == bins - 1 && nperseg % 2 == 0) {
+            1.0
+        } else {
+            2.0
+        };
+        for z in row.iter_mut() {
+            *z *= scale * one_sided / segments as f64;
+        }
+    }
+    (segments, sums)
+}
+
+/// Odd and even numbers of segments (the estimator adds them to its sums two at a time and
+/// the last one alone), even and odd nperseg: equal to the plain computation to 1e-13 of the
+/// largest value.
+#[test]
+fn the_estimator_equals_the_plain_computation_for_odd_and_even_segment_counts() {
+    let mut g = Gauss::new(5);
+    let record: Vec<Vec<f64>> = (0..3).map(|_| g.series(2_000)).collect();
+    for (nperseg, len) in [
+        (64, 64 + 6 * 32),
+        (64, 64 + 7 * 32),
+        (255, 255 + 4 * 128),
+        (256, 2_000),
+    ] {
+        let part: Vec<Vec<f64>> = record.iter().map(|x| x[..len].to_vec()).collect();
+        let ours = streamed(&part, nperseg, 50.0);
+        let (segments, plain) = plain_welch(&part, nperseg, 50.0);
+        assert_eq!(ours.averages, segments);
+        let largest = plain.iter().flatten().map(|z| z.norm()).fold(0.0, f64::max);
+        for (k, row) in plain.iter().enumerate() {
+            for (ij, z) in row.iter().enumerate() {
+                let d = (ours.matrix[k][ij] - z).norm();
+                assert!(
+                    d < 1e-13 * largest,
+                    "nperseg {nperseg}, {segments} segments, bin {k}, {ij}: {d:e}"
+                );
+            }
+        }
+    }
+}
+
 /// The mean of `v` over bins 1 … end.
 fn mean_over_bins(v: &[f64]) -> f64 {
     v[1..].iter().sum::<f64>() / (v.len() - 1) as f64
