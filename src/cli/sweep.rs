@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::anyhow;
-use mountsweep::job::{self, JobOptions};
+use mountsweep::batch;
+use mountsweep::model::Model;
 use mountsweep::sweep::{self, Plan, RunOptions, SweepFile, store::StoreError};
 use serde_json::json;
 
@@ -80,19 +81,26 @@ fn load(path: &Path) -> Result<Plan, Failure> {
     Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))
 }
 
-/// Seconds of one job of the plan, from two short runs of its first design: their difference
-/// is the cost of the steps, the rest a fixed cost (modes, FFT plans, reductions).
-fn calibrate(plan: &Plan) -> Result<f64, Failure> {
+/// Seconds of one job of the plan as `run` spends them: batches of its first design side by
+/// side in SIMD lanes, as many as `threads` leave each batch, timed at two short lengths after
+/// one to warm up (FFT plans and estimators, which threads keep between jobs). The difference
+/// of the two is the cost of the steps, the rest a fixed cost per job.
+fn calibrate(plan: &Plan, threads: usize) -> Result<f64, Failure> {
     let first = plan.job(0);
     let mut model = plan.model(&first)?;
     let full = model.steps;
     let short = full.min(16_384.max(model.nperseg.unwrap_or(0) as u64));
+    let lanes = sweep::batch_size(usize::try_from(plan.jobs()).unwrap_or(usize::MAX), threads);
     let mut time = |steps: u64| {
         model.steps = steps;
+        let jobs: Vec<(&Model, u64)> = (0..lanes as u64)
+            .map(|i| (&model, first.seed.wrapping_add(i)))
+            .collect();
         let t = Instant::now();
-        let _ = job::run(&model, first.seed, JobOptions::default());
-        t.elapsed().as_secs_f64()
+        let _ = batch::run(&jobs);
+        t.elapsed().as_secs_f64() / lanes as f64
     };
+    time(short);
     if short == full {
         return Ok(time(full));
     }
@@ -118,9 +126,9 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
         println!("{}", plan.simulate_command(&plan.job(i)));
         return Ok(());
     }
-    let per_job = calibrate(&plan)?;
-    let cpu = per_job * plan.jobs() as f64;
     let threads = threads_available();
+    let per_job = calibrate(&plan, threads)?;
+    let cpu = per_job * plan.jobs() as f64;
     let axes: Vec<serde_json::Value> = plan
         .axes()
         .iter()

@@ -27,6 +27,12 @@ use crate::lanes::Simd;
 /// The longest a finished job waits for others to share its part file.
 pub const PART_INTERVAL: Duration = Duration::from_millis(250);
 
+/// Jobs per batch for `jobs` jobs on `threads` threads: as many side by side as the CPU has
+/// lanes, but no fewer batches than threads.
+pub fn batch_size(jobs: usize, threads: usize) -> usize {
+    jobs.div_ceil(threads.max(1)).clamp(1, Simd::best().lanes())
+}
+
 /// How to run a sweep.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -246,11 +252,7 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
             std::process::id()
         );
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
-        // As many jobs side by side as the CPU has lanes, but no fewer batches than threads.
-        let batch = pending
-            .len()
-            .div_ceil(options.threads)
-            .clamp(1, Simd::best().lanes());
+        let batch = batch_size(pending.len(), options.threads);
         let (tx, rx) = mpsc::channel::<JobRow>();
         let failures = AtomicU64::new(0);
         let result: Result<(), RunError> = std::thread::scope(|scope| {

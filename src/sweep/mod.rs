@@ -9,7 +9,7 @@ pub mod row;
 pub mod slurm;
 pub mod store;
 
-pub use executor::{RunOptions, RunSummary, run};
+pub use executor::{RunOptions, RunSummary, batch_size, run};
 pub use file::{Axis, Base, RankTable, SeedScope, SweepError, SweepFile};
 pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
 pub use row::{IDENTITY, JobRow, METRICS};
