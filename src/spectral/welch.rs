@@ -58,8 +58,8 @@ pub struct WelchMatrix {
     window: Vec<f64>,
     /// Ring buffer, channel-major: `ring[c * stride + slot]`.
     ring: Vec<f64>,
-    /// nperseg rounded up to whole cache lines, plus one: channels a power of two apart
-    /// would put each sample's nine stores in one L1 set, and they stalled on it.
+    /// nperseg rounded up to whole cache lines, plus one line: with channels a power of two
+    /// apart, every sample's stores would fall in one L1 set.
     stride: usize,
     /// Next slot to write; also the oldest sample once the ring is full.
     head: usize,
@@ -159,8 +159,7 @@ impl WelchMatrix {
         if self.head == self.nperseg {
             self.head = 0;
         }
-        // A countdown rather than `seen % step`: a division per sample cost more than the
-        // ring's stores.
+        // A countdown rather than `seen % step`, which divided at every sample.
         self.until_segment -= 1;
         if self.until_segment == 0 {
             self.until_segment = self.step;
