@@ -12,6 +12,7 @@
 //! O(C²·N), independent of the record's length. For the job's 9 channels and N = 4096 that is
 //! about 2.5 MB.
 
+use std::mem::take;
 use std::sync::Arc;
 
 use realfft::num_complex::Complex64;
@@ -187,13 +188,10 @@ impl WelchMatrix {
         self.segments += 1;
         self.pending += 1;
         if self.pending == BATCH {
-            let pending = Pending {
-                re: &self.re,
-                im: &self.im,
-                channels: self.channels,
-                segments: self.pending,
-            };
-            accumulate(&pending, &mut self.sum_re, &mut self.sum_im);
+            // The sums are moved out for the pass so that `pending()` may borrow the rest.
+            let (mut sum_re, mut sum_im) = (take(&mut self.sum_re), take(&mut self.sum_im));
+            accumulate(&self.pending(), &mut sum_re, &mut sum_im);
+            (self.sum_re, self.sum_im) = (sum_re, sum_im);
             self.pending = 0;
         }
     }
@@ -441,13 +439,7 @@ fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64]
 /// A sum of f64 in eight interleaved partial sums: a fixed order (so reproducible) that does
 /// not wait on one addition's latency per element.
 fn sum(x: &[f64]) -> f64 {
-    let mut lanes = [0.0f64; 8];
-    let rest = add_chunks(&mut lanes, x);
-    let mut total = combine(&lanes);
-    for &r in rest {
-        total += r;
-    }
-    total
+    sum_of_two(&[], x)
 }
 
 /// [`sum`] of `a` ++ `b` without joining them, for `a.len()` a multiple of eight (so that
