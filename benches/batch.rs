@@ -3,9 +3,8 @@
 //! comparison. divan's throughput column is jobs per second; per-job cost = time / lanes.
 //! Target (issue 6): per-job CPU of the batched sweep ≤ 0.35× the scalar job's.
 
-use mountsweep::batch;
+use mountsweep::job::Simd;
 use mountsweep::job::{self, JobOptions};
-use mountsweep::lanes::Simd;
 use mountsweep::model::{Model, ModelSource};
 
 fn main() {
@@ -29,7 +28,7 @@ fn scalar_job(bencher: divan::Bencher) {
     let model = paper();
     bencher
         .counter(divan::counter::ItemsCount::new(1usize))
-        .bench(|| job::run(divan::black_box(&model), 1, JobOptions::default()));
+        .bench(|| job::simulate(divan::black_box(&model), 1, JobOptions::default()));
 }
 
 #[divan::bench(args = ["avx512", "avx2", "portable"], sample_count = 5, sample_size = 1)]
@@ -40,7 +39,15 @@ fn batch_of_paper_jobs(bencher: divan::Bencher, simd: &str) {
     };
     let model = paper();
     let jobs: Vec<(&Model, u64)> = (1..=simd.lanes() as u64).map(|s| (&model, s)).collect();
+    let mut workspace = job::Workspace::default();
     bencher
         .counter(divan::counter::ItemsCount::new(jobs.len()))
-        .bench(|| batch::run_with(simd, divan::black_box(&jobs)));
+        .bench_local(|| {
+            job::run_batch_on(
+                Some(simd),
+                divan::black_box(&jobs),
+                JobOptions::default(),
+                &mut workspace,
+            )
+        });
 }

@@ -20,11 +20,11 @@ fn paper(preset: &str, spectral: bool) -> Model {
 #[divan::bench(args = ["paper-classic", "paper-hydraulic"], sample_count = 10, sample_size = 1)]
 fn paper_job(bencher: divan::Bencher, preset: &str) {
     let model = paper(preset, false);
-    bencher.bench(|| job::run(divan::black_box(&model), 2026, JobOptions::default()));
+    bencher.bench(|| job::simulate(divan::black_box(&model), 2026, JobOptions::default()));
 }
 
 #[divan::bench(args = ["paper-classic", "paper-hydraulic"], sample_count = 10, sample_size = 1)]
 fn paper_job_with_spectra(bencher: divan::Bencher, preset: &str) {
     let model = paper(preset, true);
-    bencher.bench(|| job::run(divan::black_box(&model), 2026, JobOptions::default()));
+    bencher.bench(|| job::simulate(divan::black_box(&model), 2026, JobOptions::default()));
 }

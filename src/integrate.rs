@@ -1,18 +1,22 @@
 //! Fixed-step classical Runge–Kutta (MODEL.md §4) with the heat integrals as extra states
 //! (MODEL.md §5), divergence detection, and the observers that watch each step.
 //!
-//! The state is y = (q, q̇, A, A_d,ij, W_frame, W_loads). The extra states do not feed back
-//! into the motion, so carrying them through RK4 is the RK4 quadrature of their powers with
-//! the stage weights 1, 2, 2, 1: the heat is exact to the integrator's order.
+//! The state is y = (q, q̇, A, A_d,ij, W_frame, W_loads, T₁…T₄), the temperatures when the
+//! model has heat capacities. The work integrals do not feed back into the motion, so carrying
+//! them through RK4 is the RK4 quadrature of their powers with the stage weights 1, 2, 2, 1:
+//! the heat is exact to the integrator's order. The method is one [`Tableau`], read by the
+//! single stage loop of [`Run::integrate`].
 //!
 //! The loop is generic over [`Real`]: a [`Run<f64>`] is one job, a `Run<Lanes<L>>` is L jobs
 //! of the same shape (same Δt, N, and engine and heat capacities on or off) advanced in step.
-//! Each lane has its own random stream; its draws are put into the lanes and used from there. A job that diverges is retired: its outcome is taken at that step, its
-//! observers are told, and its lane runs on unobserved, so the others are not disturbed.
+//! Each lane has its own random stream; its draws are put into the lanes and used from there.
+//! A job that diverges is retired: its outcome is taken at that step, its observers are told,
+//! and its lane runs on unobserved, so the others are not disturbed.
 
-use crate::lanes::{Real, gather};
+use crate::lanes::Real;
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, RandomStream};
+use crate::physics::thermal::Heating;
 
 /// What an observer sees at the start tₙ of each step n = 0 … N−1: the state there and the
 /// first stage's evaluation of the right-hand side.
@@ -95,13 +99,13 @@ impl<V: Real> HeatLedger<V> {
     }
 }
 
-/// How a run ended.
+/// How a job ended (CONTRACT.md `status`, for the jobs that ran).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Ending {
+pub enum Status {
     /// All N steps were taken.
-    Completed,
-    /// The run stopped at `t_s`, the state non-finite or a deformation beyond the limit.
-    Diverged { t_s: f64, reason: Divergence },
+    Ok,
+    /// Stopped at `t_fail_s`: the state turned non-finite or a deformation passed the limit.
+    Diverged { t_fail_s: f64, why: Divergence },
 }
 
 /// Why a run was stopped.
@@ -117,7 +121,7 @@ pub enum Divergence {
 /// The end of a run: how it ended, the ledger and the last state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outcome {
-    pub ending: Ending,
+    pub status: Status,
     /// Steps completed before the end.
     pub steps_done: u64,
     pub ledger: HeatLedger,
@@ -147,63 +151,24 @@ pub struct Run<V = f64> {
     pub heating: Option<Heating<V>>,
 }
 
-/// C·dT/dt = Pᵢ(t) − α·S·(T − T_amb) per mount (MODEL.md §5 made transient), Pᵢ the mount's
-/// dissipated power; T starts at T_amb.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Heating<V = f64> {
-    /// Cᵢ (J/K).
-    pub capacity_j_k: [V; 4],
-    /// αᵢSᵢ (W/K).
-    pub conductance_w_k: [V; 4],
-    /// T_amb (°C).
-    pub ambient_c: V,
+/// An explicit Runge–Kutta method as data: stage s is evaluated at tₙ + c_s·Δt from
+/// yₙ + a_s·Δt·k_{s−1} (a diagonal tableau), and yₙ₊₁ = yₙ + Δt/d · Σ b_s k_s.
+struct Tableau {
+    c: [f64; 4],
+    /// a_s for stages 2, 3, 4.
+    a: [f64; 3],
+    b: [f64; 4],
+    /// d: the weights' common denominator, divided once (Δt/d) so that the weights stay exact.
+    d: f64,
 }
 
-impl<V: Real> Heating<V> {
-    /// The heating of several jobs, lane i from `jobs[i]` (padded with the last).
-    pub fn side_by_side(jobs: &[Heating]) -> Self {
-        let [ambient_c] = gather(jobs, |h: &Heating| [h.ambient_c]);
-        Self {
-            capacity_j_k: gather(jobs, |h: &Heating| h.capacity_j_k),
-            conductance_w_k: gather(jobs, |h: &Heating| h.conductance_w_k),
-            ambient_c,
-        }
-    }
-
-    /// dT/dt (K/s) of every mount at temperatures `t` under the powers of `r`.
-    #[inline(always)]
-    fn rates(&self, t: &[V; 4], r: &Rates<V>) -> [V; 4] {
-        let mut out = [V::splat(0.0); 4];
-        for i in 0..4 {
-            let d = &r.dissipation_w[i];
-            let p = d[0] + d[1] + d[2];
-            out[i] = (p - self.conductance_w_k[i] * (t[i] - self.ambient_c)) / self.capacity_j_k[i];
-        }
-        out
-    }
-
-    /// One RK4 step of the temperatures with the step's four stage evaluations.
-    #[inline(always)]
-    fn step(&self, t: &mut [V; 4], dt: f64, stages: [&Rates<V>; 4]) {
-        let mut stage = *t;
-        let k1 = self.rates(t, stages[0]);
-        for i in 0..4 {
-            stage[i] = t[i] + k1[i] * (0.5 * dt);
-        }
-        let k2 = self.rates(&stage, stages[1]);
-        for i in 0..4 {
-            stage[i] = t[i] + k2[i] * (0.5 * dt);
-        }
-        let k3 = self.rates(&stage, stages[2]);
-        for i in 0..4 {
-            stage[i] = t[i] + k3[i] * dt;
-        }
-        let k4 = self.rates(&stage, stages[3]);
-        for i in 0..4 {
-            t[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (dt / 6.0);
-        }
-    }
-}
+/// Classical fourth-order Runge–Kutta (MODEL.md §4).
+const RK4: Tableau = Tableau {
+    c: [0.0, 0.5, 0.5, 1.0],
+    a: [0.5, 0.5, 1.0],
+    b: [1.0, 2.0, 2.0, 1.0],
+    d: 6.0,
+};
 
 /// F_in at `t_s` (N), 0 without an engine.
 #[inline(always)]
@@ -218,7 +183,7 @@ fn engine_force<V: Real>(dynamics: &Dynamics<V>, t_s: f64) -> V {
 #[allow(clippy::too_many_arguments)]
 fn end_of<V: Real>(
     i: usize,
-    ending: Ending,
+    status: Status,
     steps_done: u64,
     ledger: &HeatLedger<V>,
     q: &[V; 6],
@@ -227,7 +192,7 @@ fn end_of<V: Real>(
     temps: &Option<[V; 4]>,
 ) -> Outcome {
     Outcome {
-        ending,
+        status,
         steps_done,
         ledger: ledger.lane(i),
         q: q.map(|x| x.lane(i)),
@@ -251,14 +216,13 @@ impl<V: Real> Run<V> {
         let mut qd = [zero; 6];
         let mut ledger = HeatLedger::<V>::default();
         let mut frame_state = FrameState::<V>::default();
-        let (mut r1, mut r2, mut r3, mut r4) = (
-            Rates::<V>::default(),
-            Rates::<V>::default(),
-            Rates::<V>::default(),
-            Rates::<V>::default(),
-        );
+        let mut r = [Rates::<V>::default(); 4];
+        // The stages' slopes of q (the stage velocities) and of the temperatures.
+        let mut k_q = [[zero; 6]; 4];
+        let mut k_t = [[zero; 4]; 4];
         let mut stage_q = [zero; 6];
         let mut stage_qd = [zero; 6];
+        let mut stage_t = [zero; 4];
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
         let mut f_start = engine_force(dyn_, 0.0);
@@ -269,10 +233,7 @@ impl<V: Real> Run<V> {
         // Everything called from here is inlined (`inline(always)`, no closures), so that it
         // is compiled with the instruction set of the kernel that calls `integrate`.
 
-        for n in 0..self.steps {
-            let t0 = n as f64 * dt;
-            let th = (n as f64 + 0.5) * dt;
-            let t1 = (n + 1) as f64 * dt;
+        'steps: for n in 0..self.steps {
             self.frame.begin_step(n, &mut self.rngs);
             let mut u = zero;
             for (i, rng) in self.rngs.iter_mut().enumerate() {
@@ -282,112 +243,123 @@ impl<V: Real> Run<V> {
                 Some(m) => m.torque(u),
                 None => zero,
             };
-            let f_half = engine_force(dyn_, th);
-            let f_end = engine_force(dyn_, t1);
-
-            // Stage 1 at tₙ: also the sample the observers and the divergence check see.
-            self.frame.at(t0, 0.0, &mut frame_state);
-            let loads = Loads {
+            let mut loads = Loads {
                 f_in_n: f_start,
                 torque_nm: torque,
             };
-            dyn_.rates(&q, &qd, &frame_state, loads, &mut r1);
-            // A tree of maxima: shorter dependency chains than a fold, the same value.
-            let mut by_mount = [zero; 4];
-            for (m, d) in by_mount.iter_mut().zip(&r1.deformation_m) {
-                *m = d[0].abs().max(d[1].abs()).max(d[2].abs());
-            }
-            let peak = by_mount[0]
-                .max(by_mount[1])
-                .max(by_mount[2].max(by_mount[3]));
-            let scan = peak.any_greater(limits);
-            for i in (0..V::LANES).filter(|_| scan) {
-                let m = peak.lane(i);
-                if outcomes[i].is_none() && m > self.divergence_limits_m[i] {
-                    let ending = Ending::Diverged {
-                        t_s: t0,
-                        reason: Divergence::Deformation { m },
-                    };
-                    outcomes[i] =
-                        Some(end_of(i, ending, n, &ledger, &q, &qd, &frame_state, &temps));
-                    observer.retire(i);
-                    running -= 1;
+
+            for s in 0..4 {
+                let c = RK4.c[s];
+                let t_s = (n as f64 + c) * dt;
+                if s == 0 {
+                    stage_q = q;
+                    stage_qd = qd;
+                    if let Some(t) = &temps {
+                        stage_t = *t;
+                    }
+                } else {
+                    let h = RK4.a[s - 1] * dt;
+                    for k in 0..6 {
+                        stage_q[k] = q[k] + k_q[s - 1][k] * h;
+                        stage_qd[k] = qd[k] + r[s - 1].qdd[k] * h;
+                    }
+                    if let Some(t) = &temps {
+                        for i in 0..4 {
+                            stage_t[i] = t[i] + k_t[s - 1][i] * h;
+                        }
+                    }
+                }
+                // Stages at the same time share the frame and the loads.
+                if s == 0 || c != RK4.c[s - 1] {
+                    self.frame.at(t_s, c, &mut frame_state);
+                    if s > 0 {
+                        loads.f_in_n = engine_force(dyn_, t_s);
+                    }
+                }
+                k_q[s] = stage_qd;
+                dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r[s]);
+                if let Some(h) = &self.heating {
+                    k_t[s] = h.rates(&stage_t, &r[s]);
+                }
+
+                if s == 0 {
+                    // The first stage at tₙ is also the sample the observers and the
+                    // divergence check see. A tree of maxima: shorter dependency chains than a
+                    // fold, the same value.
+                    let mut by_mount = [zero; 4];
+                    for (m, d) in by_mount.iter_mut().zip(&r[0].deformation_m) {
+                        *m = d[0].abs().max(d[1].abs()).max(d[2].abs());
+                    }
+                    let peak = by_mount[0]
+                        .max(by_mount[1])
+                        .max(by_mount[2].max(by_mount[3]));
+                    let scan = peak.any_greater(limits);
+                    for i in (0..V::LANES).filter(|_| scan) {
+                        let m = peak.lane(i);
+                        if outcomes[i].is_none() && m > self.divergence_limits_m[i] {
+                            let status = Status::Diverged {
+                                t_fail_s: t_s,
+                                why: Divergence::Deformation { m },
+                            };
+                            outcomes[i] =
+                                Some(end_of(i, status, n, &ledger, &q, &qd, &frame_state, &temps));
+                            observer.retire(i);
+                            running -= 1;
+                        }
+                    }
+                    if running == 0 {
+                        break 'steps;
+                    }
+                    observer.observe(&Sample {
+                        n,
+                        t_s,
+                        q: &q,
+                        qd: &qd,
+                        frame: &frame_state,
+                        loads,
+                        rates: &r[0],
+                        ledger: &ledger,
+                    });
                 }
             }
-            if running == 0 {
-                break;
-            }
-            observer.observe(&Sample {
-                n,
-                t_s: t0,
-                q: &q,
-                qd: &qd,
-                frame: &frame_state,
-                loads,
-                rates: &r1,
-                ledger: &ledger,
-            });
 
-            // Stage 2 at tₙ + Δt/2 from k₁.
-            self.frame.at(th, 0.5, &mut frame_state);
-            let loads = Loads {
-                f_in_n: f_half,
-                torque_nm: torque,
-            };
-            for k in 0..6 {
-                stage_q[k] = q[k] + qd[k] * (0.5 * dt);
-                stage_qd[k] = qd[k] + r1.qdd[k] * (0.5 * dt);
-            }
-            let k2_q = stage_qd;
-            dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r2);
-
-            // Stage 3 at tₙ + Δt/2 from k₂.
-            for k in 0..6 {
-                stage_q[k] = q[k] + k2_q[k] * (0.5 * dt);
-                stage_qd[k] = qd[k] + r2.qdd[k] * (0.5 * dt);
-            }
-            let k3_q = stage_qd;
-            dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r3);
-
-            // Stage 4 at tₙ + Δt from k₃.
-            self.frame.at(t1, 1.0, &mut frame_state);
-            let loads = Loads {
-                f_in_n: f_end,
-                torque_nm: torque,
-            };
-            for k in 0..6 {
-                stage_q[k] = q[k] + k3_q[k] * dt;
-                stage_qd[k] = qd[k] + r3.qdd[k] * dt;
-            }
-            let k4_q = stage_qd;
-            dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r4);
-
-            let w = dt / 6.0;
+            let w = dt / RK4.d;
             let mut sum = zero;
             for k in 0..6 {
-                q[k] += (qd[k] + k2_q[k] * 2.0 + k3_q[k] * 2.0 + k4_q[k]) * w;
-                qd[k] += (r1.qdd[k] + r2.qdd[k] * 2.0 + r3.qdd[k] * 2.0 + r4.qdd[k]) * w;
+                let mut dq = k_q[0][k] * RK4.b[0];
+                let mut dqd = r[0].qdd[k] * RK4.b[0];
+                for s in 1..4 {
+                    dq += k_q[s][k] * RK4.b[s];
+                    dqd += r[s].qdd[k] * RK4.b[s];
+                }
+                q[k] += dq * w;
+                qd[k] += dqd * w;
                 sum += q[k] + qd[k];
             }
-            ledger.add(w, &r1);
-            ledger.add(2.0 * w, &r2);
-            ledger.add(2.0 * w, &r3);
-            ledger.add(w, &r4);
-            if let (Some(h), Some(t)) = (&self.heating, &mut temps) {
-                h.step(t, dt, [&r1, &r2, &r3, &r4]);
+            for s in 0..4 {
+                ledger.add(RK4.b[s] * w, &r[s]);
             }
-            f_start = f_end;
+            if let Some(t) = &mut temps {
+                for i in 0..4 {
+                    let mut dt_i = k_t[0][i] * RK4.b[0];
+                    for s in 1..4 {
+                        dt_i += k_t[s][i] * RK4.b[s];
+                    }
+                    t[i] += dt_i * w;
+                }
+            }
+            f_start = loads.f_in_n;
 
             let scan = !sum.all_finite();
             for i in (0..V::LANES).filter(|_| scan) {
                 if outcomes[i].is_none() && !sum.lane(i).is_finite() {
-                    let ending = Ending::Diverged {
-                        t_s: t1,
-                        reason: Divergence::NonFinite,
+                    let status = Status::Diverged {
+                        t_fail_s: (n + 1) as f64 * dt,
+                        why: Divergence::NonFinite,
                     };
                     outcomes[i] = Some(end_of(
                         i,
-                        ending,
+                        status,
                         n + 1,
                         &ledger,
                         &q,
@@ -408,7 +380,7 @@ impl<V: Real> Run<V> {
                 outcomes[i].unwrap_or_else(|| {
                     end_of(
                         i,
-                        Ending::Completed,
+                        Status::Ok,
                         self.steps,
                         &ledger,
                         &q,

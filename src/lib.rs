@@ -22,7 +22,6 @@
 //! order in the step loop, and no parallelism inside a job. The same model and seed give the
 //! same numbers bit for bit on any thread of any run.
 
-pub mod batch;
 pub mod integrate;
 pub mod job;
 pub mod lanes;

@@ -170,16 +170,23 @@ impl Trace {
     }
 }
 
-impl Observer for Trace {
-    fn observe(&mut self, s: &Sample<'_>) {
+impl Trace {
+    /// Takes lane `lane`'s sample when its step is one to keep.
+    #[inline(always)]
+    pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
         if s.n % self.every != 0 {
             return;
         }
+        let at = |x: &V| x.lane(lane);
         let row = [s.t_s]
             .into_iter()
-            .chain(s.q.iter().copied())
-            .chain(s.frame.q0.iter().copied())
-            .chain([s.loads.f_in_n, s.loads.torque_nm, s.rates.power_w]);
+            .chain(s.q.iter().map(at))
+            .chain(s.frame.q0.iter().map(at))
+            .chain([
+                s.loads.f_in_n.lane(lane),
+                s.loads.torque_nm.lane(lane),
+                s.rates.power_w.lane(lane),
+            ]);
         for (col, v) in self.columns.iter_mut().zip(row) {
             col.push(v);
         }
@@ -207,13 +214,15 @@ impl Curves {
     }
 }
 
-impl Observer for Curves {
-    fn observe(&mut self, s: &Sample<'_>) {
+impl Curves {
+    /// Takes lane `lane`'s sample when its step is one to keep.
+    #[inline(always)]
+    pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
         if s.n % self.every != 0 {
             return;
         }
         self.t_s.push(s.t_s);
-        self.heat_by_mount_j.push(s.ledger.by_mount_j());
-        self.flux_w.push(s.rates.power_w);
+        self.heat_by_mount_j.push(s.ledger.lane(lane).by_mount_j());
+        self.flux_w.push(s.rates.power_w.lane(lane));
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use crate::sweep::{IDENTITY, METRICS};
+use crate::sweep::{COLUMNS, IDENTITY, is_result};
 
 /// Per-job quantities derived for the limits and the Pareto front.
 pub const DERIVED: [&str; 3] = ["deform_peak_xy_m", "deform_peak_max_m", "force_rms_n"];
@@ -164,13 +164,13 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
     }
     let param_keys: Vec<String> = names
         .iter()
-        .filter(|n| !IDENTITY.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
         .cloned()
         .collect();
-    let metrics: Vec<String> = METRICS
+    let metrics: Vec<String> = COLUMNS
         .iter()
-        .filter(|m| names.iter().any(|n| n == *m))
-        .map(|m| m.to_string())
+        .filter(|c| names.iter().any(|n| n == c.name))
+        .map(|c| c.name.to_string())
         .chain(DERIVED.iter().map(|d| d.to_string()))
         .collect();
     if !metrics.iter().any(|m| m == by) {
@@ -237,8 +237,14 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
         distinct.len() == seeds.height()
     };
 
-    let f64_of = |df: &DataFrame, name: &str, i: usize| -> Result<Option<f64>, RankError> {
-        Ok(df.column(name)?.cast(&DataType::Float64)?.f64()?.get(i))
+    // Each column is taken out of its frame once, then read by index.
+    let floats = |df: &DataFrame, name: &str| -> Result<Vec<Option<f64>>, RankError> {
+        Ok(df
+            .column(name)?
+            .cast(&DataType::Float64)?
+            .f64()?
+            .iter()
+            .collect())
     };
     let stats_row: BTreeMap<String, usize> = {
         let ids = stats.column("design_id")?.str()?.clone();
@@ -247,25 +253,40 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
             .filter_map(|(i, id)| id.map(|id| (id.to_string(), i)))
             .collect()
     };
+    let param_values: Vec<Vec<Option<f64>>> = param_keys
+        .iter()
+        .map(|k| floats(&designs, k))
+        .collect::<Result<_, _>>()?;
+    let replicate_counts = floats(&designs, "__replicates")?;
+    let failure_counts = floats(&designs, "__failed")?;
+    let metric_stats: Vec<[Vec<Option<f64>>; 4]> = metrics
+        .iter()
+        .map(|m| {
+            Ok([
+                floats(&stats, &format!("{m}__n"))?,
+                floats(&stats, &format!("{m}__mean"))?,
+                floats(&stats, &format!("{m}__std"))?,
+                floats(&stats, &format!("{m}__max"))?,
+            ])
+        })
+        .collect::<Result<_, RankError>>()?;
     let ids = designs.column("design_id")?.str()?.clone();
     let mut out = Vec::with_capacity(designs.height());
     for (i, id) in ids.iter().enumerate() {
         let id = id.unwrap_or_default().to_string();
         let params = param_keys
             .iter()
-            .map(|k| Ok((k.clone(), f64_of(&designs, k, i)?.unwrap_or(f64::NAN))))
-            .collect::<Result<Vec<_>, RankError>>()?;
-        let replicates = f64_of(&designs, "__replicates", i)?.unwrap_or(0.0) as usize;
-        let failed = f64_of(&designs, "__failed", i)?.unwrap_or(0.0) as usize;
+            .zip(&param_values)
+            .map(|(k, v)| (k.clone(), v[i].unwrap_or(f64::NAN)))
+            .collect();
+        let replicates = replicate_counts[i].unwrap_or(0.0) as usize;
+        let failed = failure_counts[i].unwrap_or(0.0) as usize;
         let mut design_stats = BTreeMap::new();
         if let Some(&row) = stats_row.get(&id) {
-            for m in &metrics {
-                let n = f64_of(&stats, &format!("{m}__n"), row)?.unwrap_or(0.0) as usize;
-                let mean = f64_of(&stats, &format!("{m}__mean"), row)?;
-                let std = f64_of(&stats, &format!("{m}__std"), row)?;
-                let max = f64_of(&stats, &format!("{m}__max"), row)?;
-                if let (true, Some(mean), Some(max)) = (n > 0, mean, max) {
-                    design_stats.insert(m.clone(), Stat::new(n, mean, std, max));
+            for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
+                let n = n[row].unwrap_or(0.0) as usize;
+                if let (true, Some(mean), Some(max)) = (n > 0, mean[row], max[row]) {
+                    design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
                 }
             }
         }

@@ -2,9 +2,8 @@
 //! path's bit for bit, on every SIMD path this CPU has, for both presets, with jobs that
 //! diverge in the same batch as jobs that finish.
 
-use mountsweep::batch;
+use mountsweep::job::Simd;
 use mountsweep::job::{self, JobOptions, JobResult};
-use mountsweep::lanes::Simd;
 use mountsweep::model::{Model, ModelSource};
 
 fn model(preset: &str, sets: &[&str]) -> Model {
@@ -67,7 +66,7 @@ fn check_every_path(preset: &str) {
     let jobs = jobs(preset);
     let scalar: Vec<String> = jobs
         .iter()
-        .map(|(m, s)| fingerprint(&job::run(m, *s, JobOptions::default())))
+        .map(|(m, s)| fingerprint(&job::simulate(m, *s, JobOptions::default())))
         .collect();
     assert!(
         scalar.iter().any(|f| f.contains("\"diverged\"")),
@@ -77,7 +76,12 @@ fn check_every_path(preset: &str) {
     let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
     for simd in Simd::available() {
         // 9 jobs: full batches and a padded last one on every width.
-        let batched = batch::run_with(simd, &refs);
+        let batched = job::run_batch_on(
+            Some(simd),
+            &refs,
+            JobOptions::default(),
+            &mut job::Workspace::default(),
+        );
         assert_eq!(batched.len(), jobs.len());
         for (i, r) in batched.iter().enumerate() {
             assert_eq!(
@@ -118,15 +122,26 @@ fn heat_capacities_and_a_still_frame_batch_too() {
     ];
     let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
     // A still frame is another shape: `run` groups the jobs and keeps their order.
-    for (i, r) in batch::run(&refs).iter().enumerate() {
-        let scalar = job::run(&jobs[i].0, jobs[i].1, JobOptions::default());
+    for (i, r) in job::run_jobs(&refs, JobOptions::default(), &mut job::Workspace::default())
+        .iter()
+        .enumerate()
+    {
+        let scalar = job::simulate(&jobs[i].0, jobs[i].1, JobOptions::default());
         assert!(r.temperature_final_rise_k.is_some());
         assert_eq!(fingerprint(r), fingerprint(&scalar), "job {i}");
     }
     let same_shape = [&refs[0], &refs[2]].map(|r| *r);
     for simd in Simd::available() {
-        for (i, r) in batch::run_with(simd, &same_shape).iter().enumerate() {
-            let scalar = job::run(same_shape[i].0, same_shape[i].1, JobOptions::default());
+        for (i, r) in job::run_batch_on(
+            Some(simd),
+            &same_shape,
+            JobOptions::default(),
+            &mut job::Workspace::default(),
+        )
+        .iter()
+        .enumerate()
+        {
+            let scalar = job::simulate(same_shape[i].0, same_shape[i].1, JobOptions::default());
             assert_eq!(
                 fingerprint(r),
                 fingerprint(&scalar),
@@ -184,15 +199,26 @@ fn synthesised_frames_batch_too() {
         (model("paper-hydraulic", &signal), 25),
     ];
     let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
-    for (i, r) in batch::run(&refs).iter().enumerate() {
-        let scalar = job::run(&jobs[i].0, jobs[i].1, JobOptions::default());
+    for (i, r) in job::run_jobs(&refs, JobOptions::default(), &mut job::Workspace::default())
+        .iter()
+        .enumerate()
+    {
+        let scalar = job::simulate(&jobs[i].0, jobs[i].1, JobOptions::default());
         assert!(scalar.is_ok());
         assert_eq!(fingerprint(r), fingerprint(&scalar), "job {i}");
     }
     for same in [[refs[1], refs[2]], [refs[3], refs[4]]] {
         for simd in Simd::available() {
-            for (i, r) in batch::run_with(simd, &same).iter().enumerate() {
-                let scalar = job::run(same[i].0, same[i].1, JobOptions::default());
+            for (i, r) in job::run_batch_on(
+                Some(simd),
+                &same,
+                JobOptions::default(),
+                &mut job::Workspace::default(),
+            )
+            .iter()
+            .enumerate()
+            {
+                let scalar = job::simulate(same[i].0, same[i].1, JobOptions::default());
                 assert_eq!(
                     fingerprint(r),
                     fingerprint(&scalar),

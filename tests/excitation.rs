@@ -5,7 +5,6 @@
 
 use std::f64::consts::PI;
 
-use mountsweep::batch;
 use mountsweep::job::{self, JobOptions};
 use mountsweep::model::{Model, ModelSource};
 use mountsweep::physics::excitation::RandomStream;
@@ -54,10 +53,14 @@ fn a_flat_acceleration_psd_dissipates_m_g_over_4() {
     ]);
     let seeds: Vec<(&Model, u64)> = (1..=8).map(|s| (&m, s)).collect();
     let t = m.steps as f64 * m.dt_s;
-    let powers: Vec<f64> = batch::run(&seeds)
-        .iter()
-        .map(|r| r.ledger.heat_j() / t)
-        .collect();
+    let powers: Vec<f64> = job::run_jobs(
+        &seeds,
+        JobOptions::default(),
+        &mut job::Workspace::default(),
+    )
+    .iter()
+    .map(|r| r.ledger.heat_j() / t)
+    .collect();
     let n = powers.len() as f64;
     let mean = powers.iter().sum::<f64>() / n;
     let sd = (powers.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
@@ -206,10 +209,10 @@ fn synthesised_kinds_converge_in_the_time_step() {
         let spec = plan.job(0);
         let mut m = plan.model(&spec).unwrap();
         m.nperseg = None;
-        let coarse = job::run(&m, spec.seed, JobOptions::default());
+        let coarse = job::simulate(&m, spec.seed, JobOptions::default());
         m.dt_s /= 2.0;
         m.steps *= 2;
-        let fine = job::run(&m, spec.seed, JobOptions::default());
+        let fine = job::simulate(&m, spec.seed, JobOptions::default());
         let change = (fine.ledger.heat_j() - coarse.ledger.heat_j()) / coarse.ledger.heat_j();
         assert!(coarse.is_ok() && fine.is_ok());
         eprintln!("{sweep}: heat change at Δt/2 {:+.5} %", 100.0 * change);
@@ -256,7 +259,7 @@ fn a_measured_sine_gives_the_heat_of_the_sine_kind() {
         sets.extend(extra);
         let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
         let m = model(&refs);
-        job::run(&m, 1, JobOptions::default()).ledger.heat_j()
+        job::simulate(&m, 1, JobOptions::default()).ledger.heat_j()
     };
     let sine = with(vec![
         "excitation.frame.kind=\"sine\"".into(),

@@ -14,7 +14,7 @@ fn model(preset: &str, sets: &[&str]) -> Model {
 }
 
 fn run(m: &Model, seed: u64) -> JobResult {
-    job::run(m, seed, JobOptions::default())
+    job::simulate(m, seed, JobOptions::default())
 }
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
@@ -326,7 +326,7 @@ fn a_run_up_uses_the_instantaneous_speed_and_phase() {
             "spectral.enabled=false",
         ],
     );
-    let r = job::run(
+    let r = job::simulate(
         &m,
         1,
         JobOptions {

@@ -2,7 +2,7 @@
 
 use mountsweep::rank::{self, Limits};
 use mountsweep::sweep::store::{Kind, TableMeta, frame, write_table};
-use mountsweep::sweep::{JobRow, METRICS};
+use mountsweep::sweep::{COLUMNS, JobRow, RowStatus};
 
 mod common;
 use common::{mountsweep, text};
@@ -10,13 +10,17 @@ use common::{mountsweep, text};
 /// A row of design `id` (parameter `k1 = param`), replicate `r` with seed 100 + r, with every
 /// metric 1.0 but those given.
 fn row(id: &str, param: f64, r: u32, status: &str, set: &[(&str, f64)]) -> JobRow {
-    let metrics = METRICS
+    let metrics = COLUMNS
         .iter()
-        .map(|m| {
-            if status != "ok" && *m != "f_z_hz" {
+        .map(|c| {
+            if status != "ok" && c.name != "f_z_hz" {
                 return None;
             }
-            Some(set.iter().find(|(k, _)| k == m).map_or(1.0, |(_, v)| *v))
+            Some(
+                set.iter()
+                    .find(|(k, _)| *k == c.name)
+                    .map_or(1.0, |(_, v)| *v),
+            )
         })
         .collect();
     JobRow {
@@ -25,7 +29,7 @@ fn row(id: &str, param: f64, r: u32, status: &str, set: &[(&str, f64)]) -> JobRo
         design_id: id.to_string(),
         replicate: r,
         seed: 100 + r as u64,
-        status: status.to_string(),
+        status: RowStatus::parse(status).expect("a status word"),
         error: (status == "error").then(|| "boom".to_string()),
         elapsed_s: 0.1,
         params: vec![param],

@@ -87,7 +87,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         trace_every: args.trace.as_ref().map(|_| args.trace_every),
         curves: args.plot.is_some(),
     };
-    let mut result = job::run(&model, args.seed, options);
+    let mut result = job::simulate(&model, args.seed, options);
     let dt_check = if args.check_dt {
         Some(check_dt(&source, &model, args.seed, &mut result)?)
     } else {
@@ -159,7 +159,7 @@ fn check_dt(
     ] {
         half.set(k, v, place.clone())?;
     }
-    let fine = job::run(&half.build()?, seed, JobOptions::default());
+    let fine = job::simulate(&half.build()?, seed, JobOptions::default());
     let heat = |r: &JobResult| r.is_ok().then(|| r.ledger.heat_j());
     let (coarse, fine_heat) = (heat(result), heat(&fine));
     let relative_change = match (coarse, fine_heat) {

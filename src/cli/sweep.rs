@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::anyhow;
-use mountsweep::batch;
+use mountsweep::job;
 use mountsweep::model::Model;
 use mountsweep::sweep::{self, Plan, RunOptions, SweepFile, store::StoreError};
 use serde_json::json;
@@ -91,13 +91,14 @@ fn calibrate(plan: &Plan, threads: usize) -> Result<f64, Failure> {
     let full = model.steps;
     let short = full.min(16_384.max(model.nperseg.unwrap_or(0) as u64));
     let lanes = sweep::batch_size(usize::try_from(plan.jobs()).unwrap_or(usize::MAX), threads);
+    let mut workspace = job::Workspace::default();
     let mut time = |steps: u64| {
         model.steps = steps;
         let jobs: Vec<(&Model, u64)> = (0..lanes as u64)
             .map(|i| (&model, first.seed.wrapping_add(i)))
             .collect();
         let t = Instant::now();
-        let _ = batch::run(&jobs);
+        let _ = job::run_jobs(&jobs, job::JobOptions::default(), &mut workspace);
         t.elapsed().as_secs_f64() / lanes as f64
     };
     time(short);

@@ -5,6 +5,7 @@ use super::file::{
     Coefficients, FrameKind, ModelFile, MountOverride, PerMount, PsdFile, RoadFile, SignalFile,
     Speed,
 };
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use crate::physics::FRAME_CHANNELS;
@@ -13,7 +14,7 @@ use crate::physics::excitation::FrameMotion;
 use crate::physics::measured::{self, Quantity};
 use crate::physics::mounts::{KelvinLaw, Mount};
 use crate::physics::road::{self, QuarterCar, Road};
-use crate::physics::synthesis::{self, PsdTable};
+use crate::physics::synthesis::{self, Grid, PsdTable};
 use crate::signals::Signals;
 
 /// A checked model: everything a job needs, in SI units, with per-mount, per-axis
@@ -117,6 +118,12 @@ impl Checker {
 impl ModelFile {
     /// Validates every number and resolves the overrides: the only way to a [`Model`].
     pub fn check(&self) -> Result<Model, Vec<(String, String)>> {
+        self.check_with(&SignalCache::default())
+    }
+
+    /// [`check`](Self::check), taking a measured signal's grid from `signals` when an earlier
+    /// model made it.
+    pub fn check_with(&self, signals: &SignalCache) -> Result<Model, Vec<(String, String)>> {
         let mut c = Checker::default();
         let mut warnings = Vec::new();
 
@@ -201,7 +208,7 @@ impl ModelFile {
             c.positive("solver.divergence_limit", self.solver.divergence_limit);
 
         let duration_s = dt_s * self.solver.steps as f64;
-        let frame = self.check_frame(&mut c, dt_s, duration_s, &mut warnings);
+        let frame = self.check_frame(&mut c, signals, dt_s, duration_s, &mut warnings);
 
         let nperseg = if self.spectral.enabled {
             let n = self.spectral.nperseg;
@@ -336,6 +343,7 @@ impl ModelFile {
     fn check_frame(
         &self,
         c: &mut Checker,
+        signals: &SignalCache,
         dt_s: f64,
         duration_s: f64,
         warnings: &mut Vec<String>,
@@ -430,7 +438,7 @@ impl ModelFile {
                 ignored("sample_interval", f.sample_interval.is_some());
                 ignored("psd", f.psd.is_some());
                 ignored("road", f.road.is_some());
-                check_signal_file(c, f.file.as_ref(), duration_s)
+                check_signal_file(c, signals, f.file.as_ref(), duration_s)
             }
             FrameKind::Psd | FrameKind::Road => {
                 ignored("frequencies_hz", f.frequencies_hz.is_some());
@@ -599,7 +607,12 @@ fn channel_of(name: &str) -> Option<usize> {
     FRAME_CHANNELS.iter().position(|c| *c == bare)
 }
 
-fn check_signal_file(c: &mut Checker, file: Option<&SignalFile>, duration_s: f64) -> FrameMotion {
+fn check_signal_file(
+    c: &mut Checker,
+    signals: &SignalCache,
+    file: Option<&SignalFile>,
+    duration_s: f64,
+) -> FrameMotion {
     let none = SignalFile::default();
     let file = file.unwrap_or(&none);
     let key = "excitation.frame.file.path";
@@ -619,21 +632,81 @@ fn check_signal_file(c: &mut Checker, file: Option<&SignalFile>, duration_s: f64
         c.fail(key, "kind `file` needs the path of a CSV or Parquet file");
         return FrameMotion::None;
     };
-    let signals = match Signals::read(std::path::Path::new(path)) {
-        Ok(s) => s,
-        Err(e) => {
-            c.fail(key, e.to_string());
+    let recorded = signals.get(
+        SignalKey {
+            path: path.into(),
+            time_column: file.time_column.clone(),
+            quantity,
+            highpass_bits: highpass_hz.to_bits(),
+        },
+        || read_signal_file(path, &file.time_column, quantity, highpass_hz),
+    );
+    let (grid, record_s) = match recorded {
+        Ok(r) => r,
+        Err(message) => {
+            c.fail(key, message);
             return FrameMotion::None;
         }
     };
-    let mut fail = |message: String| c.fail(key, format!("{path}: {message}"));
-    let Some(ti) = signals.names.iter().position(|n| *n == file.time_column) else {
-        fail(format!(
-            "no time column `{}` (the columns are {}); set excitation.frame.file.time_column",
-            file.time_column,
+    if record_s < duration_s {
+        c.fail(
+            key,
+            format!(
+                "{path}: the record lasts {record_s} s, shorter than the run's {duration_s} s \
+                 (solver.steps × solver.dt); shorten the run"
+            ),
+        );
+        return FrameMotion::None;
+    }
+    FrameMotion::File { grid }
+}
+
+/// What makes a measured signal's grid: the file and how its columns are read.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct SignalKey {
+    path: std::path::PathBuf,
+    time_column: String,
+    quantity: Quantity,
+    highpass_bits: u64,
+}
+
+/// Measured frame signals (kind `file`) made into grids once and shared by every model that
+/// reads them the same way: a sweep reads and grids its signal file once, not once per job.
+#[derive(Debug, Default)]
+pub struct SignalCache {
+    grids: std::sync::Mutex<HashMap<SignalKey, Recorded>>,
+}
+
+/// A signal's grid and its record's duration (s), or why the file cannot be used.
+type Recorded = Result<(Arc<Grid>, f64), String>;
+
+impl SignalCache {
+    /// The grid and the record's duration (s) for `key`, made by `read` the first time.
+    fn get(&self, key: SignalKey, read: impl FnOnce() -> Result<(Grid, f64), String>) -> Recorded {
+        let mut grids = self.grids.lock().unwrap_or_else(|e| e.into_inner());
+        grids
+            .entry(key)
+            .or_insert_with(|| read().map(|(g, t)| (Arc::new(g), t)))
+            .clone()
+    }
+}
+
+/// Reads and checks a measured signal: its grid and its duration (s), or what is wrong with it
+/// (the file and the line or row).
+fn read_signal_file(
+    path: &str,
+    time_column: &str,
+    quantity: Quantity,
+    highpass_hz: f64,
+) -> Result<(Grid, f64), String> {
+    let signals = Signals::read(std::path::Path::new(path)).map_err(|e| e.to_string())?;
+    let fail = |message: String| Err(format!("{path}: {message}"));
+    let Some(ti) = signals.names.iter().position(|n| n == time_column) else {
+        return fail(format!(
+            "no time column `{time_column}` (the columns are {}); set \
+             excitation.frame.file.time_column",
             signals.names.join(", ")
         ));
-        return FrameMotion::None;
     };
     let mut channels: [Option<Vec<f64>>; 6] = Default::default();
     for (i, name) in signals.names.iter().enumerate() {
@@ -642,28 +715,24 @@ fn check_signal_file(c: &mut Checker, file: Option<&SignalFile>, duration_s: f64
         }
         match channel_of(name) {
             Some(k) if channels[k].is_some() => {
-                fail(format!("two columns for channel {}", FRAME_CHANNELS[k]));
-                return FrameMotion::None;
+                return fail(format!("two columns for channel {}", FRAME_CHANNELS[k]));
             }
             Some(k) => channels[k] = Some(signals.columns[i].clone()),
             None => {
-                fail(format!(
-                    "column `{name}` is not a frame channel: expected {} (or the time column `{}`)",
+                return fail(format!(
+                    "column `{name}` is not a frame channel: expected {} (or the time column \
+                     `{time_column}`)",
                     FRAME_CHANNELS.join(" "),
-                    file.time_column
                 ));
-                return FrameMotion::None;
             }
         }
     }
     if channels.iter().all(Option::is_none) {
-        fail(format!("no channel column besides `{}`", file.time_column));
-        return FrameMotion::None;
+        return fail(format!("no channel column besides `{time_column}`"));
     }
     let t = &signals.columns[ti];
     if t.len() < 4 {
-        fail(format!("{} samples; at least 4 are needed", t.len()));
-        return FrameMotion::None;
+        return fail(format!("{} samples; at least 4 are needed", t.len()));
     }
     // Where sample j is: its line in a CSV file (the header is line 1), its row in Parquet.
     let csv = !path.ends_with(".parquet");
@@ -676,53 +745,33 @@ fn check_signal_file(c: &mut Checker, file: Option<&SignalFile>, duration_s: f64
     };
     for j in 1..t.len() {
         if t[j] == t[j - 1] {
-            fail(format!(
+            return fail(format!(
                 "{}: time {} s repeats the sample before",
                 at(j),
                 t[j]
             ));
-            return FrameMotion::None;
         }
         if t[j] < t[j - 1] {
-            fail(format!(
+            return fail(format!(
                 "{}: time {} s comes before the sample before's {} s; sort by time",
                 at(j),
                 t[j],
                 t[j - 1]
             ));
-            return FrameMotion::None;
         }
     }
     let n = t.len();
     let interval_s = (t[n - 1] - t[0]) / (n - 1) as f64;
     if let Some(j) = (1..n).find(|&j| ((t[j] - t[j - 1]) - interval_s).abs() > 1e-6 * interval_s) {
-        fail(format!(
+        return fail(format!(
             "{}: a step of {:e} s where the record's is {interval_s:e} s; the times must be \
              evenly spaced (resample the record)",
             at(j),
             t[j] - t[j - 1]
         ));
-        return FrameMotion::None;
     }
-    let record_s = t[n - 1] - t[0];
-    if record_s < duration_s {
-        c.fail(
-            key,
-            format!(
-                "{path}: the record lasts {record_s} s, shorter than the run's {duration_s} s \
-                 (solver.steps × solver.dt); shorten the run"
-            ),
-        );
-        return FrameMotion::None;
-    }
-    FrameMotion::File {
-        grid: Arc::new(measured::grid_from_samples(
-            interval_s,
-            &channels,
-            quantity,
-            highpass_hz,
-        )),
-    }
+    let grid = measured::grid_from_samples(interval_s, &channels, quantity, highpass_hz);
+    Ok((grid, t[n - 1] - t[0]))
 }
 
 fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -> FrameMotion {

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use toml::{Table, Value};
 
-pub use check::{Model, Thermal};
+pub use check::{Model, SignalCache, Thermal};
 pub use file::ModelFile;
 pub use presets::{PRESETS, preset};
 
@@ -240,8 +240,14 @@ impl ModelSource {
 
     /// Loads and validates: the model, ready to run.
     pub fn build(&self) -> Result<Model, ModelError> {
+        self.build_with(&SignalCache::default())
+    }
+
+    /// [`build`](Self::build), with a measured signal read once for every model that shares
+    /// `signals`.
+    pub fn build_with(&self, signals: &SignalCache) -> Result<Model, ModelError> {
         let file = self.model_file()?;
-        file.check().map_err(|problems| {
+        file.check_with(signals).map_err(|problems| {
             ModelError::Invalid(
                 problems
                     .into_iter()

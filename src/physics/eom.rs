@@ -11,6 +11,7 @@ use super::engine::{DriveTorque, InertialForce};
 use super::excitation::FrameState;
 use super::mounts::{Mount, generalised_force};
 use crate::lanes::{Real, gather};
+use crate::model::Model;
 
 /// The powertrain's dynamics, with everything that does not change during a job precomputed.
 #[derive(Debug, Clone)]
@@ -52,6 +53,23 @@ pub struct Rates<V = f64> {
     pub frame_power_w: V,
     /// Power of the engine's inertial force and of the drive torque, Q·q̇ (W).
     pub load_power_w: V,
+}
+
+impl Dynamics {
+    /// The dynamics of a checked model: its mounts and loads, and the inverse mass and
+    /// inertia the equations of motion use.
+    pub fn of(model: &Model) -> Self {
+        let inv = nalgebra::Matrix3::from_fn(|r, c| model.inertia_kg_m2[r][c])
+            .try_inverse()
+            .expect("a validated inertia tensor is positive definite");
+        Dynamics {
+            mounts: model.mounts,
+            inv_mass: 1.0 / model.mass_kg,
+            inv_inertia: [0, 1, 2].map(|r| [inv[(r, 0)], inv[(r, 1)], inv[(r, 2)]]),
+            engine: model.engine,
+            torque: model.torque,
+        }
+    }
 }
 
 impl<V: Real> Dynamics<V> {

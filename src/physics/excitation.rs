@@ -88,20 +88,50 @@ impl RandomStream {
     }
 }
 
+/// What jobs must share for their frames to advance side by side: the kind, and for
+/// `uniform` the sample interval (so that every lane draws at the same steps), for the grid
+/// kinds the grid's interval (and a file's length).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FrameShape {
+    Uniform {
+        steps_per_sample: u64,
+    },
+    Sine,
+    Still,
+    /// The grid interval's bits (s).
+    Psd {
+        interval_bits: u64,
+    },
+    Road {
+        interval_bits: u64,
+    },
+    File {
+        interval_bits: u64,
+        samples: usize,
+    },
+}
+
 impl FrameMotion {
-    /// What jobs must share for their frames to advance side by side: the kind, and for
-    /// `uniform` the sample interval (so that every lane draws at the same steps), for the grid
-    /// kinds the grid's interval (and a file's length).
-    pub fn shape(&self) -> (u8, u64, usize) {
+    /// The motion's [`FrameShape`].
+    pub fn shape(&self) -> FrameShape {
         match self {
             FrameMotion::Uniform {
                 steps_per_sample, ..
-            } => (0, *steps_per_sample, 0),
-            FrameMotion::Sine { .. } => (1, 0, 0),
-            FrameMotion::None => (2, 0, 0),
-            FrameMotion::Psd { interval_s, .. } => (3, interval_s.to_bits(), 0),
-            FrameMotion::Road { interval_s, .. } => (4, interval_s.to_bits(), 0),
-            FrameMotion::File { grid } => (5, grid.interval_s.to_bits(), grid.q0.len()),
+            } => FrameShape::Uniform {
+                steps_per_sample: *steps_per_sample,
+            },
+            FrameMotion::Sine { .. } => FrameShape::Sine,
+            FrameMotion::None => FrameShape::Still,
+            FrameMotion::Psd { interval_s, .. } => FrameShape::Psd {
+                interval_bits: interval_s.to_bits(),
+            },
+            FrameMotion::Road { interval_s, .. } => FrameShape::Road {
+                interval_bits: interval_s.to_bits(),
+            },
+            FrameMotion::File { grid } => FrameShape::File {
+                interval_bits: grid.interval_s.to_bits(),
+                samples: grid.q0.len(),
+            },
         }
     }
 }

@@ -21,7 +21,7 @@ use realfft::num_complex::Complex64;
 use super::synthesis::Grid;
 
 /// What a file's channels hold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Quantity {
     /// m or rad.
     Displacement,

@@ -1,5 +1,5 @@
 //! The physics of MODEL.md §1–4: mount kinematics and forces, the engine's loads, the frame's
-//! motion, and the equations of motion they make together.
+//! motion, the equations of motion they make together, and the mounts' temperatures.
 
 pub mod engine;
 pub mod eom;
@@ -8,6 +8,7 @@ pub mod measured;
 pub mod mounts;
 pub mod road;
 pub mod synthesis;
+pub mod thermal;
 
 /// Names of the six generalised coordinates, in order (MODEL.md §1).
 pub const COORDINATES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];

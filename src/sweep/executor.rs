@@ -13,7 +13,7 @@ use std::io::IsTerminal;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, mpsc};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -21,8 +21,9 @@ use rayon::prelude::*;
 use super::plan::{JobSpec, Plan};
 use super::row::JobRow;
 use super::store::{self, StoreError, TableMeta};
-use crate::batch;
+use crate::job::{self, JobOptions, Workspace};
 use crate::lanes::Simd;
+use crate::model::Model;
 
 /// The longest a finished job waits for others to share its part file.
 pub const PART_INTERVAL: Duration = Duration::from_millis(250);
@@ -91,25 +92,40 @@ pub enum RunError {
     Pool { threads: usize, message: String },
 }
 
-/// Runs jobs of the plan together ([`batch::run`]: jobs of one shape side by side in SIMD
-/// lanes); an invalid model becomes an `error` row, and a panic makes every job of the batch
-/// that panicked an `error` row. Rows in the order of `specs`.
-pub fn run_jobs(plan: &Plan, specs: &[JobSpec]) -> Vec<JobRow> {
+/// Runs jobs of the plan together ([`job::run_jobs`]: jobs of one shape side by side in SIMD
+/// lanes), each design's model checked once for its replicates; an invalid model becomes an
+/// `error` row, and a panic makes every job of the batch that panicked an `error` row. Rows in
+/// the order of `specs`.
+pub fn run_jobs(plan: &Plan, specs: &[JobSpec], workspace: &mut Workspace) -> Vec<JobRow> {
     let started = Instant::now();
-    let models: Vec<Result<crate::model::Model, String>> = specs
+    // A plan's replicates of a design are neighbours, so one model serves a run of specs.
+    let mut models: Vec<(u64, Result<Model, String>)> = Vec::new();
+    for spec in specs {
+        if models.last().is_none_or(|(d, _)| *d != spec.design) {
+            let model = plan.design_model(spec.design).map_err(|e| e.to_string());
+            models.push((spec.design, model));
+        }
+    }
+    let model_of = |spec: &JobSpec| {
+        &models
+            .iter()
+            .find(|(d, _)| *d == spec.design)
+            .expect("a model per design")
+            .1
+    };
+    let runnable: Vec<(&Model, u64)> = specs
         .iter()
-        .map(|spec| plan.model(spec).map_err(|e| e.to_string()))
+        .filter_map(|spec| model_of(spec).as_ref().ok().map(|m| (m, spec.seed)))
         .collect();
-    let runnable: Vec<(&crate::model::Model, u64)> = models
-        .iter()
-        .zip(specs)
-        .filter_map(|(m, spec)| m.as_ref().ok().map(|m| (m, spec.seed)))
-        .collect();
-    let outcome = catch_unwind(AssertUnwindSafe(|| batch::run(&runnable)));
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        job::run_jobs(&runnable, JobOptions::default(), workspace)
+    }));
     let elapsed = started.elapsed().as_secs_f64() / specs.len().max(1) as f64;
     let mut results = match outcome {
         Ok(results) => results.into_iter().map(Ok).collect::<Vec<_>>(),
         Err(panic) => {
+            // The workspace may hold an estimator the panic left half-updated.
+            *workspace = Workspace::default();
             let what = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
@@ -119,10 +135,9 @@ pub fn run_jobs(plan: &Plan, specs: &[JobSpec]) -> Vec<JobRow> {
         }
     }
     .into_iter();
-    models
+    specs
         .iter()
-        .zip(specs)
-        .map(|(model, spec)| match model {
+        .map(|spec| match model_of(spec) {
             Err(e) => JobRow::from_error(spec, e.clone(), 0.0),
             Ok(_) => match results.next().expect("a result per runnable job") {
                 Ok(result) => JobRow::from_result(spec, &result),
@@ -254,9 +269,14 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
         let batch = batch_size(pending.len(), options.threads);
         let (tx, rx) = mpsc::channel::<JobRow>();
+        // One workspace per pool thread, kept for the whole run: each thread's estimators
+        // serve all its batches (rayon's `for_each_init` would make one per split).
+        let workspaces: Vec<Mutex<Workspace>> = (0..options.threads)
+            .map(|_| Mutex::new(Workspace::default()))
+            .collect();
         let failures = AtomicU64::new(0);
         let result: Result<(), RunError> = std::thread::scope(|scope| {
-            let (stop, failures, pending) = (&stop, &failures, &pending);
+            let (stop, failures, pending, workspaces) = (&stop, &failures, &pending, &workspaces);
             scope.spawn(move || {
                 pool.install(|| {
                     pending.par_chunks(batch).for_each_with(tx, |tx, indices| {
@@ -264,7 +284,10 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
                             return;
                         }
                         let specs: Vec<JobSpec> = indices.iter().map(|&i| plan.job(i)).collect();
-                        for row in run_jobs(plan, &specs) {
+                        let thread = rayon::current_thread_index().expect("on the pool");
+                        let mut workspace =
+                            workspaces[thread].lock().unwrap_or_else(|e| e.into_inner());
+                        for row in run_jobs(plan, &specs, &mut workspace) {
                             if row.failed() {
                                 let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
                                 if options.max_fails.is_some_and(|m| n >= m) {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use polars_io::SerReader;
 
-use super::row::{IDENTITY, JobRow, METRICS};
+use super::row::{IDENTITY, JobRow, is_result};
 use super::store::{self, Kind, StoreError, TableMeta};
 
 /// What a merge found.
@@ -104,7 +104,7 @@ fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
     Ok(schema
         .iter_names()
         .map(|n| n.to_string())
-        .filter(|n| !IDENTITY.contains(&n.as_str()) && !METRICS.contains(&n.as_str()))
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
         .collect())
 }
 

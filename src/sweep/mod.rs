@@ -12,4 +12,4 @@ pub mod store;
 pub use executor::{RunOptions, RunSummary, batch_size, run};
 pub use file::{Axis, Base, RankTable, SeedScope, SweepError, SweepFile};
 pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
-pub use row::{IDENTITY, JobRow, METRICS};
+pub use row::{COLUMNS, IDENTITY, JobRow, ResultColumn, RowStatus, is_result, result_column};

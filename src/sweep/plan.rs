@@ -9,7 +9,9 @@
 use toml::Value;
 
 use super::file::{Axis, Base, SeedScope, SweepError, SweepFile};
-use crate::model::{Model, ModelError, ModelSource, Place, Problem};
+use std::sync::Arc;
+
+use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
 /// engine force's own cosine; 5: 32-bit uniform draws); part of every job key, so results of
@@ -42,6 +44,8 @@ pub struct Plan {
     /// Designs per axis, last axis fastest.
     radix: Vec<u64>,
     designs: u64,
+    /// The measured signal of kind `file`, read once for every design.
+    signals: Arc<SignalCache>,
 }
 
 fn hex(hash: &blake3::Hash) -> String {
@@ -73,8 +77,9 @@ impl Plan {
                 problems.extend(model_problem(e, place));
             }
         }
+        let signals = Arc::new(SignalCache::default());
         if problems.is_empty() {
-            if let Err(e) = base.build() {
+            if let Err(e) = base.build_with(&signals) {
                 problems.extend(model_problem(e, file.place("set")));
             }
         }
@@ -89,7 +94,7 @@ impl Plan {
                 for (key, &v) in axis.keys.iter().zip(position) {
                     let _ = source.set(key, Value::Float(v), place.clone());
                 }
-                if let Err(e) = source.build() {
+                if let Err(e) = source.build_with(&signals) {
                     for p in model_problem(e, place.clone()) {
                         if !problems.contains(&p) {
                             problems.push(p);
@@ -113,14 +118,21 @@ impl Plan {
         h.update(canonical.as_bytes());
         h.update(crate::VERSION.as_bytes());
         h.update(&SCHEMA_VERSION.to_le_bytes());
-        // A measured signal is part of the model: a changed file must not reuse old results.
-        if let Some(Ok(bytes)) = base
+        // A measured signal is part of the model: a changed file must not reuse old results,
+        // and one that cannot be read has no fingerprint.
+        let signal = base
             .model_file()
             .ok()
             .and_then(|m| m.excitation.frame.file)
-            .and_then(|f| f.path)
-            .map(std::fs::read)
-        {
+            .and_then(|f| f.path);
+        if let Some(path) = signal {
+            let bytes = std::fs::read(&path).map_err(|e| {
+                SweepError::Invalid(vec![Problem {
+                    place: base.place_of("excitation.frame.file.path"),
+                    key: "excitation.frame.file.path".into(),
+                    message: format!("cannot read {path}: {e}"),
+                }])
+            })?;
             h.update(b"signal\0");
             h.update(blake3::hash(&bytes).as_bytes());
         }
@@ -166,11 +178,11 @@ impl Plan {
             plan_hash,
             radix,
             designs,
+            signals,
         };
         // The first design as a whole (combinations beyond it become error rows).
         if plan.jobs() > 0 {
-            let first = plan.job(0);
-            if let Err(e) = plan.model(&first) {
+            if let Err(e) = plan.design_model(0) {
                 return Err(SweepError::Invalid(model_problem(
                     e,
                     plan.file.place("axis"),
@@ -250,11 +262,20 @@ impl Plan {
 
     /// The checked model of a job: the base with `[set]` and the job's parameters.
     pub fn model(&self, job: &JobSpec) -> Result<Model, ModelError> {
+        self.model_of(&job.params)
+    }
+
+    /// The checked model of design `d`, which its replicates share.
+    pub fn design_model(&self, d: u64) -> Result<Model, ModelError> {
+        self.model_of(&self.design_params(d))
+    }
+
+    fn model_of(&self, params: &[(String, f64)]) -> Result<Model, ModelError> {
         let mut source = self.base.clone();
-        for (k, v) in &job.params {
+        for (k, v) in params {
             source.set(k, Value::Float(*v), Place::Set(format!("{k}={v}")))?;
         }
-        source.build()
+        source.build_with(&self.signals)
     }
 
     /// The `mountsweep simulate` command that reproduces `job` on its own.

@@ -2,63 +2,311 @@
 //! "Results table").
 
 use crate::job::{JobResult, Status};
-use crate::spectral::INPUTS;
 
-/// The result columns after the parameters, in table order (all f64, null when absent).
-/// After CONTRACT.md's columns come two for the design limits of `rank`: `f_z_hz`, the natural
-/// frequency of the mode with the most of its kinetic energy in z (the paper's 9–11 Hz
-/// vertical resonance), and `temp_rise_max_k`, the largest steady temperature rise of a mount
-/// (null without `[thermal]`); then each mount's steady rise P_av,i/(αᵢSᵢ) and, with heat
-/// capacities, its rise at the end of the run.
-pub const METRICS: [&str; 44] = [
-    "work_total_j",
-    "heat_j",
-    "heat_mount1_j",
-    "heat_mount2_j",
-    "heat_mount3_j",
-    "heat_mount4_j",
-    "heat_x_j",
-    "heat_y_j",
-    "heat_z_j",
-    "flux_min_w",
-    "flux_max_w",
-    "flux_mean_w",
-    "flux_rms_w",
-    "coh_rms_x0",
-    "coh_rms_y0",
-    "coh_rms_z0",
-    "coh_rms_roll0",
-    "coh_rms_pitch0",
-    "coh_rms_yaw0",
-    "coh_rms_f_in",
-    "coh_rms_torque",
-    "coh_rms_multiple",
-    "f1_hz",
-    "f2_hz",
-    "f3_hz",
-    "f4_hz",
-    "f5_hz",
-    "f6_hz",
-    "deform_peak_x_m",
-    "deform_peak_y_m",
-    "deform_peak_z_m",
-    "force_rms_x_n",
-    "force_rms_y_n",
-    "force_rms_z_n",
-    "f_z_hz",
-    "temp_rise_max_k",
-    "temp_rise_mount1_k",
-    "temp_rise_mount2_k",
-    "temp_rise_mount3_k",
-    "temp_rise_mount4_k",
-    "temp_final_mount1_k",
-    "temp_final_mount2_k",
-    "temp_final_mount3_k",
-    "temp_final_mount4_k",
+/// One result column of the table (f64, null when absent): its name, unit and meaning, and how
+/// it is read from a job's result. [`COLUMNS`] is the one list of them, in table order, so a
+/// column cannot be misordered or left without a reader.
+#[derive(Debug, Clone, Copy)]
+pub struct ResultColumn {
+    pub name: &'static str,
+    /// SI unit ("" for a ratio).
+    pub unit: &'static str,
+    /// What it is, in a sentence.
+    pub doc: &'static str,
+    /// Whether the value holds for a diverged job too (the modes do not depend on the run).
+    pub always: bool,
+    read: fn(&JobResult) -> Option<f64>,
+}
+
+impl ResultColumn {
+    /// The column's value for a job: none for a diverged job unless it holds [`always`](Self::always),
+    /// and none where it is not finite.
+    pub fn value(&self, r: &JobResult) -> Option<f64> {
+        if !self.always && !r.is_ok() {
+            return None;
+        }
+        (self.read)(r).filter(|x| x.is_finite())
+    }
+}
+
+const fn column(
+    name: &'static str,
+    unit: &'static str,
+    doc: &'static str,
+    read: fn(&JobResult) -> Option<f64>,
+) -> ResultColumn {
+    ResultColumn {
+        name,
+        unit,
+        doc,
+        always: false,
+        read,
+    }
+}
+
+const fn modal(
+    name: &'static str,
+    doc: &'static str,
+    read: fn(&JobResult) -> Option<f64>,
+) -> ResultColumn {
+    ResultColumn {
+        name,
+        unit: "Hz",
+        doc,
+        always: true,
+        read,
+    }
+}
+
+fn coherence(r: &JobResult, input: usize) -> Option<f64> {
+    r.coherence.as_ref()?.partial[input].map(|p| p.rms)
+}
+
+/// The natural frequency of the mode with the most of its kinetic energy in z (Hz).
+fn vertical_frequency_hz(r: &JobResult) -> f64 {
+    let vertical = (0..6)
+        .max_by(|&a, &b| r.modes.energy_pct[a][2].total_cmp(&r.modes.energy_pct[b][2]))
+        .expect("six modes");
+    r.modes.frequencies_hz[vertical]
+}
+
+/// The result columns after the parameters, in table order: CONTRACT.md's, then `f_z_hz`
+/// (the paper's 9–11 Hz vertical resonance) and `temp_rise_max_k` for the design limits of
+/// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end.
+pub const COLUMNS: &[ResultColumn] = &[
+    column(
+        "work_total_j",
+        "J",
+        "mechanical work into the mounts A(T) = ∫P dt, elastic and damping (paper eq 38)",
+        |r| Some(r.ledger.work_j),
+    ),
+    column(
+        "heat_j",
+        "J",
+        "heat: work of the damping forces A_d(T), summed over mounts and axes",
+        |r| Some(r.ledger.heat_j()),
+    ),
+    column("heat_mount1_j", "J", "heat of mount 1", |r| {
+        Some(r.ledger.by_mount_j()[0])
+    }),
+    column("heat_mount2_j", "J", "heat of mount 2", |r| {
+        Some(r.ledger.by_mount_j()[1])
+    }),
+    column("heat_mount3_j", "J", "heat of mount 3", |r| {
+        Some(r.ledger.by_mount_j()[2])
+    }),
+    column("heat_mount4_j", "J", "heat of mount 4", |r| {
+        Some(r.ledger.by_mount_j()[3])
+    }),
+    column("heat_x_j", "J", "heat along the mounts' x axes", |r| {
+        Some(r.ledger.by_axis_j()[0])
+    }),
+    column("heat_y_j", "J", "heat along the mounts' y axes", |r| {
+        Some(r.ledger.by_axis_j()[1])
+    }),
+    column("heat_z_j", "J", "heat along the mounts' z axes", |r| {
+        Some(r.ledger.by_axis_j()[2])
+    }),
+    column(
+        "flux_min_w",
+        "W",
+        "smallest heat flux P(tₙ) over the samples",
+        |r| Some(r.flux.min_w),
+    ),
+    column("flux_max_w", "W", "largest heat flux P(tₙ)", |r| {
+        Some(r.flux.max_w)
+    }),
+    column("flux_mean_w", "W", "mean heat flux P(tₙ)", |r| {
+        Some(r.flux.mean_w())
+    }),
+    column("flux_rms_w", "W", "RMS of the heat flux P(tₙ)", |r| {
+        Some(r.flux.rms_w())
+    }),
+    column(
+        "coh_rms_x0",
+        "",
+        "RMS over frequency of the partial coherence of the flux with frame x₀",
+        |r| coherence(r, 0),
+    ),
+    column("coh_rms_y0", "", "likewise with frame y₀", |r| {
+        coherence(r, 1)
+    }),
+    column("coh_rms_z0", "", "likewise with frame z₀", |r| {
+        coherence(r, 2)
+    }),
+    column("coh_rms_roll0", "", "likewise with frame roll φ₀", |r| {
+        coherence(r, 3)
+    }),
+    column(
+        "coh_rms_pitch0",
+        "",
+        "likewise with frame pitch θ₀",
+        |r| coherence(r, 4),
+    ),
+    column("coh_rms_yaw0", "", "likewise with frame yaw ψ₀", |r| {
+        coherence(r, 5)
+    }),
+    column(
+        "coh_rms_f_in",
+        "",
+        "likewise with the engine's inertial force F_in",
+        |r| coherence(r, 6),
+    ),
+    column(
+        "coh_rms_torque",
+        "",
+        "likewise with the drive torque M",
+        |r| coherence(r, 7),
+    ),
+    column(
+        "coh_rms_multiple",
+        "",
+        "RMS over frequency of the multiple coherence of the flux with all eight inputs",
+        |r| r.coherence.as_ref()?.multiple.map(|p| p.rms),
+    ),
+    modal(
+        "f1_hz",
+        "lowest natural frequency of the linearised system",
+        |r| Some(r.modes.frequencies_hz[0]),
+    ),
+    modal("f2_hz", "second natural frequency", |r| {
+        Some(r.modes.frequencies_hz[1])
+    }),
+    modal("f3_hz", "third natural frequency", |r| {
+        Some(r.modes.frequencies_hz[2])
+    }),
+    modal("f4_hz", "fourth natural frequency", |r| {
+        Some(r.modes.frequencies_hz[3])
+    }),
+    modal("f5_hz", "fifth natural frequency", |r| {
+        Some(r.modes.frequencies_hz[4])
+    }),
+    modal("f6_hz", "highest natural frequency", |r| {
+        Some(r.modes.frequencies_hz[5])
+    }),
+    column(
+        "deform_peak_x_m",
+        "m",
+        "largest |deformation| along x over mounts and samples",
+        |r| Some(r.motion.deformation_peak_m()[0]),
+    ),
+    column(
+        "deform_peak_y_m",
+        "m",
+        "largest |deformation| along y",
+        |r| Some(r.motion.deformation_peak_m()[1]),
+    ),
+    column(
+        "deform_peak_z_m",
+        "m",
+        "largest |deformation| along z",
+        |r| Some(r.motion.deformation_peak_m()[2]),
+    ),
+    column(
+        "force_rms_x_n",
+        "N",
+        "RMS of the total force transmitted to the frame along x",
+        |r| Some(r.motion.force_rms_n()[0]),
+    ),
+    column("force_rms_y_n", "N", "likewise along y", |r| {
+        Some(r.motion.force_rms_n()[1])
+    }),
+    column("force_rms_z_n", "N", "likewise along z", |r| {
+        Some(r.motion.force_rms_n()[2])
+    }),
+    modal(
+        "f_z_hz",
+        "natural frequency of the mode with the most of its kinetic energy in z",
+        |r| Some(vertical_frequency_hz(r)),
+    ),
+    column(
+        "temp_rise_max_k",
+        "K",
+        "largest steady temperature rise of a mount P_av,i/(αᵢSᵢ) (null without [thermal])",
+        |r| {
+            r.temperature_rise_k
+                .map(|t| t.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        },
+    ),
+    column(
+        "temp_rise_mount1_k",
+        "K",
+        "steady temperature rise of mount 1",
+        |r| r.temperature_rise_k.map(|t| t[0]),
+    ),
+    column(
+        "temp_rise_mount2_k",
+        "K",
+        "steady temperature rise of mount 2",
+        |r| r.temperature_rise_k.map(|t| t[1]),
+    ),
+    column(
+        "temp_rise_mount3_k",
+        "K",
+        "steady temperature rise of mount 3",
+        |r| r.temperature_rise_k.map(|t| t[2]),
+    ),
+    column(
+        "temp_rise_mount4_k",
+        "K",
+        "steady temperature rise of mount 4",
+        |r| r.temperature_rise_k.map(|t| t[3]),
+    ),
+    column(
+        "temp_final_mount1_k",
+        "K",
+        "temperature rise of mount 1 at the end of the run (with heat capacities)",
+        |r| r.temperature_final_rise_k.map(|t| t[0]),
+    ),
+    column("temp_final_mount2_k", "K", "likewise of mount 2", |r| {
+        r.temperature_final_rise_k.map(|t| t[1])
+    }),
+    column("temp_final_mount3_k", "K", "likewise of mount 3", |r| {
+        r.temperature_final_rise_k.map(|t| t[2])
+    }),
+    column("temp_final_mount4_k", "K", "likewise of mount 4", |r| {
+        r.temperature_final_rise_k.map(|t| t[3])
+    }),
 ];
 
+/// The result column called `name`.
+pub fn result_column(name: &str) -> Option<&'static ResultColumn> {
+    COLUMNS.iter().find(|c| c.name == name)
+}
+
+/// Whether `name` is a result column.
+pub fn is_result(name: &str) -> bool {
+    result_column(name).is_some()
+}
+
+/// How a job ended, as the table's `status` column says it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RowStatus {
+    Ok,
+    Diverged,
+    /// The job could not run: its model was invalid, or it panicked.
+    Error,
+}
+
+impl RowStatus {
+    /// CONTRACT.md's word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RowStatus::Ok => "ok",
+            RowStatus::Diverged => "diverged",
+            RowStatus::Error => "error",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        [RowStatus::Ok, RowStatus::Diverged, RowStatus::Error]
+            .into_iter()
+            .find(|v| v.as_str() == s)
+    }
+}
+
 /// The columns of a results table that identify a job rather than describe a design or a
-/// result; every other column is a swept parameter or one of [`METRICS`].
+/// result; every other column is a swept parameter or one of [`COLUMNS`].
 pub const IDENTITY: [&str; 8] = [
     "job_key",
     "design_id",
@@ -79,84 +327,41 @@ pub struct JobRow {
     pub design_id: String,
     pub replicate: u32,
     pub seed: u64,
-    /// `ok`, `diverged` or `error`.
-    pub status: String,
+    pub status: RowStatus,
     pub error: Option<String>,
     pub elapsed_s: f64,
     /// Values of the swept parameters, in the plan's column order.
     pub params: Vec<f64>,
-    /// Values of [`METRICS`], `None` where there is no result.
+    /// Values of [`COLUMNS`], `None` where there is no result.
     pub metrics: Vec<Option<f64>>,
 }
 
 impl JobRow {
     /// The row of a finished job (ok or diverged).
     pub fn from_result(spec: &super::JobSpec, r: &JobResult) -> Self {
-        let ok = r.is_ok();
-        let v = |x: f64| (ok && x.is_finite()).then_some(x);
-        let l = &r.ledger;
-        let mut m: Vec<Option<f64>> = Vec::with_capacity(METRICS.len());
-        m.push(v(l.work_j));
-        m.push(v(l.heat_j()));
-        m.extend(l.by_mount_j().map(v));
-        m.extend(l.by_axis_j().map(v));
-        m.extend([
-            v(r.flux.min_w),
-            v(r.flux.max_w),
-            v(r.flux.mean_w()),
-            v(r.flux.rms_w()),
-        ]);
-        match &r.coherence {
-            Some(c) => {
-                debug_assert_eq!(c.inputs.len(), INPUTS.len());
-                m.extend(c.partial.iter().map(|p| p.and_then(|p| v(p.rms))));
-                m.push(c.multiple.and_then(|p| v(p.rms)));
-            }
-            None => m.extend([None; 9]),
-        }
-        // The modes do not depend on the integration: valid for a diverged job too.
-        m.extend(r.modes.frequencies_hz.map(Some));
-        m.extend(r.motion.deformation_peak_m().map(v));
-        m.extend(r.motion.force_rms_n().map(v));
-        let vertical = (0..6)
-            .max_by(|&a, &b| r.modes.energy_pct[a][2].total_cmp(&r.modes.energy_pct[b][2]))
-            .expect("six modes");
-        m.push(Some(r.modes.frequencies_hz[vertical]));
-        m.push(
-            r.temperature_rise_k
-                .and_then(|t| v(t.iter().copied().fold(f64::NEG_INFINITY, f64::max))),
-        );
-        match r.temperature_rise_k {
-            Some(t) => m.extend(t.map(v)),
-            None => m.extend([None; 4]),
-        }
-        match r.temperature_final_rise_k {
-            Some(t) => m.extend(t.map(v)),
-            None => m.extend([None; 4]),
-        }
-        debug_assert_eq!(m.len(), METRICS.len());
-        let (status, error) = match r.status {
-            Status::Ok => ("ok", None),
+        let metrics = COLUMNS.iter().map(|c| c.value(r)).collect();
+        let status = match r.status {
+            Status::Ok => RowStatus::Ok,
             // CONTRACT.md: `error` is null unless the status is `error`.
-            Status::Diverged { .. } => ("diverged", None),
+            Status::Diverged { .. } => RowStatus::Diverged,
         };
-        Self::new(spec, status, error, r.elapsed_s, m)
+        Self::new(spec, status, None, r.elapsed_s, metrics)
     }
 
     /// The row of a job that could not run: its model was invalid, or it panicked.
     pub fn from_error(spec: &super::JobSpec, message: String, elapsed_s: f64) -> Self {
         Self::new(
             spec,
-            "error",
+            RowStatus::Error,
             Some(message),
             elapsed_s,
-            vec![None; METRICS.len()],
+            vec![None; COLUMNS.len()],
         )
     }
 
     fn new(
         spec: &super::JobSpec,
-        status: &str,
+        status: RowStatus,
         error: Option<String>,
         elapsed_s: f64,
         metrics: Vec<Option<f64>>,
@@ -167,7 +372,7 @@ impl JobRow {
             design_id: spec.design_id.clone(),
             replicate: spec.replicate,
             seed: spec.seed,
-            status: status.to_string(),
+            status,
             error,
             elapsed_s,
             params: spec.params.iter().map(|(_, v)| *v).collect(),
@@ -176,6 +381,6 @@ impl JobRow {
     }
 
     pub fn failed(&self) -> bool {
-        self.status != "ok"
+        self.status != RowStatus::Ok
     }
 }

@@ -19,7 +19,7 @@ use polars_io::parquet::write::{
 };
 
 use super::plan::{Plan, SCHEMA_VERSION};
-use super::row::{JobRow, METRICS};
+use super::row::{COLUMNS, JobRow, RowStatus};
 use crate::trace::temporary_name;
 
 /// The metadata every results file carries.
@@ -156,9 +156,9 @@ pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, Polars
             rows.iter().map(|r| r.params[p]).collect::<Vec<f64>>(),
         ));
     }
-    for (m, name) in METRICS.iter().enumerate() {
+    for (m, column) in COLUMNS.iter().enumerate() {
         cols.push(Column::new(
-            (*name).into(),
+            column.name.into(),
             rows.iter()
                 .map(|r| r.metrics[m])
                 .collect::<Vec<Option<f64>>>(),
@@ -287,9 +287,19 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         .iter()
         .map(|k| floats(k))
         .collect::<Result<_, _>>()?;
-    let metrics: Vec<Vec<Option<f64>>> = METRICS
+    let metrics: Vec<Vec<Option<f64>>> = COLUMNS
         .iter()
-        .map(|m| floats(m))
+        .map(|c| floats(c.name))
+        .collect::<Result<_, _>>()?;
+    let status: Vec<RowStatus> = status
+        .iter()
+        .map(|s| {
+            s.as_deref().and_then(RowStatus::parse).ok_or_else(|| {
+                bad(&format!(
+                    "status {s:?} is none of \"ok\", \"diverged\", \"error\""
+                ))
+            })
+        })
         .collect::<Result<_, _>>()?;
     let rows = (0..df.height())
         .map(|i| JobRow {
@@ -298,7 +308,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             design_id: design_id[i].clone().unwrap_or_default(),
             replicate: replicate[i].unwrap_or(0),
             seed: seed[i].unwrap_or(0),
-            status: status[i].clone().unwrap_or_default(),
+            status: status[i],
             error: error[i].clone(),
             elapsed_s: elapsed[i].unwrap_or(f64::NAN),
             params: params.iter().map(|p| p[i].unwrap_or(f64::NAN)).collect(),

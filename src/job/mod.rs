@@ -1,0 +1,264 @@
+//! Running jobs: checked models and seeds in, results out — the one way every command runs
+//! the physics.
+//!
+//! [`run_batch`] takes jobs of one [`Shape`] and advances them side by side, one per SIMD lane,
+//! on the widest instruction set the CPU has ([`Simd`], chosen at run time: the same generic
+//! step of [`crate::integrate`] compiled with AVX-512, AVX2 or the build's baseline); a batch
+//! of one job, or one that keeps a trace or curves, runs on the scalar path. Lane i's numbers
+//! equal job i run alone bit for bit, on every path. [`run_jobs`] groups jobs of any shapes
+//! into such batches, and [`simulate`] is a batch of one.
+//!
+//! A [`Workspace`] holds what a thread keeps between batches (the spectral estimators, whose
+//! FFT plans and buffers would otherwise be made for every job); it is passed in explicitly,
+//! one per thread (rayon's `for_each_init`), and never changes a job's numbers.
+
+mod observers;
+mod result;
+
+use std::time::Instant;
+
+use observers::Observers;
+pub use result::{EnergyAudit, JobResult};
+
+pub use crate::integrate::{Divergence, Status};
+use crate::integrate::{Outcome, Run};
+pub use crate::lanes::Simd;
+use crate::lanes::{Lanes, Real};
+use crate::model::Model;
+use crate::physics::eom::Dynamics;
+use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
+use crate::physics::thermal::Heating;
+use crate::spectral::HeatCoherence;
+
+/// What a job is asked to record besides its result.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct JobOptions {
+    /// Keep every K-th sample of the time series (`--trace-every`), or none.
+    pub trace_every: Option<u64>,
+    /// Keep thinned curves and the coherence spectra for pictures (`--plot`).
+    pub curves: bool,
+}
+
+impl JobOptions {
+    /// Whether the options ask for per-sample records, which only the scalar path keeps.
+    fn records(&self) -> bool {
+        self.trace_every.is_some() || self.curves
+    }
+}
+
+/// What a thread keeps between batches: spectral estimators of earlier jobs, each reset before
+/// reuse, so a job's numbers do not depend on what ran before it.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    estimators: Vec<HeatCoherence>,
+}
+
+impl Workspace {
+    /// At most one batch's worth of estimators is kept.
+    const KEPT: usize = 8;
+
+    /// A spectral estimator for a job of `model`, reused when one fits.
+    fn estimator(&mut self, model: &Model) -> Option<HeatCoherence> {
+        model
+            .nperseg
+            .map(|n| HeatCoherence::reuse(self.estimators.pop(), n, model.dt_s))
+    }
+
+    fn keep(&mut self, estimators: impl IntoIterator<Item = HeatCoherence>) {
+        for c in estimators {
+            if self.estimators.len() < Self::KEPT {
+                self.estimators.push(c);
+            }
+        }
+    }
+}
+
+/// What jobs must share to be advanced side by side: the step, the number of steps, the
+/// frame's shape, and whether the engine, the torque and the heat capacities are there — the
+/// branches of the step loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shape {
+    dt_bits: u64,
+    steps: u64,
+    frame: FrameShape,
+    engine: bool,
+    torque: bool,
+    heating: bool,
+}
+
+impl Shape {
+    pub fn of(model: &Model) -> Self {
+        Self {
+            dt_bits: model.dt_s.to_bits(),
+            steps: model.steps,
+            frame: model.frame.shape(),
+            engine: model.engine.is_some(),
+            torque: model.torque.is_some(),
+            heating: Heating::of(model).is_some(),
+        }
+    }
+}
+
+/// Runs one job of `model` with the random stream seeded by `seed`, on the scalar path.
+pub fn simulate(model: &Model, seed: u64, options: JobOptions) -> JobResult {
+    run_batch_on(None, &[(model, seed)], options, &mut Workspace::default()).remove(0)
+}
+
+/// Runs `jobs` (model, seed) of any shapes: those of one [`Shape`] together in batches
+/// ([`run_batch`]); results in the order of `jobs`.
+pub fn run_jobs(
+    jobs: &[(&Model, u64)],
+    options: JobOptions,
+    workspace: &mut Workspace,
+) -> Vec<JobResult> {
+    let mut groups: Vec<(Shape, Vec<usize>)> = Vec::new();
+    for (i, (m, _)) in jobs.iter().enumerate() {
+        let shape = Shape::of(m);
+        match groups.iter_mut().find(|(s, _)| *s == shape) {
+            Some((_, members)) => members.push(i),
+            None => groups.push((shape, vec![i])),
+        }
+    }
+    let mut results: Vec<Option<JobResult>> = (0..jobs.len()).map(|_| None).collect();
+    for (_, members) in groups {
+        let group: Vec<(&Model, u64)> = members.iter().map(|&i| jobs[i]).collect();
+        for (i, r) in members
+            .into_iter()
+            .zip(run_batch(&group, options, workspace))
+        {
+            results[i] = Some(r);
+        }
+    }
+    results
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect()
+}
+
+/// Runs jobs of one [`Shape`] side by side on the narrowest SIMD path that holds them all, or
+/// in batches of the widest; one job, or options that keep records, on the scalar path.
+/// Results in the order of `jobs`.
+///
+/// # Panics
+/// If the jobs do not share one [`Shape`].
+pub fn run_batch(
+    jobs: &[(&Model, u64)],
+    options: JobOptions,
+    workspace: &mut Workspace,
+) -> Vec<JobResult> {
+    let path = (jobs.len() > 1 && !options.records()).then(|| Simd::for_jobs(jobs.len()));
+    run_batch_on(path, jobs, options, workspace)
+}
+
+/// [`run_batch`] on a given path: `None` is the scalar path, one job at a time; a SIMD path
+/// runs batches of its width (the tests run every path the CPU has).
+///
+/// # Panics
+/// If the CPU lacks `path`'s instructions, the jobs do not share one [`Shape`], or a SIMD path
+/// is asked to keep records.
+pub fn run_batch_on(
+    path: Option<Simd>,
+    jobs: &[(&Model, u64)],
+    options: JobOptions,
+    workspace: &mut Workspace,
+) -> Vec<JobResult> {
+    if let Some((first, _)) = jobs.first() {
+        let shape = Shape::of(first);
+        assert!(
+            jobs.iter().all(|(m, _)| Shape::of(m) == shape),
+            "a batch's jobs share their shape"
+        );
+    }
+    let Some(simd) = path else {
+        return jobs
+            .iter()
+            .flat_map(|job| batch::<f64>(std::slice::from_ref(job), options, workspace, run_scalar))
+            .collect();
+    };
+    assert!(!options.records(), "records are kept on the scalar path");
+    assert!(
+        Simd::available().contains(&simd),
+        "this CPU cannot run the {} path",
+        simd.name()
+    );
+    let mut results = Vec::with_capacity(jobs.len());
+    for chunk in jobs.chunks(simd.lanes()) {
+        results.extend(match simd {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX-512F (checked against `Simd::available` above).
+            Simd::Avx512 => batch(chunk, options, workspace, |r, o| unsafe {
+                run_avx512(r, o)
+            }),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 (checked above).
+            Simd::Avx2 => batch(chunk, options, workspace, |r, o| unsafe { run_avx2(r, o) }),
+            _ => batch(chunk, options, workspace, run_portable),
+        });
+    }
+    results
+}
+
+fn run_scalar(run: Run<f64>, obs: &mut Observers<f64>) -> Vec<Outcome> {
+    run.integrate(obs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_avx512(run: Run<Lanes<8>>, obs: &mut Observers<Lanes<8>>) -> Vec<Outcome> {
+    run.integrate(obs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2(run: Run<Lanes<4>>, obs: &mut Observers<Lanes<4>>) -> Vec<Outcome> {
+    run.integrate(obs)
+}
+
+fn run_portable(run: Run<Lanes<2>>, obs: &mut Observers<Lanes<2>>) -> Vec<Outcome> {
+    run.integrate(obs)
+}
+
+/// One batch of at most `V::LANES` jobs, padded with copies of the last, which are dropped.
+fn batch<V: Real>(
+    jobs: &[(&Model, u64)],
+    options: JobOptions,
+    workspace: &mut Workspace,
+    kernel: impl FnOnce(Run<V>, &mut Observers<V>) -> Vec<Outcome>,
+) -> Vec<JobResult> {
+    let started = Instant::now();
+    let lane_job = |i: usize| jobs[i.min(jobs.len() - 1)];
+    let dynamics: Vec<Dynamics> = jobs.iter().map(|(m, _)| Dynamics::of(m)).collect();
+    let motions: Vec<FrameMotion> = jobs.iter().map(|(m, _)| m.frame.clone()).collect();
+    let heating: Vec<Heating> = jobs.iter().filter_map(|(m, _)| Heating::of(m)).collect();
+    let (model0, _) = jobs[0];
+    let mut rngs: Vec<RandomStream> = (0..V::LANES)
+        .map(|i| RandomStream::new(lane_job(i).1))
+        .collect();
+    let duration_s = model0.steps as f64 * model0.dt_s;
+    let frame = Frame::side_by_side(&motions, model0.dt_s, duration_s, &mut rngs);
+    let run = Run {
+        dynamics: Dynamics::side_by_side(&dynamics),
+        frame,
+        rngs,
+        divergence_limits_m: (0..V::LANES)
+            .map(|i| lane_job(i).0.divergence_limit_m)
+            .collect(),
+        dt_s: model0.dt_s,
+        steps: model0.steps,
+        heating: (!heating.is_empty()).then(|| Heating::side_by_side(&heating)),
+    };
+    let estimators = jobs.iter().map(|(m, _)| workspace.estimator(m)).collect();
+    let mut observers = Observers::new(V::LANES, estimators, model0.steps, options);
+    let outcomes = kernel(run, &mut observers);
+    let per_job_s = started.elapsed().as_secs_f64() / jobs.len() as f64;
+    let results = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, &(model, seed))| {
+            let seen = observers.of_lane(i, &outcomes[i]);
+            result::finish(model, seed, &outcomes[i], seen, per_job_s)
+        })
+        .collect();
+    workspace.keep(observers.into_estimators());
+    results
+}

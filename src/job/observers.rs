@@ -1,0 +1,111 @@
+//! The one observer set of a batch: the flux and motion statistics of every lane side by side,
+//! a spectral estimator per job, and — on the scalar path — the trace and the curves.
+
+use crate::integrate::{Observer, Outcome, Sample, Status};
+use crate::lanes::Real;
+use crate::observe::{Curves, FluxStats, MotionStats, Trace};
+use crate::spectral::{CoherenceSummary, Conditioning, HeatCoherence};
+
+use super::JobOptions;
+
+/// What a batch records of each lane: the statistics side by side, a spectral estimator per
+/// real job, and the statistics of each retired lane as they were when it stopped.
+pub(super) struct Observers<V> {
+    flux: FluxStats<V>,
+    motion: MotionStats<V>,
+    spectral: Vec<Option<HeatCoherence>>,
+    /// Estimators of lanes that stopped (a diverged job has no spectra).
+    parked: Vec<HeatCoherence>,
+    retired: Vec<Option<(FluxStats, MotionStats)>>,
+    /// Of lane 0, on the scalar path.
+    trace: Option<Trace>,
+    curves: Option<Curves>,
+}
+
+/// What the observers saw of one job.
+pub(super) struct Seen {
+    pub flux: FluxStats,
+    pub motion: MotionStats,
+    pub coherence: Option<CoherenceSummary>,
+    /// γ²(f) and the bin frequencies (Hz), when curves were asked for.
+    pub spectra: Option<(Vec<f64>, Conditioning)>,
+    pub trace: Option<Trace>,
+    pub curves: Option<Curves>,
+}
+
+impl<V: Real> Observers<V> {
+    /// Observers for `lanes` lanes, with one estimator (or none) per job.
+    pub fn new(
+        lanes: usize,
+        estimators: Vec<Option<HeatCoherence>>,
+        steps: u64,
+        options: JobOptions,
+    ) -> Self {
+        let scalar = lanes == 1;
+        Self {
+            flux: FluxStats::default(),
+            motion: MotionStats::default(),
+            spectral: estimators,
+            parked: Vec::new(),
+            retired: vec![None; lanes],
+            trace: options
+                .trace_every
+                .filter(|_| scalar)
+                .map(|k| Trace::new(k, steps)),
+            curves: (options.curves && scalar).then(|| Curves::new(steps, 4000)),
+        }
+    }
+
+    /// What the observers saw of lane `i`'s job, which ended in `outcome`.
+    pub fn of_lane(&mut self, i: usize, outcome: &Outcome) -> Seen {
+        let (flux, motion) =
+            self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
+        let finished = outcome.status == Status::Ok;
+        let estimator = self.spectral[i].as_ref().filter(|_| finished);
+        let curves = if i == 0 { self.curves.take() } else { None };
+        Seen {
+            flux,
+            motion,
+            coherence: estimator.map(HeatCoherence::summary),
+            spectra: estimator.filter(|_| curves.is_some()).map(|c| {
+                let s = c.spectra();
+                let freqs = (0..s.bins()).map(|k| s.frequency_hz(k)).collect();
+                (freqs, c.conditioning())
+            }),
+            trace: if i == 0 { self.trace.take() } else { None },
+            curves,
+        }
+    }
+
+    /// Every estimator, for the thread's workspace.
+    pub fn into_estimators(self) -> impl Iterator<Item = HeatCoherence> {
+        self.spectral.into_iter().flatten().chain(self.parked)
+    }
+}
+
+impl<V: Real> Observer<V> for Observers<V> {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_, V>) {
+        self.flux.observe(s);
+        self.motion.observe(s);
+        for (i, c) in self.spectral.iter_mut().enumerate() {
+            if let Some(c) = c {
+                c.observe_lane(s, i);
+            }
+        }
+        if let Some(t) = &mut self.trace {
+            t.observe_lane(s, 0);
+        }
+        if let Some(c) = &mut self.curves {
+            c.observe_lane(s, 0);
+        }
+    }
+
+    fn retire(&mut self, lane: usize) {
+        self.retired[lane] = Some((self.flux.lane(lane), self.motion.lane(lane)));
+        // A diverged job has no spectra; its estimator stops taking samples.
+        if let Some(c) = self.spectral[lane].take() {
+            self.parked.push(c);
+        }
+    }
+}
