@@ -22,15 +22,18 @@
 //! order in the step loop, and no parallelism inside a job. The same model and seed give the
 //! same numbers bit for bit on any thread of any run.
 
+pub mod explore;
 pub mod integrate;
 pub mod job;
 pub mod lanes;
 pub mod modal;
 pub mod model;
 pub mod observe;
+pub mod optimize;
 pub mod physics;
 pub mod plot;
 pub mod rank;
+pub mod sensitivity;
 pub mod signals;
 pub mod spectral;
 pub mod sweep;

@@ -66,6 +66,10 @@ const SIZE: (u32, u32) = (1000, 640);
 /// Tick labels: plain for moderate numbers, scientific for large and small ones.
 fn tick(v: &f64) -> String {
     let a = v.abs();
+    // A tick at zero computed as a sum of steps lands a few ulps off it.
+    if a < 1e-14 {
+        return "0".into();
+    }
     if a != 0.0 && !(1e-2..1e4).contains(&a) {
         format!("{v:.1e}")
     } else {
@@ -591,4 +595,186 @@ fn log_bands(n: usize, count: usize) -> Vec<Range<usize>> {
         start = end;
     }
     bands
+}
+
+/// Bars by category: one group per category, one bar per series, each with an interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarChart {
+    pub title: String,
+    pub y_label: String,
+    pub categories: Vec<String>,
+    /// (name, per category: value and interval (low, high)).
+    pub series: Vec<(String, Vec<Bar>)>,
+}
+
+/// A bar's height and, when known, its interval (low, high).
+pub type Bar = (f64, Option<(f64, f64)>);
+
+impl BarChart {
+    /// Writes the chart as `dir/NAME.png` and `dir/NAME.svg`.
+    pub fn write(&self, dir: &Path, name: &str) -> Result<Vec<PathBuf>, PlotError> {
+        let values = self.series.iter().flat_map(|(_, v)| {
+            v.iter()
+                .flat_map(|(x, i)| [Some(*x), i.map(|i| i.0), i.map(|i| i.1)])
+                .flatten()
+        });
+        let ys = range(values.chain([0.0]), false);
+        on_both_backends!(dir, name, |root| self.draw(&root, ys.clone()))
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+        ys: Range<f64>,
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let n = self.categories.len();
+        let label = |x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < n {
+                self.categories[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 26))
+            .margin(16)
+            .x_label_area_size(if self.categories.iter().any(|c| c.len() > 14) {
+                90
+            } else {
+                50
+            })
+            .y_label_area_size(100)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), ys)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n.max(1))
+            .x_label_formatter(&label)
+            .x_label_style(("sans-serif", 13))
+            .y_label_formatter(&tick)
+            .y_desc(&self.y_label)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(e)?;
+        let groups = self.series.len().max(1) as f64;
+        let width = 0.8 / groups;
+        for (s, (name, values)) in self.series.iter().enumerate() {
+            let c = colour(s);
+            let left = |i: usize| i as f64 - 0.4 + s as f64 * width;
+            chart
+                .draw_series(values.iter().enumerate().map(|(i, (v, _))| {
+                    Rectangle::new(
+                        [(left(i) + 0.05 * width, 0.0), (left(i) + 0.95 * width, *v)],
+                        c.filled(),
+                    )
+                }))
+                .map_err(e)?
+                .label(name)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], c.filled()));
+            chart
+                .draw_series(values.iter().enumerate().filter_map(|(i, (_, ci))| {
+                    let (lo, hi) = (*ci)?;
+                    let x = left(i) + 0.5 * width;
+                    Some(PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        BLACK.stroke_width(2),
+                    ))
+                }))
+                .map_err(e)?;
+        }
+        legend(&mut chart).map_err(e)?;
+        Ok(())
+    }
+}
+
+/// `sensitivity --plot`: per metric, S1 and ST of every factor with their 95 % intervals
+/// (`sobol-METRIC`), or Morris's μ* against σ (`morris-METRIC`).
+pub fn sensitivity_pictures(
+    dir: &Path,
+    sweep: &str,
+    r: &crate::sensitivity::Report,
+) -> Result<Vec<PathBuf>, PlotError> {
+    use crate::sensitivity::Indices;
+    let mut written = Vec::new();
+    for m in &r.metrics {
+        match &m.indices {
+            Indices::Sobol { indices: ix, .. } => {
+                let with = |v: &[f64], i: &[[f64; 2]]| -> Vec<Bar> {
+                    v.iter()
+                        .zip(i)
+                        .map(|(v, i)| (*v, Some((i[0], i[1]))))
+                        .collect()
+                };
+                let chart = BarChart {
+                    title: format!(
+                        "{sweep}: Sobol' indices of {} ({} base points)",
+                        quantity(&m.metric),
+                        m.used
+                    ),
+                    y_label: "share of the variance".into(),
+                    categories: r.factors.clone(),
+                    series: vec![
+                        ("first order S1".into(), with(&ix.s1, &ix.s1_interval)),
+                        ("total order ST".into(), with(&ix.st, &ix.st_interval)),
+                    ],
+                };
+                written.extend(chart.write(dir, &format!("sobol-{}", m.metric))?);
+            }
+            Indices::Morris(ix) => {
+                let chart = Scatter {
+                    title: format!(
+                        "{sweep}: Morris screening of {} ({} trajectories)",
+                        quantity(&m.metric),
+                        m.used
+                    ),
+                    x_label: format!("μ* (mean |elementary effect|, {})", unit_of(&m.metric)),
+                    y_label: format!("σ (spread of the effects, {})", unit_of(&m.metric)),
+                    groups: r
+                        .factors
+                        .iter()
+                        .enumerate()
+                        .map(|(j, f)| {
+                            (
+                                Series {
+                                    name: f.clone(),
+                                    points: vec![(ix.mu_star[j], ix.sigma[j])],
+                                },
+                                true,
+                            )
+                        })
+                        .collect(),
+                    log_x: false,
+                    log_y: false,
+                };
+                written.extend(chart.write(dir, &format!("morris-{}", m.metric))?);
+            }
+        }
+    }
+    Ok(written)
+}
+
+/// A result column's quantity in words with its unit: `heat_j` → "heat (J)".
+fn quantity(column: &str) -> String {
+    match crate::sweep::result_column(column) {
+        Some(c) if !c.unit.is_empty() => format!("{} ({})", words(column), c.unit),
+        _ => words(column),
+    }
+}
+
+fn unit_of(column: &str) -> &'static str {
+    crate::sweep::result_column(column).map_or("", |c| c.unit)
+}
+
+/// `heat_mount1_j` → "heat mount1": the name without its unit suffix.
+fn words(column: &str) -> String {
+    let stem = ["_j", "_w", "_hz", "_m", "_n", "_k"]
+        .iter()
+        .find_map(|s| column.strip_suffix(s))
+        .unwrap_or(column);
+    stem.replace('_', " ")
 }

@@ -34,6 +34,8 @@ fn row(id: &str, param: f64, r: u32, status: &str, set: &[(&str, f64)]) -> JobRo
         elapsed_s: 0.1,
         params: vec![param],
         metrics,
+        sample_index: None,
+        iteration: None,
     }
 }
 

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 mod analyze;
 mod cluster;
 mod rank;
+mod sensitivity;
 mod simulate;
 mod sweep;
 
@@ -28,6 +29,8 @@ enum Command {
     Run(sweep::RunArgs),
     /// Rank the designs of a results table: replicate statistics, limits, Pareto front.
     Rank(rank::Args),
+    /// Which factors of a sampled sweep drive a metric: Sobol' indices or Morris effects.
+    Sensitivity(sensitivity::Args),
     /// Merge shard tables and parts of one sweep into one table, reporting what is missing.
     Merge(cluster::MergeArgs),
     /// Print a Slurm job-array script (and its merge job) for a sharded sweep.
@@ -93,6 +96,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Plan(args) => sweep::plan(args),
         Command::Run(args) => sweep::run(args),
         Command::Rank(args) => rank::run(args),
+        Command::Sensitivity(args) => sensitivity::run(args),
         Command::Merge(args) => cluster::merge(args),
         Command::Slurm(args) => cluster::slurm(args),
     }

@@ -21,6 +21,10 @@ pub struct PlanArgs {
     /// Print the `mountsweep simulate` command that reproduces job INDEX of the plan.
     #[arg(long, value_name = "INDEX")]
     job: Option<u64>,
+    /// Sampled designs: write the design matrix, unit cube and physical values, to this CSV
+    /// file (one row per design, in SALib's order).
+    #[arg(long, value_name = "FILE.csv")]
+    matrix: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -86,7 +90,13 @@ fn load(path: &Path) -> Result<Plan, Failure> {
 /// one to warm up (FFT plans and estimators, which threads keep between jobs). The difference
 /// of the two is the cost of the steps, the rest a fixed cost per job.
 fn calibrate(plan: &Plan, threads: usize) -> Result<f64, Failure> {
-    let first = plan.job(0);
+    // A search's designs are made as it goes: its first is the centre of the factors' cube.
+    let first = if plan.jobs() > 0 {
+        plan.job(0)
+    } else {
+        let centre = plan.params_at(&vec![0.5; plan.file.factors.len()]);
+        plan.spec(0, 0, centre, plan.file.seed)
+    };
     let mut model = plan.model(&first)?;
     let full = model.steps;
     let short = full.min(16_384.max(model.nperseg.unwrap_or(0) as u64));
@@ -127,9 +137,30 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
         println!("{}", plan.simulate_command(&plan.job(i)));
         return Ok(());
     }
+    if let Some(path) = &args.matrix {
+        write_matrix(&plan, path)?;
+        eprintln!("design matrix: {}", path.display());
+    }
     let threads = threads_available();
     let per_job = calibrate(&plan, threads)?;
-    let cpu = per_job * plan.jobs() as f64;
+    let jobs = match &plan.file.optimize {
+        Some(o) => o.budget * plan.replicates() as u64,
+        None => plan.jobs(),
+    };
+    let cpu = per_job * jobs as f64;
+    let factors: Vec<serde_json::Value> = plan
+        .file
+        .factors
+        .iter()
+        .map(|f| json!({"keys": f.keys, "range": [f.lo, f.hi], "scale": if f.log { "log" } else { "linear" }}))
+        .collect();
+    let design = plan.sampled().map(|(sampler, _)| {
+        json!({
+            "method": sampler.id(),
+            "base_points": sampler.base_points(),
+            "rows_per_base_point": sampler.rows_per_base_point(),
+        })
+    });
     let axes: Vec<serde_json::Value> = plan
         .axes()
         .iter()
@@ -145,6 +176,8 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
                 "jobs": plan.jobs(),
                 "seed_scope": plan.file.seed_scope.name(),
                 "axes": axes,
+                "factors": factors,
+                "design": design,
                 "plan_hash": plan.plan_hash,
                 "model_fingerprint": plan.fingerprint,
                 "estimated_cpu_s": cpu,
@@ -154,14 +187,51 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    println!(
-        "{}: {} designs × {} replicates = {} jobs (seeds: {})",
-        plan.file.name,
-        plan.designs(),
-        plan.replicates(),
-        plan.jobs(),
-        plan.file.seed_scope.name()
-    );
+    if let Some(o) = &plan.file.optimize {
+        println!(
+            "{}: a search of at most {} designs ({} initial) × {} replicates = at most {} jobs, \
+             then {} validation seeds for the best {}; run it with `mountsweep optimize {}`",
+            plan.file.name,
+            o.budget,
+            o.initial,
+            plan.replicates(),
+            jobs,
+            o.validate,
+            o.finalists,
+            args.sweep.display()
+        );
+    } else if let Some((sampler, _)) = plan.sampled() {
+        println!(
+            "{}: {} ({} base points × {} rows) = {} designs × {} replicates = {} jobs (seeds: {})",
+            plan.file.name,
+            sampler.id(),
+            sampler.base_points(),
+            sampler.rows_per_base_point(),
+            plan.designs(),
+            plan.replicates(),
+            plan.jobs(),
+            plan.file.seed_scope.name()
+        );
+    } else {
+        println!(
+            "{}: {} designs × {} replicates = {} jobs (seeds: {})",
+            plan.file.name,
+            plan.designs(),
+            plan.replicates(),
+            plan.jobs(),
+            plan.file.seed_scope.name()
+        );
+    }
+    for (i, f) in plan.file.factors.iter().enumerate() {
+        println!(
+            "  factor {}: {} — {} … {}{}",
+            i + 1,
+            f.keys.join(" + "),
+            f.lo,
+            f.hi,
+            if f.log { ", log scale" } else { "" }
+        );
+    }
     for (i, a) in plan.axes().iter().enumerate() {
         let first = &a.values[0];
         let last = &a.values[a.len() - 1];
@@ -182,6 +252,37 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
     );
     println!("plan {} · model {}", plan.plan_hash, plan.fingerprint);
     Ok(())
+}
+
+/// The design matrix of a sampled plan as CSV: `sample_index`, the unit-cube coordinates
+/// `u_<factor>`, then the model keys' values.
+fn write_matrix(plan: &Plan, path: &Path) -> Result<(), Failure> {
+    use std::io::Write as _;
+    let Some((sampler, factors)) = plan.sampled() else {
+        return Err(Failure::BadInput(anyhow!(
+            "--matrix: {} has no [design]: a grid's designs are its axes",
+            plan.file.path.display()
+        )));
+    };
+    let failed =
+        |e: std::io::Error| Failure::Failed(anyhow!("cannot write {}: {e}", path.display()));
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(failed)?);
+    let mut header = vec!["sample_index".to_string()];
+    header.extend(factors.iter().map(|f| format!("u_{}", f.keys[0])));
+    header.extend(plan.param_keys());
+    writeln!(w, "{}", header.join(",")).map_err(failed)?;
+    for i in 0..sampler.rows() {
+        let u = sampler.row(i);
+        let mut line = i.to_string();
+        for x in &u {
+            line.push_str(&format!(",{x:?}"));
+        }
+        for (_, v) in plan.params_at(&u) {
+            line.push_str(&format!(",{v:?}"));
+        }
+        writeln!(w, "{line}").map_err(failed)?;
+    }
+    w.flush().map_err(failed)
 }
 
 fn duration(s: f64) -> String {

@@ -99,17 +99,17 @@ pub enum RunError {
 pub fn run_jobs(plan: &Plan, specs: &[JobSpec], workspace: &mut Workspace) -> Vec<JobRow> {
     let started = Instant::now();
     // A plan's replicates of a design are neighbours, so one model serves a run of specs.
-    let mut models: Vec<(u64, Result<Model, String>)> = Vec::new();
+    let mut models: Vec<(&str, Result<Model, String>)> = Vec::new();
     for spec in specs {
-        if models.last().is_none_or(|(d, _)| *d != spec.design) {
-            let model = plan.design_model(spec.design).map_err(|e| e.to_string());
-            models.push((spec.design, model));
+        if models.last().is_none_or(|(d, _)| *d != spec.design_id) {
+            let model = plan.model(spec).map_err(|e| e.to_string());
+            models.push((&spec.design_id, model));
         }
     }
     let model_of = |spec: &JobSpec| {
         &models
             .iter()
-            .find(|(d, _)| *d == spec.design)
+            .find(|(d, _)| *d == spec.design_id)
             .expect("a model per design")
             .1
     };

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use toml::{Table, Value};
 
+use super::design::{DesignTable, Factor, OptimizeTable};
 use crate::model::keys;
 use crate::model::{Place, Problem};
 
@@ -74,6 +75,12 @@ pub struct SweepFile {
     /// `[set]`: fixed overrides of the base, in file order.
     pub set: Vec<(String, Value)>,
     pub axes: Vec<Axis>,
+    /// `[[factor]]`: the factors of a sampled (`[design]`) or searched (`[optimize]`) sweep.
+    pub factors: Vec<Factor>,
+    /// `[design]`: how the factors' unit cube is sampled, instead of axes.
+    pub design: Option<DesignTable>,
+    /// `[optimize]`: the search `mountsweep optimize` runs over the factors.
+    pub optimize: Option<OptimizeTable>,
     /// `[rank]`: limits for `mountsweep rank --sweep`.
     pub rank: RankTable,
     lines: BTreeMap<String, usize>,
@@ -91,7 +98,7 @@ pub enum SweepError {
     Invalid(Vec<Problem>),
 }
 
-const TOP_KEYS: [&str; 8] = [
+const TOP_KEYS: [&str; 11] = [
     "name",
     "base",
     "seed",
@@ -99,6 +106,9 @@ const TOP_KEYS: [&str; 8] = [
     "seed_scope",
     "set",
     "axis",
+    "design",
+    "factor",
+    "optimize",
     "rank",
 ];
 
@@ -169,15 +179,20 @@ fn place_in(path: &Path, lines: &BTreeMap<String, usize>, key: &str) -> Place {
     }
 }
 
-struct Parser {
+pub(super) struct Parser {
     path: PathBuf,
     lines: BTreeMap<String, usize>,
     problems: Vec<Problem>,
 }
 
 impl Parser {
+    /// The line of a key of the file.
+    pub(super) fn line(&self, at: &str) -> Option<usize> {
+        self.lines.get(at).copied()
+    }
+
     /// `at` is where in the sweep file (for the line), `key` what the message names.
-    fn fail(&mut self, at: &str, key: &str, message: impl Into<String>) {
+    pub(super) fn fail(&mut self, at: &str, key: &str, message: impl Into<String>) {
         self.problems.push(Problem {
             place: place_in(&self.path, &self.lines, at),
             key: key.to_string(),
@@ -311,6 +326,24 @@ impl Parser {
             Some(v) => self.fail("axis", "axis", format!("expected [[axis]] tables, got {v}")),
         }
         self.check_repeats(&axes);
+        let factors = t.get("factor").map_or_else(Vec::new, |v| self.factors(v));
+        let design = match t.get("design") {
+            None => None,
+            Some(Value::Table(d)) => self.design_table(d),
+            Some(v) => {
+                self.fail("design", "design", format!("expected a table, got {v}"));
+                None
+            }
+        };
+        let optimize = match t.get("optimize") {
+            None => None,
+            Some(Value::Table(o)) => Some(self.optimize_table(o)),
+            Some(v) => {
+                self.fail("optimize", "optimize", format!("expected a table, got {v}"));
+                None
+            }
+        };
+        self.check_design_space(t, &set, &factors);
         let rank = match t.get("rank") {
             None => RankTable::default(),
             Some(Value::Table(r)) => self.rank_table(r),
@@ -328,8 +361,60 @@ impl Parser {
             seed_scope,
             set,
             axes,
+            factors,
+            design,
+            optimize,
             rank,
             lines: self.lines.clone(),
+        }
+    }
+
+    /// One way of saying what varies: axes, or factors that a `[design]` samples or an
+    /// `[optimize]` searches; and a factor's key is not also fixed in `[set]`.
+    fn check_design_space(&mut self, t: &Table, set: &[(String, Value)], factors: &[Factor]) {
+        let has = |k: &str| t.contains_key(k);
+        if has("axis") && (has("design") || has("factor")) {
+            self.fail(
+                if has("design") { "design" } else { "factor" },
+                "axis",
+                "a sweep file has either [[axis]] (a grid) or [design] and [[factor]] (sampled \
+                 designs), not both",
+            );
+        }
+        if has("design") && has("optimize") {
+            self.fail(
+                "optimize",
+                "optimize",
+                "a sweep file has either [design] (sampled designs) or [optimize] (a search), \
+                 not both: put them in two files with the same [[factor]]s",
+            );
+        }
+        if (has("design") || has("optimize")) && !has("factor") {
+            let table = if has("design") { "design" } else { "optimize" };
+            self.fail(
+                table,
+                "factor",
+                format!("a [{table}] needs [[factor]] entries: key and range of each"),
+            );
+        }
+        if has("factor") && !has("design") && !has("optimize") {
+            self.fail(
+                "factor",
+                "factor",
+                "[[factor]] entries need a [design] table (how to sample them) or an \
+                 [optimize] table (how to search them)",
+            );
+        }
+        for (i, f) in factors.iter().enumerate() {
+            for k in &f.keys {
+                if set.iter().any(|(s, _)| s == k) {
+                    self.fail(
+                        &format!("factor.{i}"),
+                        k,
+                        "the key is both fixed in [set] and varied by this factor; remove one",
+                    );
+                }
+            }
         }
     }
 
@@ -598,7 +683,7 @@ impl Parser {
     }
 }
 
-fn number(v: &Value) -> Option<f64> {
+pub(super) fn number(v: &Value) -> Option<f64> {
     match v {
         Value::Float(x) => Some(*x),
         Value::Integer(i) => Some(*i as f64),
@@ -634,7 +719,7 @@ fn valid_name(s: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
 }
 
-fn nearest<'a>(key: &str, options: &[&'a str]) -> &'a str {
+pub(super) fn nearest<'a>(key: &str, options: &[&'a str]) -> &'a str {
     options
         .iter()
         .copied()

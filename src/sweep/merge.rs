@@ -117,6 +117,8 @@ fn same(a: &JobRow, b: &JobRow) -> bool {
         && a.status == b.status
         && a.error == b.error
         && a.plan_index == b.plan_index
+        && a.sample_index == b.sample_index
+        && a.iteration == b.iteration
         && a.params
             .iter()
             .map(|x| x.to_bits())

@@ -8,7 +8,9 @@
 
 use toml::Value;
 
+use super::design::Factor;
 use super::file::{Axis, Base, SeedScope, SweepError, SweepFile};
+use crate::explore::sample::Sampler;
 use std::sync::Arc;
 
 use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
@@ -30,6 +32,10 @@ pub struct JobSpec {
     pub design_id: String,
     pub seed: u64,
     pub job_key: String,
+    /// Sampled designs: the row's position in the design matrix (SALib's order).
+    pub sample_index: Option<u64>,
+    /// Searched designs: the iteration of the search that evaluated it (0: the initial set).
+    pub iteration: Option<u32>,
 }
 
 /// A checked sweep, ready to enumerate. The only way to one is [`Plan::expand`].
@@ -44,6 +50,8 @@ pub struct Plan {
     /// Designs per axis, last axis fastest.
     radix: Vec<u64>,
     designs: u64,
+    /// Sampled designs: the design matrix, row by row, and its factors.
+    sampled: Option<(Sampler, Vec<Factor>)>,
     /// The measured signal of kind `file`, read once for every design.
     signals: Arc<SignalCache>,
 }
@@ -103,6 +111,37 @@ impl Plan {
                 }
             }
         }
+        // Each factor's bounds alone on the base model.
+        for (i, factor) in file.factors.iter().enumerate() {
+            let place = file.place(&format!("factor.{i}"));
+            for bound in [factor.lo, factor.hi] {
+                let mut source = base.clone();
+                for key in &factor.keys {
+                    let _ = source.set(key, Value::Float(bound), place.clone());
+                }
+                if let Err(e) = source.build_with(&signals) {
+                    for p in model_problem(e, place.clone()) {
+                        if !problems.contains(&p) {
+                            problems.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        let sampled = match &file.design {
+            Some(d) => match Sampler::new(d.method, file.factors.len(), d.n, file.seed) {
+                Ok(sampler) => Some((sampler, file.factors.clone())),
+                Err(e) => {
+                    problems.push(Problem {
+                        place: file.place("design"),
+                        key: "design".into(),
+                        message: e.to_string(),
+                    });
+                    None
+                }
+            },
+            None => None,
+        };
         if !problems.is_empty() {
             return Err(SweepError::Invalid(problems));
         }
@@ -139,17 +178,20 @@ impl Plan {
         let fingerprint = hex(&h.finalize());
 
         let radix: Vec<u64> = file.axes.iter().map(|a| a.len() as u64).collect();
-        let designs = radix
-            .iter()
-            .try_fold(1u64, |acc, &n| acc.checked_mul(n))
-            .filter(|d| d.checked_mul(file.replicates as u64).is_some())
-            .ok_or_else(|| {
-                SweepError::Invalid(vec![Problem {
-                    place: file.place("axis"),
-                    key: "axis".into(),
-                    message: "the product of the axes is too large to count".into(),
-                }])
-            })?;
+        let designs = match (&sampled, &file.optimize) {
+            (Some((sampler, _)), _) => Some(sampler.rows()),
+            // A search makes its designs as it goes.
+            (None, Some(_)) => Some(0),
+            (None, None) => radix.iter().try_fold(1u64, |acc, &n| acc.checked_mul(n)),
+        }
+        .filter(|d| d.checked_mul(file.replicates as u64).is_some())
+        .ok_or_else(|| {
+            SweepError::Invalid(vec![Problem {
+                place: file.place("axis"),
+                key: "axis".into(),
+                message: "the product of the axes is too large to count".into(),
+            }])
+        })?;
 
         let mut h = blake3::Hasher::new();
         h.update(b"mountsweep plan\0");
@@ -166,6 +208,18 @@ impl Plan {
             }
             h.update(b"\x01");
         }
+        if let Some((sampler, factors)) = &sampled {
+            // The sampler's name and version: another sampler is another plan.
+            h.update(sampler.id().as_bytes());
+            h.update(format!("{:?}", sampler.method()).as_bytes());
+            h.update(&sampler.base_points().to_le_bytes());
+            hash_factors(&mut h, factors);
+        }
+        if let Some(o) = &file.optimize {
+            h.update(b"optimize\0");
+            h.update(format!("{o:?}").as_bytes());
+            hash_factors(&mut h, &file.factors);
+        }
         h.update(&file.replicates.to_le_bytes());
         h.update(&file.seed.to_le_bytes());
         h.update(file.seed_scope.name().as_bytes());
@@ -178,6 +232,7 @@ impl Plan {
             plan_hash,
             radix,
             designs,
+            sampled,
             signals,
         };
         // The first design as a whole (combinations beyond it become error rows).
@@ -210,13 +265,43 @@ impl Plan {
         &self.file.axes
     }
 
-    /// The swept keys, axis by axis: the parameter columns of the results table.
+    /// The swept keys, axis by axis or factor by factor: the parameter columns of the results
+    /// table.
     pub fn param_keys(&self) -> Vec<String> {
+        if !self.file.factors.is_empty() {
+            return self
+                .file
+                .factors
+                .iter()
+                .flat_map(|f| f.keys.clone())
+                .collect();
+        }
         self.file.axes.iter().flat_map(|a| a.keys.clone()).collect()
     }
 
-    /// The parameters of design `d` (0 ≤ d < designs), last axis fastest.
+    /// The sampler and factors of a sampled plan.
+    pub fn sampled(&self) -> Option<(&Sampler, &[Factor])> {
+        self.sampled.as_ref().map(|(s, f)| (s, f.as_slice()))
+    }
+
+    /// The parameters at unit-cube point `u` of the factors (sampled and searched designs).
+    pub fn params_at(&self, u: &[f64]) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        for (factor, &u) in self.file.factors.iter().zip(u) {
+            let v = factor.value(u);
+            for k in &factor.keys {
+                out.push((k.clone(), v));
+            }
+        }
+        out
+    }
+
+    /// The parameters of design `d` (0 ≤ d < designs), last axis fastest, or row `d` of the
+    /// design matrix.
     pub fn design_params(&self, d: u64) -> Vec<(String, f64)> {
+        if let Some((sampler, _)) = &self.sampled {
+            return self.params_at(&sampler.row(d));
+        }
         let mut rest = d;
         let mut positions = vec![0u64; self.radix.len()];
         for (i, &n) in self.radix.iter().enumerate().rev() {
@@ -236,22 +321,45 @@ impl Plan {
     pub fn job(&self, index: u64) -> JobSpec {
         let r = self.file.replicates as u64;
         let (design, replicate) = (index / r, (index % r) as u32);
-        let params = self.design_params(design);
+        let mut spec = self.spec(
+            design,
+            replicate,
+            self.design_params(design),
+            self.file.seed,
+        );
+        spec.index = index;
+        spec.sample_index = self.sampled.is_some().then_some(design);
+        spec
+    }
+
+    /// The job of replicate `replicate` of the design with `params`, its seeds drawn from
+    /// `master` (the sweep's seed, or another stream for a validation): for designs that no
+    /// enumeration makes, like a search's. Its `index` and `design` are 0 until the caller
+    /// numbers it.
+    pub fn spec(
+        &self,
+        design: u64,
+        replicate: u32,
+        params: Vec<(String, f64)>,
+        master: u64,
+    ) -> JobSpec {
         let design_id = design_id(&params);
         let seed = job_seed(
-            self.file.seed,
+            master,
             replicate,
             (self.file.seed_scope == SeedScope::Independent).then_some(design_id.as_str()),
         );
         let job_key = job_key(&self.fingerprint, &design_id, replicate, seed);
         JobSpec {
-            index,
+            index: 0,
             design,
             replicate,
             params,
             design_id,
             seed,
             job_key,
+            sample_index: None,
+            iteration: None,
         }
     }
 
@@ -270,7 +378,8 @@ impl Plan {
         self.model_of(&self.design_params(d))
     }
 
-    fn model_of(&self, params: &[(String, f64)]) -> Result<Model, ModelError> {
+    /// The checked model of a design with `params`.
+    pub fn model_of(&self, params: &[(String, f64)]) -> Result<Model, ModelError> {
         let mut source = self.base.clone();
         for (k, v) in params {
             source.set(k, Value::Float(*v), Place::Set(format!("{k}={v}")))?;
@@ -293,6 +402,18 @@ impl Plan {
         }
         cmd.push_str(&format!(" --seed {}", job.seed));
         cmd
+    }
+}
+
+fn hash_factors(h: &mut blake3::Hasher, factors: &[Factor]) {
+    for f in factors {
+        for k in &f.keys {
+            h.update(k.as_bytes());
+            h.update(b"\0");
+        }
+        h.update(&f.lo.to_bits().to_le_bytes());
+        h.update(&f.hi.to_bits().to_le_bytes());
+        h.update(&[f.log as u8]);
     }
 }
 

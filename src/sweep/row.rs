@@ -307,7 +307,7 @@ impl RowStatus {
 
 /// The columns of a results table that identify a job rather than describe a design or a
 /// result; every other column is a swept parameter or one of [`COLUMNS`].
-pub const IDENTITY: [&str; 8] = [
+pub const IDENTITY: [&str; 10] = [
     "job_key",
     "design_id",
     "replicate",
@@ -316,6 +316,8 @@ pub const IDENTITY: [&str; 8] = [
     "error",
     "elapsed_s",
     "plan_index",
+    "sample_index",
+    "iteration",
 ];
 
 /// A job's row.
@@ -334,6 +336,10 @@ pub struct JobRow {
     pub params: Vec<f64>,
     /// Values of [`COLUMNS`], `None` where there is no result.
     pub metrics: Vec<Option<f64>>,
+    /// Sampled designs: the row's position in the design matrix.
+    pub sample_index: Option<u64>,
+    /// Searched designs: the search iteration that evaluated it.
+    pub iteration: Option<u32>,
 }
 
 impl JobRow {
@@ -377,6 +383,8 @@ impl JobRow {
             elapsed_s,
             params: spec.params.iter().map(|(_, v)| *v).collect(),
             metrics,
+            sample_index: spec.sample_index,
+            iteration: spec.iteration,
         }
     }
 

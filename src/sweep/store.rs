@@ -168,6 +168,22 @@ pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, Polars
         "plan_index".into(),
         rows.iter().map(|r| r.plan_index).collect::<Vec<u64>>(),
     ));
+    if rows.iter().any(|r| r.sample_index.is_some()) {
+        cols.push(Column::new(
+            "sample_index".into(),
+            rows.iter()
+                .map(|r| r.sample_index)
+                .collect::<Vec<Option<u64>>>(),
+        ));
+    }
+    if rows.iter().any(|r| r.iteration.is_some()) {
+        cols.push(Column::new(
+            "iteration".into(),
+            rows.iter()
+                .map(|r| r.iteration)
+                .collect::<Vec<Option<u32>>>(),
+        ));
+    }
     DataFrame::new(n, cols)
 }
 
@@ -283,6 +299,23 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         .column("plan_index")
         .and_then(|c| c.u64().map(|s| s.iter().collect()))
         .map_err(|_| bad("`plan_index` is not u64"))?;
+    // Written only by sampled and searched sweeps.
+    let sample_index: Vec<Option<u64>> = match df.column("sample_index") {
+        Ok(c) => c
+            .u64()
+            .map_err(|_| bad("`sample_index` is not u64"))?
+            .iter()
+            .collect(),
+        Err(_) => vec![None; df.height()],
+    };
+    let iteration: Vec<Option<u32>> = match df.column("iteration") {
+        Ok(c) => c
+            .u32()
+            .map_err(|_| bad("`iteration` is not u32"))?
+            .iter()
+            .collect(),
+        Err(_) => vec![None; df.height()],
+    };
     let params: Vec<Vec<Option<f64>>> = param_keys
         .iter()
         .map(|k| floats(k))
@@ -313,6 +346,8 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             elapsed_s: elapsed[i].unwrap_or(f64::NAN),
             params: params.iter().map(|p| p[i].unwrap_or(f64::NAN)).collect(),
             metrics: metrics.iter().map(|m| m[i]).collect(),
+            sample_index: sample_index[i],
+            iteration: iteration[i],
         })
         .collect();
     Ok(Table { meta, rows })

@@ -1,0 +1,311 @@
+//! `mountsweep sensitivity`: which factors of a sampled sweep drive a metric.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+use mountsweep::explore::stats::Bootstrap;
+use mountsweep::sensitivity::{self, Indices, MetricReport, Options, Report};
+use mountsweep::sweep::{Plan, SweepFile, store};
+use serde_json::{Value, json};
+
+use super::Failure;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OnFailure {
+    /// Exit 2 naming the designs with a failed replicate.
+    Refuse,
+    /// Leave out every base point (trajectory) that touches one.
+    Drop,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Results table of a sampled sweep (`[design]` with method saltelli or morris).
+    results: PathBuf,
+    /// The sweep file that made the table.
+    #[arg(long, value_name = "SWEEP.toml")]
+    sweep: PathBuf,
+    /// Result column to analyse (repeatable; default heat_j).
+    #[arg(long = "metric", value_name = "COLUMN")]
+    metrics: Vec<String>,
+    /// Analyse ln Y rather than Y (for metrics that span decades, like heat).
+    #[arg(long)]
+    log: bool,
+    /// Bootstrap resamples for the confidence intervals.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    resamples: u32,
+    /// Seed of the bootstrap (default: the sweep's seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// What to do with designs whose jobs failed.
+    #[arg(long, value_enum, default_value_t = OnFailure::Refuse)]
+    on_failure: OnFailure,
+    /// Print one JSON object on stdout instead of the tables.
+    #[arg(long)]
+    json: bool,
+    /// Write the indices, one row per metric and factor, to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Draw S1 and ST with their intervals (Morris: μ* against σ) into this folder.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let bad = |e: anyhow::Error| Failure::BadInput(e);
+    let file = SweepFile::load(&args.sweep).map_err(|e| bad(e.into()))?;
+    let plan = Plan::expand(file).map_err(|e| bad(e.into()))?;
+    let path = &args.results;
+    let table = store::read_table(path, &plan.param_keys()).map_err(|e| bad(e.into()))?;
+    match &table.meta {
+        None => {
+            return Err(bad(anyhow!(
+                "{}: not a mountsweep results table (no plan hash in its metadata)",
+                path.display()
+            )));
+        }
+        Some(meta) if meta.model_fingerprint != plan.fingerprint => {
+            return Err(bad(anyhow!(
+                "{}: results of another model than {} makes (fingerprint {}, the sweep's is \
+                 {}); pass the sweep file that made the table",
+                path.display(),
+                args.sweep.display(),
+                meta.model_fingerprint,
+                plan.fingerprint
+            )));
+        }
+        Some(meta) if meta.plan_hash != plan.plan_hash => {
+            return Err(bad(anyhow!(
+                "{}: made by another plan than {} (another design, factors, replicates or \
+                 seed); run `mountsweep run {}` to bring the table to this plan",
+                path.display(),
+                args.sweep.display(),
+                args.sweep.display()
+            )));
+        }
+        Some(_) => {}
+    }
+    let options = Options {
+        metrics: if args.metrics.is_empty() {
+            vec!["heat_j".to_string()]
+        } else {
+            args.metrics.clone()
+        },
+        log: args.log,
+        bootstrap: Bootstrap {
+            resamples: args.resamples as usize,
+            seed: args.seed.unwrap_or(plan.file.seed),
+            ..Bootstrap::default()
+        },
+        drop_failed: args.on_failure == OnFailure::Drop,
+    };
+    let report = sensitivity::analyze(&plan, &table.rows, &options)
+        .map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
+    if let Some(csv) = &args.csv {
+        std::fs::write(csv, csv_of(&report))
+            .map_err(|e| Failure::Failed(anyhow!("cannot write {}: {e}", csv.display())))?;
+    }
+    let mut pictures = Vec::new();
+    if let Some(dir) = &args.plot {
+        super::plot_folder(dir)?;
+        pictures = mountsweep::plot::sensitivity_pictures(dir, &plan.file.name, &report)
+            .map_err(|e| Failure::Failed(e.into()))?;
+    }
+    if args.json {
+        println!("{}", json_of(&report));
+    } else {
+        print!("{}", text_of(&report, &options));
+        for p in pictures {
+            println!("picture: {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn text_of(r: &Report, options: &Options) -> String {
+    let mut s = String::new();
+    let width = r.factors.iter().map(|f| f.len()).max().unwrap_or(6).max(6);
+    for m in &r.metrics {
+        let y = if options.log {
+            format!("ln({})", m.metric)
+        } else {
+            m.metric.clone()
+        };
+        let unit = match &m.indices {
+            Indices::Sobol { .. } => "base points",
+            Indices::Morris(_) => "trajectories",
+        };
+        let _ = writeln!(
+            s,
+            "{y}: the mean of {} replicates per design; {} with {} {unit}{}",
+            r.replicates,
+            r.method,
+            m.used,
+            if m.dropped > 0 {
+                format!(
+                    " ({} dropped for failed designs: the indices hold for the region that runs)",
+                    m.dropped
+                )
+            } else {
+                String::new()
+            }
+        );
+        match &m.indices {
+            Indices::Sobol {
+                indices,
+                convergence,
+            } => {
+                let _ = writeln!(
+                    s,
+                    "  {:width$}  {:>17}  {:>17}",
+                    "factor", "S1 (± 95 %)", "ST (± 95 %)"
+                );
+                for (j, f) in r.factors.iter().enumerate() {
+                    let _ = writeln!(
+                        s,
+                        "  {f:width$}  {:>8.4} ± {:<6.4}  {:>8.4} ± {:<6.4}",
+                        indices.s1[j], indices.s1_conf[j], indices.st[j], indices.st_conf[j]
+                    );
+                }
+                if let Some(s2) = &indices.s2 {
+                    let _ = writeln!(s, "  second order (S2, the largest five):");
+                    let mut pairs = Vec::new();
+                    for j in 0..r.factors.len() {
+                        for k in j + 1..r.factors.len() {
+                            pairs.push((s2[j][k], j, k));
+                        }
+                    }
+                    pairs.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+                    for (v, j, k) in pairs.into_iter().take(5) {
+                        let _ = writeln!(s, "    {} × {}: {v:.4}", r.factors[j], r.factors[k]);
+                    }
+                }
+                let sum: f64 = indices.s1.iter().sum();
+                let _ = writeln!(
+                    s,
+                    "  Σ S1 = {sum:.3}: {}",
+                    if sum > 0.9 {
+                        "the factors act nearly additively"
+                    } else {
+                        "interactions carry the rest (ST − S1 shows where)"
+                    }
+                );
+                if let Some(c) = convergence {
+                    let _ = writeln!(
+                        s,
+                        "  convergence: the largest change of an index from {} to {} base points \
+                         is {:.4}",
+                        c.half_base_points,
+                        m.used,
+                        c.max_change()
+                    );
+                }
+            }
+            Indices::Morris(ix) => {
+                let _ = writeln!(
+                    s,
+                    "  {:width$}  {:>10}  {:>19}  {:>10}",
+                    "factor", "μ", "μ* (± 95 %)", "σ"
+                );
+                for (j, f) in r.factors.iter().enumerate() {
+                    let _ = writeln!(
+                        s,
+                        "  {f:width$}  {:>10.4e}  {:>10.4e} ± {:<7.2e}  {:>10.4e}",
+                        ix.mu[j], ix.mu_star[j], ix.mu_star_conf[j], ix.sigma[j]
+                    );
+                }
+            }
+        }
+        noise_line(&mut s, m);
+    }
+    s
+}
+
+fn noise_line(s: &mut String, m: &MetricReport) {
+    if let Some(share) = m.noise_share {
+        let _ = writeln!(
+            s,
+            "  noise share: {:.1} % of the single replicates' variance is within designs (the \
+             excitation's seed, not the design)",
+            100.0 * share
+        );
+    }
+}
+
+fn json_of(r: &Report) -> Value {
+    let mut metrics = serde_json::Map::new();
+    for m in &r.metrics {
+        let mut o = match &m.indices {
+            Indices::Sobol {
+                indices,
+                convergence,
+            } => json!({
+                "S1": indices.s1, "S1_conf": indices.s1_conf, "S1_interval": indices.s1_interval,
+                "ST": indices.st, "ST_conf": indices.st_conf, "ST_interval": indices.st_interval,
+                "S2": indices.s2, "S2_conf": indices.s2_conf,
+                "base_points": m.used,
+                "convergence": convergence.as_ref().map(|c| json!({
+                    "half_base_points": c.half_base_points,
+                    "S1_half": c.half.s1, "ST_half": c.half.st,
+                    "max_change": c.max_change(),
+                })),
+            }),
+            Indices::Morris(ix) => json!({
+                "mu": ix.mu, "mu_star": ix.mu_star, "mu_star_conf": ix.mu_star_conf,
+                "mu_star_interval": ix.mu_star_interval, "sigma": ix.sigma,
+                "trajectories": m.used,
+            }),
+        };
+        o["dropped"] = json!(m.dropped);
+        o["noise_share"] = json!(m.noise_share);
+        metrics.insert(m.metric.clone(), o);
+    }
+    json!({
+        "method": r.method,
+        "factors": r.factors,
+        "replicates": r.replicates,
+        "metrics": metrics,
+    })
+}
+
+fn csv_of(r: &Report) -> String {
+    let mut s = String::new();
+    match r.method {
+        "morris" => s.push_str("metric,factor,mu,mu_star,mu_star_conf,sigma\n"),
+        _ => s.push_str("metric,factor,S1,S1_conf,S1_low,S1_high,ST,ST_conf,ST_low,ST_high\n"),
+    }
+    let field = |f: &str| {
+        if f.contains([',', '"']) {
+            format!("\"{}\"", f.replace('"', "\"\""))
+        } else {
+            f.to_string()
+        }
+    };
+    for m in &r.metrics {
+        for (j, f) in r.factors.iter().enumerate() {
+            let f = field(f);
+            let _ = match &m.indices {
+                Indices::Sobol { indices: i, .. } => writeln!(
+                    s,
+                    "{},{f},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+                    m.metric,
+                    i.s1[j],
+                    i.s1_conf[j],
+                    i.s1_interval[j][0],
+                    i.s1_interval[j][1],
+                    i.st[j],
+                    i.st_conf[j],
+                    i.st_interval[j][0],
+                    i.st_interval[j][1]
+                ),
+                Indices::Morris(i) => writeln!(
+                    s,
+                    "{},{f},{:?},{:?},{:?},{:?}",
+                    m.metric, i.mu[j], i.mu_star[j], i.mu_star_conf[j], i.sigma[j]
+                ),
+            };
+        }
+    }
+    s
+}

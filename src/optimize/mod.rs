@@ -1,0 +1,9 @@
+//! Derivative-free batch optimisation over the unit cube, argmin-shaped: a [`problem::Problem`]
+//! (design → objective and constraints, evaluated in batches), a [`solver::Solver`] (state in,
+//! candidates out, pure and seeded) and the loop that runs them ([`run::run`]). The solver
+//! knows no physics: its tests use analytic problems; `mountsweep optimize` supplies the
+//! problem whose evaluations are jobs run through the sweep executor.
+
+pub mod problem;
+pub mod run;
+pub mod solver;
