@@ -24,6 +24,15 @@ pub struct Modes {
 
 impl Modes {
     /// The coordinate holding the largest share of mode `m`'s kinetic energy (0 … 5).
+    /// The natural frequency of the mode with the most of its kinetic energy in z (Hz): the
+    /// paper's 9–11 Hz vertical (bounce) resonance.
+    pub fn vertical_hz(&self) -> f64 {
+        let vertical = (0..6)
+            .max_by(|&a, &b| self.energy_pct[a][2].total_cmp(&self.energy_pct[b][2]))
+            .expect("six modes");
+        self.frequencies_hz[vertical]
+    }
+
     pub fn dominant(&self, m: usize) -> usize {
         (0..6)
             .max_by(|&a, &b| self.energy_pct[m][a].total_cmp(&self.energy_pct[m][b]))

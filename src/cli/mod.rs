@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod analyze;
 mod cluster;
+mod optimize;
 mod rank;
 mod sensitivity;
 mod simulate;
@@ -29,6 +30,8 @@ enum Command {
     Run(sweep::RunArgs),
     /// Rank the designs of a results table: replicate statistics, limits, Pareto front.
     Rank(rank::Args),
+    /// The best design within the limits: a search over the sweep file's factors.
+    Optimize(optimize::Args),
     /// Which factors of a sampled sweep drive a metric: Sobol' indices or Morris effects.
     Sensitivity(sensitivity::Args),
     /// Merge shard tables and parts of one sweep into one table, reporting what is missing.
@@ -97,6 +100,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Run(args) => sweep::run(args),
         Command::Rank(args) => rank::run(args),
         Command::Sensitivity(args) => sensitivity::run(args),
+        Command::Optimize(args) => optimize::run(args),
         Command::Merge(args) => cluster::merge(args),
         Command::Slurm(args) => cluster::slurm(args),
     }

@@ -297,6 +297,14 @@ fn duration(s: f64) -> String {
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let plan = load(&args.sweep)?;
+    if plan.file.optimize.is_some() {
+        return Err(Failure::BadInput(anyhow!(
+            "{}: a sweep with [optimize] is a search, whose designs are chosen as it goes; run \
+             it with `mountsweep optimize {}`",
+            args.sweep.display(),
+            args.sweep.display()
+        )));
+    }
     let out = match &args.out {
         Some(path) => {
             if path.extension().and_then(|e| e.to_str()) != Some("parquet") {

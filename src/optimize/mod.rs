@@ -7,3 +7,4 @@
 pub mod problem;
 pub mod run;
 pub mod solver;
+pub mod study;

@@ -21,8 +21,9 @@ pub trait Problem {
 
     /// Evaluates designs that passed [`Problem::screen`], one [`Evaluation`] per design in the
     /// order given. The batch is the unit of parallelism: an implementation may run it in any
-    /// order or in parallel, but must return results in input order.
-    fn evaluate_batch(&mut self, xs: &[Vec<f64>]) -> Vec<Evaluation>;
+    /// order or in parallel, but must return results in input order. `iteration` is the
+    /// search's iteration (0: the initial designs), for the record.
+    fn evaluate_batch(&mut self, iteration: usize, xs: &[Vec<f64>]) -> Vec<Evaluation>;
 }
 
 /// The verdict of the cheap screen.

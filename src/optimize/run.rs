@@ -348,7 +348,7 @@ impl Progress {
         }
         if !fresh.is_empty() {
             let xs: Vec<Vec<f64>> = fresh.iter().map(|(_, x)| x.clone()).collect();
-            let results = problem.evaluate_batch(&xs);
+            let results = problem.evaluate_batch(iteration, &xs);
             assert_eq!(results.len(), xs.len(), "one evaluation per design");
             for ((i, _), e) in fresh.into_iter().zip(results) {
                 slots[i] = Some(Trial::Evaluated(e));
@@ -503,7 +503,7 @@ mod tests {
             }
         }
 
-        fn evaluate_batch(&mut self, xs: &[Vec<f64>]) -> Vec<Evaluation> {
+        fn evaluate_batch(&mut self, _iteration: usize, xs: &[Vec<f64>]) -> Vec<Evaluation> {
             self.batches += 1;
             self.evaluated.extend(xs.iter().cloned());
             xs.iter()

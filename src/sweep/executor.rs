@@ -147,6 +147,14 @@ pub fn run_jobs(plan: &Plan, specs: &[JobSpec], workspace: &mut Workspace) -> Ve
         .collect()
 }
 
+/// The table place (plan index) of a source's job `id`.
+fn index_of(source: &Source<'_>, id: u64) -> u64 {
+    match source.listed {
+        Some(l) => l[id as usize].index,
+        None => source.k + id * source.n,
+    }
+}
+
 /// Progress for the whole sweep: an indicatif bar on a terminal, else a plain line about every
 /// 10 s.
 struct Progress {
@@ -208,13 +216,76 @@ impl Progress {
     }
 }
 
+/// The jobs a run is responsible for: its shard of the plan's, or a list made elsewhere (a
+/// search's designs), each with its place in the table.
+struct Source<'a> {
+    plan: &'a Plan,
+    listed: Option<&'a [JobSpec]>,
+    /// Shard K of N: the plan indices i with i mod N = K.
+    k: u64,
+    n: u64,
+}
+
+impl Source<'_> {
+    fn count(&self) -> u64 {
+        match self.listed {
+            Some(l) => l.len() as u64,
+            None => self.plan.jobs().saturating_sub(self.k).div_ceil(self.n),
+        }
+    }
+
+    /// The `id`-th job (0 ≤ id < count).
+    fn spec(&self, id: u64) -> JobSpec {
+        match self.listed {
+            Some(l) => l[id as usize].clone(),
+            None => self.plan.job(self.k + id * self.n),
+        }
+    }
+}
+
 /// Runs every job of `plan` not already in `options.out`, and writes the consolidated table.
 pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let (k, n) = options.shard.unwrap_or((0, 1));
+    execute(
+        &Source {
+            plan,
+            listed: None,
+            k,
+            n,
+        },
+        options,
+    )
+}
+
+/// Runs the jobs `specs` of `plan` (designs no enumeration of the plan makes, like a search's)
+/// not already in `options.out`, and writes the consolidated table of them. Each spec's
+/// `index` is its place in the table.
+pub fn run_specs(
+    plan: &Plan,
+    specs: &[JobSpec],
+    options: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    execute(
+        &Source {
+            plan,
+            listed: Some(specs),
+            k: 0,
+            n: 1,
+        },
+        options,
+    )
+}
+
+fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let plan = source.plan;
     let started = Instant::now();
     let out = &options.out;
     let parts = store::parts_dir(out);
-    let (k, n) = options.shard.unwrap_or((0, 1));
-    let meta = TableMeta::of(plan, &format!("{k}/{n}"));
+    let (k, n) = (source.k, source.n);
+    let mut meta = TableMeta::of(plan, &format!("{k}/{n}"));
+    if source.listed.is_some() {
+        meta.jobs = source.count();
+    }
     let keys = plan.param_keys();
     let interrupted = || {
         options
@@ -226,17 +297,23 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
     let mut engine_s = 0.0;
     let t = Instant::now();
     // Round robin over the plan, so slow designs spread over the shards.
-    let mine = (k..plan.jobs()).step_by(n as usize);
-    let share = plan.jobs().saturating_sub(k).div_ceil(n);
-    let wanted: HashMap<String, u64> = mine.clone().map(|i| (plan.job(i).job_key, i)).collect();
+    let share = source.count();
+    let ids: HashMap<String, u64> = (0..share).map(|id| (source.spec(id).job_key, id)).collect();
+    let wanted: HashMap<String, u64> = ids
+        .iter()
+        .map(|(key, &id)| (key.clone(), index_of(source, id)))
+        .collect();
     if options.fresh {
         let _ = std::fs::remove_file(out);
         let _ = std::fs::remove_dir_all(&parts);
     }
     let existing = store::existing(out, plan, &wanted)?;
-    let pending: Vec<u64> = mine
-        .filter(|&i| !existing.rows.contains_key(&plan.job(i).job_key))
+    let mut pending: Vec<u64> = ids
+        .iter()
+        .filter(|(key, _)| !existing.rows.contains_key(*key))
+        .map(|(_, &id)| id)
         .collect();
+    pending.sort_unstable();
     engine_s += t.elapsed().as_secs_f64();
 
     let skipped = existing.rows.len() as u64;
@@ -283,7 +360,7 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
                         if stop.load(Ordering::Relaxed) || interrupted() {
                             return;
                         }
-                        let specs: Vec<JobSpec> = indices.iter().map(|&i| plan.job(i)).collect();
+                        let specs: Vec<JobSpec> = indices.iter().map(|&i| source.spec(i)).collect();
                         let thread = rayon::current_thread_index().expect("on the pool");
                         let mut workspace =
                             workspaces[thread].lock().unwrap_or_else(|e| e.into_inner());

@@ -62,14 +62,6 @@ fn coherence(r: &JobResult, input: usize) -> Option<f64> {
     r.coherence.as_ref()?.partial[input].map(|p| p.rms)
 }
 
-/// The natural frequency of the mode with the most of its kinetic energy in z (Hz).
-fn vertical_frequency_hz(r: &JobResult) -> f64 {
-    let vertical = (0..6)
-        .max_by(|&a, &b| r.modes.energy_pct[a][2].total_cmp(&r.modes.energy_pct[b][2]))
-        .expect("six modes");
-    r.modes.frequencies_hz[vertical]
-}
-
 /// The result columns after the parameters, in table order: CONTRACT.md's, then `f_z_hz`
 /// (the paper's 9–11 Hz vertical resonance) and `temp_rise_max_k` for the design limits of
 /// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end.
@@ -217,7 +209,7 @@ pub const COLUMNS: &[ResultColumn] = &[
     modal(
         "f_z_hz",
         "natural frequency of the mode with the most of its kinetic energy in z",
-        |r| Some(vertical_frequency_hz(r)),
+        |r| Some(r.modes.vertical_hz()),
     ),
     column(
         "temp_rise_max_k",
