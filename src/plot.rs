@@ -532,6 +532,9 @@ pub fn rank_pictures(dir: &Path, r: &crate::rank::Ranking) -> Result<Vec<PathBuf
         };
         written.extend(chart.write(dir, &format!("by_{}", key.replace('.', "_")))?);
     }
+    if let Some(sc) = &r.scenarios {
+        written.extend(scenario_chart(r, sc).write(dir, "by_scenario")?);
+    }
     let point = |d: &crate::rank::DesignRank| {
         Some((
             d.stats.get("force_rms_n")?.mean,
@@ -575,6 +578,93 @@ pub fn rank_pictures(dir: &Path, r: &crate::rank::Ranking) -> Result<Vec<PathBuf
     };
     written.extend(scatter.write(dir, "pareto")?);
     Ok(written)
+}
+
+/// How many designs the scenario chart draws.
+const SCENARIO_LINES: usize = 8;
+
+/// `rank --plot` with scenarios: the mean `by` of each of the top designs in each scenario
+/// (95 % CI bars), one line per design across the scenarios, in plan order; x is the scenario
+/// key's value when there is one key, else the scenario's position.
+fn scenario_chart(r: &crate::rank::Ranking, sc: &crate::rank::ScenarioSetup) -> LineChart {
+    let metric = r.by.as_str();
+    let one_key = sc.keys.len() == 1;
+    let x_of = |i: usize| {
+        if one_key {
+            sc.scenarios[i][0].1
+        } else {
+            (i + 1) as f64
+        }
+    };
+    let mut series = Vec::new();
+    let mut bars = Vec::new();
+    for d in r
+        .designs
+        .iter()
+        .filter(|d| d.stats.contains_key(metric))
+        .take(SCENARIO_LINES)
+    {
+        let line = series.len();
+        let mut points = Vec::new();
+        for s in &d.scenarios {
+            let Some(st) = s.stats.get(metric) else {
+                continue;
+            };
+            points.push((x_of(s.index), st.mean));
+            if let Some((lo, hi)) = st.ci95 {
+                bars.push((line, x_of(s.index), lo, hi));
+            }
+        }
+        // Four significant digits: 1960.6121493043952 → 1961.
+        let short = |v: f64| format!("{v:.3e}").parse::<f64>().unwrap_or(v);
+        let params: Vec<String> = d
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", short(*v)))
+            .collect();
+        series.push(Series {
+            name: format!(
+                "#{} {}{}",
+                d.rank,
+                params.join(", "),
+                if d.feasible { "" } else { " (infeasible)" }
+            ),
+            points,
+        });
+    }
+    let values: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| *v > 0.0)
+        .collect();
+    let spread = values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        / values.iter().copied().fold(f64::INFINITY, f64::min);
+    let x_label = if one_key {
+        match crate::model::keys::unit(&sc.keys[0]) {
+            "" => sc.keys[0].clone(),
+            u => format!("{} ({u})", sc.keys[0]),
+        }
+    } else {
+        format!("scenario ({} in plan order)", sc.keys.join(", "))
+    };
+    let xs: Vec<f64> = (0..sc.scenarios.len()).map(x_of).collect();
+    let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+    LineChart {
+        title: format!(
+            "{metric} of the top designs in each scenario (ranked by {}; bars: 95 % CI)",
+            match sc.aggregate {
+                crate::rank::Aggregate::Mean => "the mean over them",
+                crate::rank::Aggregate::Weighted => "the weighted mean",
+                crate::rank::Aggregate::Worst => "the worst of them",
+            }
+        ),
+        x_label,
+        y_label: format!("mean {metric} ({})", crate::rank::unit(metric)),
+        series,
+        log_x: one_key && lo > 0.0 && xs.iter().copied().fold(f64::NEG_INFINITY, f64::max) / lo > 50.0,
+        log_y: spread > 100.0,
+        bars,
+    }
 }
 
 /// Bins 1 … n−1 grouped into about `count` bands of equal width in log frequency (each at

@@ -7,6 +7,11 @@ use polars::prelude::*;
 
 use crate::sweep::{COLUMNS, IDENTITY, is_result};
 
+mod scenarios;
+pub use scenarios::{
+    Aggregate, Conditions, ScenarioRank, ScenarioSetup, check_keys, label, plan_order,
+};
+
 /// Per-job quantities derived for the limits and the Pareto front.
 pub const DERIVED: [&str; 3] = ["deform_peak_xy_m", "deform_peak_max_m", "force_rms_n"];
 
@@ -61,6 +66,9 @@ pub struct Violation {
 
 impl Violation {
     pub fn describe(&self) -> String {
+        if self.value.is_nan() && self.bound.is_nan() {
+            return self.limit.clone();
+        }
         format!(
             "{}: {:.4} vs {:.4} (by {:.3})",
             self.limit,
@@ -103,6 +111,10 @@ pub struct DesignRank {
     pub stats: BTreeMap<String, Stat>,
     /// Against the first design, for the next few (`by` metric).
     pub vs_first: Option<Paired>,
+    /// With scenarios: each of the design's scenarios, in plan order (empty without).
+    pub scenarios: Vec<ScenarioRank>,
+    /// With scenarios: the index in `scenarios` of the one with the largest mean `by`.
+    pub worst_scenario: Option<usize>,
 }
 
 /// A ranking of a table's designs.
@@ -113,6 +125,9 @@ pub struct Ranking {
     pub designs: Vec<DesignRank>,
     /// Whether replicate r had the same seed in every design (common random numbers).
     pub common_seeds: bool,
+    /// The operating conditions the designs were aggregated over (None: every swept key is a
+    /// design key, as without scenarios).
+    pub scenarios: Option<ScenarioSetup>,
 }
 
 /// Why a table could not be ranked (bad input, exit status 2).
@@ -124,6 +139,10 @@ pub enum RankError {
     Empty,
     #[error("--by {0}: no such metric; the metrics are {1}")]
     UnknownMetric(String, String),
+    #[error("scenario key `{0}` is not a parameter of the table; its parameters are {1}")]
+    UnknownScenario(String, String),
+    #[error("every parameter of the table ({0}) is a scenario key: no design keys are left to rank")]
+    NoDesignKeys(String),
     #[error("{0}")]
     Polars(#[from] PolarsError),
 }
@@ -149,6 +168,68 @@ pub const PAIRED: usize = 5;
 
 /// Ranks the designs of `table` by the mean of `by` (ascending), feasible ones first.
 pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, RankError> {
+    rank_over(table, by, limits, None)
+}
+
+/// [`rank`], with the designs' operating conditions aggregated when `conditions` names them:
+/// a design is then a combination of the other swept keys, its metrics per replicate the
+/// aggregate over its scenarios, and it is feasible only if every limit holds in every
+/// scenario.
+pub fn rank_over(
+    table: DataFrame,
+    by: &str,
+    limits: &Limits,
+    conditions: Option<&Conditions>,
+) -> Result<Ranking, RankError> {
+    let (param_keys, metrics) = columns(&table, by)?;
+    let jobs = with_derived(table.lazy());
+    let common_seeds = common_seeds(&jobs)?;
+    let (param_keys, mut out, per_replicate, scenario) = match conditions {
+        None => {
+            let (mut designs, per_replicate) = summarise(jobs, &param_keys, &metrics, by)?;
+            for d in &mut designs {
+                d.violations = violations_with_failures(d, limits);
+                d.feasible = d.violations.is_empty() && d.stats.contains_key(by);
+            }
+            (param_keys, designs, per_replicate, None)
+        }
+        Some(c) => {
+            let over = scenarios::over_scenarios(jobs, &param_keys, &metrics, by, limits, c)?;
+            (
+                over.design_keys,
+                over.designs,
+                over.per_replicate,
+                Some(over.setup),
+            )
+        }
+    };
+
+    // Feasible first, then by the mean of `by`; ties by design id, so the order is total.
+    let key = |d: &DesignRank| d.stats.get(by).map_or(f64::INFINITY, |s| s.mean);
+    out.sort_by(|a, b| {
+        b.feasible
+            .cmp(&a.feasible)
+            .then(key(a).total_cmp(&key(b)))
+            .then(a.design_id.cmp(&b.design_id))
+    });
+    for (i, d) in out.iter_mut().enumerate() {
+        d.rank = i + 1;
+    }
+    mark_pareto(&mut out);
+    if common_seeds && !out.is_empty() {
+        pair_with_first(&mut out, &per_replicate, by)?;
+    }
+    Ok(Ranking {
+        by: by.to_string(),
+        param_keys,
+        designs: out,
+        common_seeds,
+        scenarios: scenario,
+    })
+}
+
+/// The parameter columns and the metrics (with the derived ones) of a results table.
+fn columns(table: &DataFrame, by: &str) -> Result<(Vec<String>, Vec<String>), RankError> {
     let names: Vec<String> = table
         .get_column_names()
         .iter()
@@ -176,10 +257,14 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
     if !metrics.iter().any(|m| m == by) {
         return Err(RankError::UnknownMetric(by.to_string(), metrics.join(", ")));
     }
+    Ok((param_keys, metrics))
+}
 
+/// The jobs with the [`DERIVED`] quantities.
+fn with_derived(jobs: LazyFrame) -> LazyFrame {
     let larger = |a: Expr, b: Expr| when(a.clone().gt_eq(b.clone())).then(a).otherwise(b);
     let square = |c: &str| col(c) * col(c);
-    let jobs = table.lazy().with_columns([
+    jobs.with_columns([
         larger(col("deform_peak_x_m"), col("deform_peak_y_m")).alias("deform_peak_xy_m"),
         larger(
             larger(col("deform_peak_x_m"), col("deform_peak_y_m")),
@@ -189,8 +274,32 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
         (square("force_rms_x_n") + square("force_rms_y_n") + square("force_rms_z_n"))
             .sqrt()
             .alias("force_rms_n"),
-    ]);
+    ])
+}
 
+/// Whether replicate r had the same seed in every design (common random numbers).
+fn common_seeds(jobs: &LazyFrame) -> Result<bool, RankError> {
+    let seeds = jobs
+        .clone()
+        .select([col("replicate"), col("seed")])
+        .unique(None, UniqueKeepStrategy::First)
+        .collect()?;
+    let r = seeds.column("replicate")?.cast(&DataType::UInt32)?;
+    let r = r.u32()?;
+    let distinct: std::collections::HashSet<u32> = r.iter().flatten().collect();
+    Ok(distinct.len() == seeds.height())
+}
+
+/// Every design of `jobs` (grouped by `design_id`) with its parameters, its counts of
+/// replicates and failures and the statistics of each metric over the replicates that
+/// finished; not yet checked against limits nor ordered. Also the `by` value of each design
+/// and replicate that finished, for the paired differences.
+fn summarise(
+    jobs: LazyFrame,
+    param_keys: &[String],
+    metrics: &[String],
+    by: &str,
+) -> Result<(Vec<DesignRank>, DataFrame), RankError> {
     // Every design, with its parameters and its counts of replicates and failures.
     let mut per_design: Vec<Expr> = param_keys.iter().map(|k| col(k.as_str()).first()).collect();
     per_design.push(col("replicate").count().alias("__replicates"));
@@ -210,42 +319,24 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
 
     // Statistics over the replicates that finished.
     let mut aggs = Vec::new();
-    for m in &metrics {
+    for m in metrics {
         let c = || col(m.as_str());
         aggs.push(c().mean().alias(format!("{m}__mean")));
         aggs.push(c().std(1).alias(format!("{m}__std")));
         aggs.push(c().max().alias(format!("{m}__max")));
         aggs.push(c().count().alias(format!("{m}__n")));
     }
-    let ok = jobs.clone().filter(col("status").eq(lit("ok")));
+    let ok = jobs.filter(col("status").eq(lit("ok")));
     let stats = ok
         .clone()
         .group_by([col("design_id")])
         .agg(aggs)
         .collect()?;
     let per_replicate = ok
-        .select([col("design_id"), col("replicate"), col("seed"), col(by)])
+        .select([col("design_id"), col("replicate"), col(by)])
         .collect()?;
-    let seeds = jobs
-        .select([col("replicate"), col("seed")])
-        .unique(None, UniqueKeepStrategy::First)
-        .collect()?;
-    let common_seeds = {
-        let r = seeds.column("replicate")?.cast(&DataType::UInt32)?;
-        let r = r.u32()?;
-        let distinct: std::collections::HashSet<u32> = r.iter().flatten().collect();
-        distinct.len() == seeds.height()
-    };
 
     // Each column is taken out of its frame once, then read by index.
-    let floats = |df: &DataFrame, name: &str| -> Result<Vec<Option<f64>>, RankError> {
-        Ok(df
-            .column(name)?
-            .cast(&DataType::Float64)?
-            .f64()?
-            .iter()
-            .collect())
-    };
     let stats_row: BTreeMap<String, usize> = {
         let ids = stats.column("design_id")?.str()?.clone();
         ids.iter()
@@ -290,52 +381,48 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
                 }
             }
         }
-        let mut violations = violations(&design_stats, limits);
-        if failed > 0 {
-            violations.insert(
-                0,
-                Violation {
-                    limit: format!("replicates that failed (of {replicates})"),
-                    value: failed as f64,
-                    bound: 0.0,
-                },
-            );
-        }
         out.push(DesignRank {
             rank: 0,
             design_id: id,
             params,
             replicates,
             failed,
-            feasible: violations.is_empty() && design_stats.contains_key(by),
-            violations,
+            feasible: false,
+            violations: Vec::new(),
             pareto: false,
             stats: design_stats,
             vs_first: None,
+            scenarios: Vec::new(),
+            worst_scenario: None,
         });
     }
+    Ok((out, per_replicate))
+}
 
-    // Feasible first, then by the mean of `by`; ties by design id, so the order is total.
-    let key = |d: &DesignRank| d.stats.get(by).map_or(f64::INFINITY, |s| s.mean);
-    out.sort_by(|a, b| {
-        b.feasible
-            .cmp(&a.feasible)
-            .then(key(a).total_cmp(&key(b)))
-            .then(a.design_id.cmp(&b.design_id))
-    });
-    for (i, d) in out.iter_mut().enumerate() {
-        d.rank = i + 1;
+/// A column of `df` as floats.
+fn floats(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, RankError> {
+    Ok(df
+        .column(name)?
+        .cast(&DataType::Float64)?
+        .f64()?
+        .iter()
+        .collect())
+}
+
+/// The limits a design breaks, after the failed replicates if there are any.
+fn violations_with_failures(d: &DesignRank, limits: &Limits) -> Vec<Violation> {
+    let mut v = violations(&d.stats, limits);
+    if d.failed > 0 {
+        v.insert(
+            0,
+            Violation {
+                limit: format!("replicates that failed (of {})", d.replicates),
+                value: d.failed as f64,
+                bound: 0.0,
+            },
+        );
     }
-    mark_pareto(&mut out);
-    if common_seeds && !out.is_empty() {
-        pair_with_first(&mut out, &per_replicate, by)?;
-    }
-    Ok(Ranking {
-        by: by.to_string(),
-        param_keys,
-        designs: out,
-        common_seeds,
-    })
+    v
 }
 
 fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation> {

@@ -27,6 +27,13 @@ enum Command {
     /// Run a sweep on all cores into one Parquet table; resumes by default.
     Run(sweep::RunArgs),
     /// Rank the designs of a results table: replicate statistics, limits, Pareto front.
+    ///
+    /// Scenario keys (`--scenario KEY`, or `[rank] scenarios` of the --sweep file) are swept
+    /// keys that are operating conditions, not design choices: a design is then a combination
+    /// of the other swept keys, its metrics per replicate the aggregate over its scenarios
+    /// (--aggregate mean, weighted with `[rank] weights`, or worst), and it is feasible only if
+    /// every limit holds in every scenario. `sensitivity` and `optimize` do not accept scenario
+    /// keys yet.
     Rank(rank::Args),
     /// Merge shard tables and parts of one sweep into one table, reporting what is missing.
     Merge(cluster::MergeArgs),

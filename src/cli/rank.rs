@@ -4,7 +4,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::anyhow;
-use mountsweep::rank::{self, DesignRank, Limits, Ranking, Stat, unit};
+use mountsweep::rank::{self, Aggregate, Conditions, DesignRank, Limits, Ranking, Stat, unit};
+use mountsweep::sweep::SweepFile;
 use polars_io::SerReader;
 use serde_json::{Map, Value, json};
 
@@ -41,6 +42,14 @@ pub struct Args {
     /// Design limit: largest mean steady temperature rise of a mount (K; needs [thermal]).
     #[arg(long, value_name = "K")]
     max_temp_rise: Option<f64>,
+    /// A swept key that is an operating condition, not a design choice (repeatable; replaces
+    /// the sweep file's [rank] scenarios).
+    #[arg(long = "scenario", value_name = "KEY")]
+    scenarios: Vec<String>,
+    /// How a design's metrics are taken over its scenarios, replicate by replicate (default:
+    /// the sweep file's [rank] aggregate, else mean; weighted takes [rank] weights).
+    #[arg(long, value_enum)]
+    aggregate: Option<Aggregate>,
 }
 
 fn band(s: &str) -> Result<(f64, f64), String> {
@@ -83,14 +92,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
             ))
         })?;
     let jobs = table.height();
-    let from_sweep = match &args.sweep {
-        Some(p) => {
-            mountsweep::sweep::SweepFile::load(p)
-                .map_err(|e| bad(e.into()))?
-                .rank
-        }
-        None => Default::default(),
+    let sweep = match &args.sweep {
+        Some(p) => Some(SweepFile::load(p).map_err(|e| bad(e.into()))?),
+        None => None,
     };
+    let conditions = conditions(&args, sweep.as_ref()).map_err(bad)?;
+    let from_sweep = sweep.map(|s| s.rank).unwrap_or_default();
     let limits = Limits {
         fz_band_hz: args.fz_band.or(from_sweep.fz_band_hz),
         max_deform_xy_m: args
@@ -104,8 +111,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .clone()
         .or(from_sweep.by)
         .unwrap_or_else(|| "heat_j".to_string());
-    let ranking =
-        rank::rank(table, &by, &limits).map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
+    let ranking = rank::rank_over(table, &by, &limits, conditions.as_ref())
+        .map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
     if let Some(csv_path) = &args.csv {
         write_csv(csv_path, &ranking)
             .map_err(|e| Failure::Failed(anyhow!("cannot write {}: {e}", csv_path.display())))?;
@@ -125,6 +132,95 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// The scenarios to aggregate over: the flags' keys, else the sweep file's; the flag's
+/// aggregate, else the file's, else the mean. Keys from the flags are checked against the
+/// sweep file's axes here (without one, against the table's columns when ranking); weights
+/// only come from the file, for the file's scenarios.
+fn conditions(args: &Args, sweep: Option<&SweepFile>) -> anyhow::Result<Option<Conditions>> {
+    let file = sweep.map(|s| &s.rank);
+    let from_flags = !args.scenarios.is_empty();
+    let keys = if from_flags {
+        args.scenarios.clone()
+    } else {
+        file.map(|r| r.scenarios.clone()).unwrap_or_default()
+    };
+    let aggregate = args.aggregate.or(file.and_then(|r| r.aggregate));
+    if keys.is_empty() {
+        if let Some(a) = args.aggregate {
+            return Err(anyhow!(
+                "--aggregate {}: no scenario keys to aggregate over; name them with --scenario KEY \
+                 or `[rank] scenarios` in the --sweep file",
+                a.name()
+            ));
+        }
+        return Ok(None);
+    }
+    let aggregate = aggregate.unwrap_or_default();
+    let Some(sweep) = sweep else {
+        if aggregate == Aggregate::Weighted {
+            return Err(anyhow!(
+                "--aggregate weighted: the weights come from `[rank] weights` of a sweep file; \
+                 pass it with --sweep"
+            ));
+        }
+        return Ok(Some(Conditions {
+            keys,
+            aggregate,
+            scenarios: None,
+            weights: None,
+        }));
+    };
+    if from_flags {
+        let problems = rank::check_keys(&sweep.axes, &keys);
+        if let Some((key, message)) = problems.first() {
+            return Err(anyhow!(
+                "--scenario {key}: {message} (in {})",
+                sweep.path.display()
+            ));
+        }
+    }
+    let (ordered, list) = rank::plan_order(&sweep.axes, &keys);
+    let weights = match aggregate {
+        Aggregate::Weighted => {
+            let same = {
+                let mut a = keys.clone();
+                let mut b = sweep.rank.scenarios.clone();
+                a.sort();
+                b.sort();
+                a == b
+            };
+            match (&sweep.rank.weights, same) {
+                (Some(w), true) => Some(w.clone()),
+                (Some(_), false) => {
+                    return Err(anyhow!(
+                        "{}: `rank.weights` are for the scenarios of {}, not of --scenario {}: \
+                         weigh those in the sweep file",
+                        sweep.place("rank.weights"),
+                        sweep.rank.scenarios.join(", "),
+                        keys.join(" --scenario ")
+                    ));
+                }
+                (None, _) => {
+                    return Err(anyhow!(
+                        "{}: `rank.weights`: --aggregate weighted needs one weight per scenario \
+                         in plan order ({} scenarios of {})",
+                        sweep.place("rank"),
+                        list.len(),
+                        ordered.join(", ")
+                    ));
+                }
+            }
+        }
+        _ => None,
+    };
+    Ok(Some(Conditions {
+        keys: ordered,
+        aggregate,
+        scenarios: Some(list),
+        weights,
+    }))
 }
 
 fn stat_json(s: &Stat) -> Value {
@@ -157,15 +253,7 @@ fn json_of(r: &Ranking) -> Value {
             o.insert("failed".into(), json!(d.failed));
             o.insert("feasible".into(), json!(d.feasible));
             o.insert("pareto".into(), json!(d.pareto));
-            o.insert(
-                "violations".into(),
-                json!(
-                    d.violations
-                        .iter()
-                        .map(|v| json!({"limit": v.limit, "value": v.value, "bound": v.bound}))
-                        .collect::<Vec<_>>()
-                ),
-            );
+            o.insert("violations".into(), violations_json(&d.violations));
             if let Some(p) = d.vs_first {
                 o.insert(
                     "vs_first".into(),
@@ -182,10 +270,62 @@ fn json_of(r: &Ranking) -> Value {
             for (m, s) in &d.stats {
                 o.insert(m.clone(), stat_json(s));
             }
+            if r.scenarios.is_some() {
+                o.insert(
+                    "worst_scenario".into(),
+                    d.worst_scenario
+                        .map_or(Value::Null, |i| params_json(&d.scenarios[i].params)),
+                );
+                o.insert(
+                    "scenarios".into(),
+                    Value::Array(d.scenarios.iter().map(scenario_json).collect()),
+                );
+            }
             Value::Object(o)
         })
         .collect();
-    json!({"by": r.by, "common_seeds": r.common_seeds, "designs": designs})
+    let mut top = Map::new();
+    top.insert("by".into(), json!(r.by));
+    top.insert("common_seeds".into(), json!(r.common_seeds));
+    if let Some(s) = &r.scenarios {
+        top.insert("scenario_keys".into(), json!(s.keys));
+        top.insert("aggregate".into(), json!(s.aggregate.name()));
+        top.insert("weights".into(), json!(s.weights));
+    }
+    top.insert("designs".into(), Value::Array(designs));
+    Value::Object(top)
+}
+
+fn params_json(params: &[(String, f64)]) -> Value {
+    Value::Object(
+        params
+            .iter()
+            .map(|(k, v)| (k.clone(), json!(v)))
+            .collect(),
+    )
+}
+
+fn violations_json(v: &[rank::Violation]) -> Value {
+    json!(
+        v.iter()
+            .map(|v| json!({"limit": v.limit, "value": v.value, "bound": v.bound}))
+            .collect::<Vec<_>>()
+    )
+}
+
+/// One scenario of a design: its params, counts, limits and statistics, as a design's.
+fn scenario_json(s: &rank::ScenarioRank) -> Value {
+    let mut o = Map::new();
+    o.insert("params".into(), params_json(&s.params));
+    o.insert("design_id".into(), json!(s.design_id));
+    o.insert("replicates".into(), json!(s.replicates));
+    o.insert("failed".into(), json!(s.failed));
+    o.insert("feasible".into(), json!(s.feasible));
+    o.insert("violations".into(), violations_json(&s.violations));
+    for (m, st) in &s.stats {
+        o.insert(m.clone(), stat_json(st));
+    }
+    Value::Object(o)
 }
 
 fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> String {
@@ -204,6 +344,35 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
             "independent seeds"
         }
     );
+    if let Some(sc) = &r.scenarios {
+        let how = match (&sc.weights, sc.aggregate) {
+            (Some(w), _) => format!(
+                "weighted mean, weights {}",
+                w.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(", ")
+            ),
+            (None, rank::Aggregate::Worst) => "the largest (worst) per replicate".to_string(),
+            (None, _) => "mean".to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "each design over {} scenarios of {} ({}): metrics are the {how}; limits hold in every scenario",
+            sc.scenarios.len(),
+            sc.keys.join(", "),
+            sc.scenarios
+                .iter()
+                .map(|p| rank::label(p))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    let worst_width = r.scenarios.as_ref().map(|sc| {
+        sc.scenarios
+            .iter()
+            .map(|p| rank::label(p).len())
+            .max()
+            .unwrap_or(0)
+            .max("worst scenario".len())
+    });
     let widths: Vec<usize> = r.param_keys.iter().map(|k| k.len().max(10)).collect();
     let mut header = format!("{:>4}", "rank");
     for (k, w) in r.param_keys.iter().zip(&widths) {
@@ -212,9 +381,13 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
     let by_head = format!("{} mean ± 95% CI", r.by);
     let _ = write!(
         header,
-        " {by_head:>24} {:>11} {:>9} {:>10} {:>10} {:>6}  flags",
+        " {by_head:>24} {:>11} {:>9} {:>10} {:>10} {:>6}",
         "worst", "f_z (Hz)", "xy (mm)", "force (N)", "reps"
     );
+    if let Some(w) = worst_width {
+        let _ = write!(header, "  {:<w$}", "worst scenario");
+    }
+    let _ = write!(header, "  flags");
     let _ = writeln!(s, "{header}");
     let cell = |d: &DesignRank, m: &str| d.stats.get(m).map(|x| x.mean);
     for d in r.designs.iter().take(top) {
@@ -249,12 +422,18 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
         if !d.feasible {
             flags.push("INFEASIBLE".to_string());
         }
-        let _ = writeln!(
+        let _ = write!(
             line,
-            " {by:>24} {worst:>11} {fz:>9} {xy:>10} {force:>10} {:>6}  {}",
+            " {by:>24} {worst:>11} {fz:>9} {xy:>10} {force:>10} {:>6}",
             format!("{}/{}", d.replicates - d.failed, d.replicates),
-            flags.join(" ")
         );
+        if let Some(w) = worst_width {
+            let name = d
+                .worst_scenario
+                .map_or("—".to_string(), |i| rank::label(&d.scenarios[i].params));
+            let _ = write!(line, "  {name:<w$}");
+        }
+        let _ = writeln!(line, "  {}", flags.join(" "));
         s.push_str(&line);
         for v in &d.violations {
             let _ = writeln!(s, "      breaks {}", v.describe());
@@ -324,6 +503,20 @@ fn write_csv(path: &std::path::Path, r: &Ranking) -> Result<(), Box<dyn std::err
             header.push(format!("{m}_{s}"));
         }
     }
+    // With scenarios: the worst one, then per scenario (plan order) the `by` statistics.
+    let labels: Vec<String> = r.scenarios.as_ref().map_or(Vec::new(), |sc| {
+        sc.scenarios.iter().map(|p| rank::label(p)).collect()
+    });
+    if r.scenarios.is_some() {
+        header.push("worst_scenario".into());
+    }
+    for l in &labels {
+        for s in ["mean", "std", "ci95_low", "ci95_high", "max"] {
+            header.push(format!("{}_{s}@{l}", r.by));
+        }
+        header.push(format!("failed@{l}"));
+        header.push(format!("feasible@{l}"));
+    }
     w.write_record(&header)?;
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for d in &r.designs {
@@ -350,6 +543,31 @@ fn write_csv(path: &std::path::Path, r: &Ranking) -> Result<(), Box<dyn std::err
                     s.max.to_string(),
                 ]),
                 None => row.extend(std::iter::repeat_n(String::new(), 5)),
+            }
+        }
+        if r.scenarios.is_some() {
+            row.push(
+                d.worst_scenario
+                    .map_or(String::new(), |i| rank::label(&d.scenarios[i].params)),
+            );
+        }
+        for i in 0..labels.len() {
+            match d.scenarios.iter().find(|s| s.index == i) {
+                Some(sc) => {
+                    match sc.stats.get(&r.by) {
+                        Some(s) => row.extend([
+                            s.mean.to_string(),
+                            opt(s.std),
+                            opt(s.ci95.map(|c| c.0)),
+                            opt(s.ci95.map(|c| c.1)),
+                            s.max.to_string(),
+                        ]),
+                        None => row.extend(std::iter::repeat_n(String::new(), 5)),
+                    }
+                    row.push(sc.failed.to_string());
+                    row.push(sc.feasible.to_string());
+                }
+                None => row.extend(std::iter::repeat_n(String::new(), 7)),
             }
         }
         w.write_record(&row)?;

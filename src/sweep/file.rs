@@ -10,6 +10,10 @@ use toml::{Table, Value};
 
 use crate::model::keys;
 use crate::model::{Place, Problem};
+use crate::rank::Aggregate;
+
+/// How far the weights of `[rank]` may sum from 1.
+pub const WEIGHT_SUM_TOLERANCE: f64 = 1e-9;
 
 /// Where the base model comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +118,13 @@ pub struct RankTable {
     pub max_temp_rise_k: Option<f64>,
     /// Metric to rank by.
     pub by: Option<String>,
+    /// Swept keys that are operating conditions, not design choices (empty: none).
+    pub scenarios: Vec<String>,
+    /// How a design's metrics are taken over its scenarios (default: mean).
+    pub aggregate: Option<Aggregate>,
+    /// With `aggregate = "weighted"`: one weight per scenario, in plan order (last axis
+    /// fastest), from a list or from a table keyed by the scenarios' values; they sum to 1.
+    pub weights: Option<Vec<f64>>,
 }
 
 impl SweepFile {
@@ -313,7 +324,7 @@ impl Parser {
         self.check_repeats(&axes);
         let rank = match t.get("rank") {
             None => RankTable::default(),
-            Some(Value::Table(r)) => self.rank_table(r),
+            Some(Value::Table(r)) => self.rank_table(r, &axes),
             Some(v) => {
                 self.fail("rank", "rank", format!("expected a table, got {v}"));
                 RankTable::default()
@@ -333,8 +344,16 @@ impl Parser {
         }
     }
 
-    fn rank_table(&mut self, t: &Table) -> RankTable {
-        const KEYS: [&str; 4] = ["fz_band_hz", "max_deform_xy_mm", "max_temp_rise_k", "by"];
+    fn rank_table(&mut self, t: &Table, axes: &[Axis]) -> RankTable {
+        const KEYS: [&str; 7] = [
+            "fz_band_hz",
+            "max_deform_xy_mm",
+            "max_temp_rise_k",
+            "by",
+            "scenarios",
+            "aggregate",
+            "weights",
+        ];
         let mut out = RankTable::default();
         for (k, v) in t {
             let at = format!("rank.{k}");
@@ -360,6 +379,34 @@ impl Parser {
                     Value::String(s) => out.by = Some(s.clone()),
                     _ => self.fail(&at, &at, format!("expected a metric name, got {v}")),
                 },
+                "scenarios" => match v {
+                    Value::Array(a) if a.iter().all(Value::is_str) => {
+                        out.scenarios = a
+                            .iter()
+                            .filter_map(|s| s.as_str().map(String::from))
+                            .collect();
+                        for (key, message) in crate::rank::check_keys(axes, &out.scenarios) {
+                            self.fail(&at, &at, format!("`{key}` {message}"));
+                        }
+                    }
+                    _ => self.fail(
+                        &at,
+                        &at,
+                        format!("expected a list of swept keys, got {v}"),
+                    ),
+                },
+                "aggregate" => match v.as_str().and_then(Aggregate::parse) {
+                    Some(a) => out.aggregate = Some(a),
+                    None => self.fail(
+                        &at,
+                        &at,
+                        format!(
+                            "expected one of \"{}\", got {v}",
+                            Aggregate::NAMES.join("\", \"")
+                        ),
+                    ),
+                },
+                "weights" => {}
                 _ => {
                     let near = nearest(k, &KEYS);
                     self.fail(
@@ -370,7 +417,168 @@ impl Parser {
                 }
             }
         }
+        if let Some(v) = t.get("weights") {
+            out.weights = self.weights(v, axes, &out);
+        }
+        if out.scenarios.is_empty() {
+            for k in ["aggregate", "weights"].into_iter().filter(|k| t.contains_key(*k)) {
+                let at = format!("rank.{k}");
+                self.fail(
+                    &at,
+                    &at,
+                    "needs `rank.scenarios`: the swept keys to aggregate over",
+                );
+            }
+        } else if out.aggregate == Some(Aggregate::Weighted) && !t.contains_key("weights") {
+            self.fail(
+                "rank.aggregate",
+                "rank.aggregate",
+                "\"weighted\" needs `rank.weights`, one per scenario in plan order",
+            );
+        }
         out
+    }
+
+    /// `[rank] weights`: a list in plan order or a table keyed by the scenarios' values
+    /// (comma-separated, in the order of the scenario keys on the axes), each ≥ 0, summing to 1.
+    /// Checked only when the scenarios are; weights without `aggregate = "weighted"` are an
+    /// error, not ignored, since a duty cycle that silently does nothing changes the ranking.
+    fn weights(&mut self, v: &Value, axes: &[Axis], r: &RankTable) -> Option<Vec<f64>> {
+        let at = "rank.weights";
+        if r.scenarios.is_empty() || self.problems.iter().any(|p| p.key == "rank.scenarios") {
+            return None;
+        }
+        if r.aggregate != Some(Aggregate::Weighted) {
+            let got = r
+                .aggregate
+                .map_or("not set (the default is \"mean\")".to_string(), |a| {
+                    format!("\"{}\"", a.name())
+                });
+            self.fail(
+                at,
+                at,
+                format!(
+                    "weights are given but `rank.aggregate` is {got}: set aggregate = \"weighted\" \
+                     or remove the weights"
+                ),
+            );
+            return None;
+        }
+        let (keys, list) = crate::rank::plan_order(axes, &r.scenarios);
+        let names: Vec<String> = list
+            .iter()
+            .map(|s| s.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))
+            .collect();
+        let weights: Vec<f64> = match v {
+            Value::Array(items) => {
+                if items.len() != list.len() {
+                    self.fail(
+                        at,
+                        at,
+                        format!(
+                            "expected {} weights, one per scenario of {} in plan order ({}), got {}",
+                            list.len(),
+                            keys.join(", "),
+                            names.join("; "),
+                            items.len()
+                        ),
+                    );
+                    return None;
+                }
+                let mut out = Vec::new();
+                for (i, item) in items.iter().enumerate() {
+                    match number(item).filter(|x| x.is_finite()) {
+                        Some(x) => out.push(x),
+                        None => {
+                            self.fail(
+                                at,
+                                at,
+                                format!("item {}: expected a number, got {item}", i + 1),
+                            );
+                            return None;
+                        }
+                    }
+                }
+                out
+            }
+            Value::Table(t) => {
+                let mut out = vec![None; list.len()];
+                for (name, item) in t {
+                    let values: Option<Vec<f64>> =
+                        name.split(',').map(|x| x.trim().parse().ok()).collect();
+                    let found = values.filter(|x| x.len() == keys.len()).and_then(|x| {
+                        list.iter().position(|s| {
+                            s.iter().zip(&x).all(|(a, b)| {
+                                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+                            })
+                        })
+                    });
+                    let Some(i) = found else {
+                        self.fail(
+                            at,
+                            at,
+                            format!(
+                                "`{name}` is not a scenario of {}; the scenarios are {}",
+                                keys.join(", "),
+                                names.join("; ")
+                            ),
+                        );
+                        return None;
+                    };
+                    match number(item).filter(|x| x.is_finite()) {
+                        Some(x) => out[i] = Some(x),
+                        None => {
+                            self.fail(at, at, format!("`{name}`: expected a number, got {item}"));
+                            return None;
+                        }
+                    }
+                }
+                let missing: Vec<&str> = out
+                    .iter()
+                    .zip(&names)
+                    .filter(|(w, _)| w.is_none())
+                    .map(|(_, n)| n.as_str())
+                    .collect();
+                if !missing.is_empty() {
+                    self.fail(
+                        at,
+                        at,
+                        format!(
+                            "expected a weight for every scenario; missing: {}",
+                            missing.join("; ")
+                        ),
+                    );
+                    return None;
+                }
+                out.into_iter().flatten().collect()
+            }
+            _ => {
+                self.fail(
+                    at,
+                    at,
+                    format!("expected a list of numbers or a table keyed by scenario, got {v}"),
+                );
+                return None;
+            }
+        };
+        if let Some((i, w)) = weights.iter().enumerate().find(|(_, w)| **w < 0.0) {
+            self.fail(
+                at,
+                at,
+                format!("weight {} ({}) is negative, {w}: weights are ≥ 0", i + 1, names[i]),
+            );
+            return None;
+        }
+        let sum: f64 = weights.iter().sum();
+        if (sum - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
+            self.fail(
+                at,
+                at,
+                format!("the weights sum to {sum}, expected 1 (within {WEIGHT_SUM_TOLERANCE:e})"),
+            );
+            return None;
+        }
+        Some(weights)
     }
 
     fn axis(&mut self, i: usize, item: &Value) -> Option<Axis> {

@@ -1,0 +1,415 @@
+//! Operating conditions: swept keys that are not design choices (an amplitude, a road class, a
+//! speed). A design is a combination of the other swept keys and its scenarios the
+//! combinations of these; per replicate, each metric of a design is aggregated over its
+//! scenarios (mean, weighted mean or largest), and the ranking's statistics, paired
+//! differences and Pareto front are those of the aggregated values. Limits are checked in
+//! every scenario on its own.
+
+use std::collections::BTreeMap;
+
+use polars::prelude::*;
+
+use super::{DesignRank, Limits, RankError, Stat, Violation, summarise, violations};
+use crate::sweep::Axis;
+
+/// How a design's metric is taken over its scenarios, replicate by replicate.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Aggregate {
+    /// The plain mean over the scenarios (default).
+    #[default]
+    Mean,
+    /// The mean with `[rank] weights`: a duty cycle.
+    Weighted,
+    /// The largest over the scenarios: the worst condition.
+    Worst,
+}
+
+impl Aggregate {
+    /// The names of the sweep file and the flag.
+    pub const NAMES: [&'static str; 3] = ["mean", "weighted", "worst"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Aggregate::Mean => "mean",
+            Aggregate::Weighted => "weighted",
+            Aggregate::Worst => "worst",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        [Aggregate::Mean, Aggregate::Weighted, Aggregate::Worst]
+            .into_iter()
+            .find(|a| a.name() == s)
+    }
+}
+
+/// What [`rank_over`](super::rank_over) aggregates over; checked by the sweep file's parser
+/// or by the command line before it gets here.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conditions {
+    /// The scenario keys; with `scenarios`, in the order of its values.
+    pub keys: Vec<String>,
+    pub aggregate: Aggregate,
+    /// Each scenario's values of `keys`, in plan order ([`plan_order`]); None: the
+    /// combinations the table holds, ascending.
+    pub scenarios: Option<Vec<Vec<f64>>>,
+    /// With [`Aggregate::Weighted`]: one weight per scenario, in the order of `scenarios`.
+    pub weights: Option<Vec<f64>>,
+}
+
+/// The scenarios a ranking was aggregated over, as reported.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioSetup {
+    /// The scenario keys, in the table's column order.
+    pub keys: Vec<String>,
+    pub aggregate: Aggregate,
+    /// Each scenario's (key, value), in plan order.
+    pub scenarios: Vec<Vec<(String, f64)>>,
+    /// With [`Aggregate::Weighted`]: the weight of each scenario.
+    pub weights: Option<Vec<f64>>,
+}
+
+/// One scenario of a design: the statistics of the plan's design it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioRank {
+    /// Position in [`ScenarioSetup::scenarios`].
+    pub index: usize,
+    /// Its values of the scenario keys.
+    pub params: Vec<(String, f64)>,
+    /// The `design_id` of the table: the design keys and these values.
+    pub design_id: String,
+    pub replicates: usize,
+    pub failed: usize,
+    /// Whether every limit holds here and every replicate finished.
+    pub feasible: bool,
+    /// The limits broken in this scenario (the design's own list names the scenario).
+    pub violations: Vec<Violation>,
+    pub stats: BTreeMap<String, Stat>,
+}
+
+/// `key=value,key=value`: how messages and tables name a scenario.
+pub fn label(params: &[(String, f64)]) -> String {
+    params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// What is wrong with naming `keys` the scenarios of a sweep with these axes, as (key,
+/// message) pairs: a key not swept or named twice, a key on a `zip` axis whose other keys are
+/// design keys, or no design key left.
+pub fn check_keys(axes: &[Axis], keys: &[String]) -> Vec<(String, String)> {
+    let mut problems = Vec::new();
+    let swept: Vec<&str> = axes
+        .iter()
+        .flat_map(|a| a.keys.iter().map(String::as_str))
+        .collect();
+    for (i, k) in keys.iter().enumerate() {
+        if keys[..i].contains(k) {
+            problems.push((k.clone(), "named twice".to_string()));
+        } else if !swept.contains(&k.as_str()) {
+            let hint = swept
+                .iter()
+                .max_by(|a, b| strsim::jaro_winkler(k, a).total_cmp(&strsim::jaro_winkler(k, b)))
+                .map_or("the sweep has no axes".to_string(), |near| {
+                    format!("did you mean `{near}`? The swept keys are {}", swept.join(", "))
+                });
+            problems.push((k.clone(), format!("not a swept key; {hint}")));
+        }
+    }
+    for axis in axes {
+        let named: Vec<&String> = axis.keys.iter().filter(|k| keys.contains(k)).collect();
+        if !named.is_empty() && named.len() < axis.keys.len() {
+            let others: Vec<&str> = axis
+                .keys
+                .iter()
+                .filter(|k| !keys.contains(k))
+                .map(String::as_str)
+                .collect();
+            problems.push((
+                named[0].clone(),
+                format!(
+                    "is on a zip axis with {}, which move with it: name every key of that axis a \
+                     scenario, or none",
+                    others.join(", ")
+                ),
+            ));
+        }
+    }
+    if problems.is_empty() && !swept.is_empty() && swept.iter().all(|k| keys.iter().any(|s| s == k))
+    {
+        problems.push((
+            keys[0].clone(),
+            format!(
+                "every swept key ({}) is a scenario: leave at least one design key to rank",
+                swept.join(", ")
+            ),
+        ));
+    }
+    problems
+}
+
+/// The scenario keys in axis order and each scenario's values of them, in the order `plan`
+/// enumerates designs (last axis fastest). `keys` must have passed [`check_keys`].
+pub fn plan_order(axes: &[Axis], keys: &[String]) -> (Vec<String>, Vec<Vec<f64>>) {
+    let axes: Vec<&Axis> = axes
+        .iter()
+        .filter(|a| a.keys.iter().any(|k| keys.contains(k)))
+        .collect();
+    let ordered: Vec<String> = axes.iter().flat_map(|a| a.keys.clone()).collect();
+    let mut list: Vec<Vec<f64>> = vec![Vec::new()];
+    for axis in axes {
+        list = list
+            .into_iter()
+            .flat_map(|head| {
+                axis.values.iter().map(move |v| {
+                    let mut s = head.clone();
+                    s.extend(v);
+                    s
+                })
+            })
+            .collect();
+    }
+    (ordered, list)
+}
+
+/// What [`over_scenarios`] gives the ranking.
+pub(super) struct Over {
+    pub design_keys: Vec<String>,
+    pub designs: Vec<DesignRank>,
+    pub per_replicate: DataFrame,
+    pub setup: ScenarioSetup,
+}
+
+/// The designs of `jobs` with their scenarios aggregated: statistics of the per-replicate
+/// aggregates, violations from every scenario, not yet ordered.
+pub(super) fn over_scenarios(
+    jobs: LazyFrame,
+    param_keys: &[String],
+    metrics: &[String],
+    by: &str,
+    limits: &Limits,
+    c: &Conditions,
+) -> Result<Over, RankError> {
+    for k in &c.keys {
+        if !param_keys.contains(k) {
+            return Err(RankError::UnknownScenario(k.clone(), param_keys.join(", ")));
+        }
+    }
+    let design_keys: Vec<String> = param_keys
+        .iter()
+        .filter(|k| !c.keys.contains(k))
+        .cloned()
+        .collect();
+    if design_keys.is_empty() {
+        return Err(RankError::NoDesignKeys(param_keys.join(", ")));
+    }
+    let (keys, list) = match &c.scenarios {
+        Some(list) => (c.keys.clone(), list.clone()),
+        None => {
+            let keys: Vec<String> = param_keys
+                .iter()
+                .filter(|k| c.keys.contains(k))
+                .cloned()
+                .collect();
+            let found = jobs
+                .clone()
+                .select(keys.iter().map(|k| col(k.as_str())).collect::<Vec<_>>())
+                .unique(None, UniqueKeepStrategy::First)
+                .sort(keys.clone(), SortMultipleOptions::default())
+                .collect()?;
+            let columns: Vec<Vec<Option<f64>>> = keys
+                .iter()
+                .map(|k| super::floats(&found, k))
+                .collect::<Result<_, _>>()?;
+            let list = (0..found.height())
+                .map(|i| columns.iter().map(|c| c[i].unwrap_or(f64::NAN)).collect())
+                .collect();
+            (keys, list)
+        }
+    };
+    let n = list.len();
+    let weights = match c.aggregate {
+        Aggregate::Weighted => c.weights.clone(),
+        _ => None,
+    };
+    assert!(
+        c.aggregate != Aggregate::Weighted || weights.as_ref().is_some_and(|w| w.len() == n),
+        "weights checked against the scenarios before ranking"
+    );
+
+    // Each job's scenario by its position in the list; jobs of other scenarios are left out.
+    let is = |s: &[f64]| {
+        keys.iter()
+            .zip(s)
+            .map(|(k, v)| col(k.as_str()).eq(lit(*v)))
+            .reduce(|a, b| a.and(b))
+            .expect("at least one scenario key")
+    };
+    let mut index = lit(NULL).cast(DataType::UInt32);
+    let mut weight = lit(NULL).cast(DataType::Float64);
+    for (i, s) in list.iter().enumerate().rev() {
+        index = when(is(s)).then(lit(i as u32)).otherwise(index);
+        if let Some(w) = &weights {
+            weight = when(is(s)).then(lit(w[i])).otherwise(weight);
+        }
+    }
+    let jobs = jobs
+        .with_columns([index.alias("__scenario"), weight.alias("__weight")])
+        .filter(col("__scenario").is_not_null());
+
+    // Per replicate, over the scenarios: complete only if every scenario finished.
+    let mut group: Vec<Expr> = design_keys.iter().map(|k| col(k.as_str())).collect();
+    group.push(col("replicate"));
+    let mut aggs = vec![
+        len().alias("__rows"),
+        col("status")
+            .neq(lit("ok"))
+            .cast(DataType::UInt32)
+            .sum()
+            .alias("__bad"),
+        col("seed").min(),
+    ];
+    for m in metrics {
+        let v = col(m.as_str());
+        aggs.push(match c.aggregate {
+            Aggregate::Mean => v.clone().mean().alias(m.as_str()),
+            Aggregate::Weighted => (v.clone() * col("__weight")).sum().alias(m.as_str()),
+            Aggregate::Worst => v.clone().max().alias(m.as_str()),
+        });
+        aggs.push(v.null_count().alias(format!("{m}__nulls")));
+    }
+    let mut finish = vec![
+        when(
+            col("__bad")
+                .eq(lit(0))
+                .and(col("__rows").eq(lit(n as u32))),
+        )
+        .then(lit("ok"))
+        .otherwise(lit("incomplete"))
+        .alias("status"),
+    ];
+    // A metric missing in one scenario has no aggregate.
+    for m in metrics {
+        finish.push(
+            when(col(format!("{m}__nulls").as_str()).gt(lit(0)))
+                .then(lit(NULL).cast(DataType::Float64))
+                .otherwise(col(m.as_str()).cast(DataType::Float64))
+                .alias(m.as_str()),
+        );
+    }
+    let mut aggregated = jobs
+        .clone()
+        .group_by(group.clone())
+        .agg(aggs)
+        .with_columns(finish)
+        .sort_by_exprs(group, SortMultipleOptions::default())
+        .collect()?;
+    let design_values: Vec<Vec<Option<f64>>> = design_keys
+        .iter()
+        .map(|k| super::floats(&aggregated, k))
+        .collect::<Result<_, _>>()?;
+    let ids: Vec<String> = (0..aggregated.height())
+        .map(|i| {
+            let params: Vec<(String, f64)> = design_keys
+                .iter()
+                .zip(&design_values)
+                .map(|(k, v)| (k.clone(), v[i].unwrap_or(f64::NAN)))
+                .collect();
+            crate::sweep::plan::design_id(&params)
+        })
+        .collect();
+    aggregated.with_column(Column::new("design_id".into(), ids))?;
+    let (mut designs, per_replicate) = summarise(aggregated.lazy(), &design_keys, metrics, by)?;
+
+    // Each scenario's own statistics, given to its design.
+    let at: BTreeMap<Vec<u64>, usize> = designs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.params.iter().map(|p| p.1.to_bits()).collect(), i))
+        .collect();
+    let labelled: Vec<Vec<(String, f64)>> = list
+        .iter()
+        .map(|s| keys.iter().cloned().zip(s.iter().copied()).collect())
+        .collect();
+    let (per_scenario, _) = summarise(jobs, param_keys, metrics, by)?;
+    for p in per_scenario {
+        let value = |k: &String| p.params.iter().find(|(q, _)| q == k).map_or(f64::NAN, |q| q.1);
+        let Some(index) = list.iter().position(|s| {
+            keys.iter()
+                .zip(s)
+                .all(|(k, v)| value(k).to_bits() == v.to_bits())
+        }) else {
+            continue;
+        };
+        let bits: Vec<u64> = design_keys.iter().map(|k| value(k).to_bits()).collect();
+        let Some(&d) = at.get(&bits) else { continue };
+        let broken = violations(&p.stats, limits);
+        designs[d].scenarios.push(ScenarioRank {
+            index,
+            params: labelled[index].clone(),
+            design_id: p.design_id,
+            replicates: p.replicates,
+            failed: p.failed,
+            feasible: broken.is_empty() && p.failed == 0 && p.stats.contains_key(by),
+            violations: broken,
+            stats: p.stats,
+        });
+    }
+    for d in &mut designs {
+        d.scenarios.sort_by_key(|s| s.index);
+        let mut v = Vec::new();
+        let mut present = d.scenarios.iter().map(|s| s.index).peekable();
+        for (i, params) in labelled.iter().enumerate() {
+            if present.next_if_eq(&i).is_none() {
+                v.push(Violation {
+                    limit: format!("no jobs in {}: the scenario is missing", label(params)),
+                    value: f64::NAN,
+                    bound: f64::NAN,
+                });
+            }
+        }
+        for s in &d.scenarios {
+            let name = label(&s.params);
+            if s.failed > 0 {
+                v.push(Violation {
+                    limit: format!("replicates that failed in {name} (of {})", s.replicates),
+                    value: s.failed as f64,
+                    bound: 0.0,
+                });
+            }
+            if s.replicates < d.replicates {
+                v.push(Violation {
+                    limit: format!("replicates missing in {name} (of {})", d.replicates),
+                    value: (d.replicates - s.replicates) as f64,
+                    bound: 0.0,
+                });
+            }
+            v.extend(s.violations.iter().map(|x| Violation {
+                limit: format!("{} in {name}", x.limit),
+                ..x.clone()
+            }));
+        }
+        d.feasible = v.is_empty() && d.stats.contains_key(by);
+        d.violations = v;
+        d.worst_scenario = d
+            .scenarios
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.stats.get(by).map(|st| (i, st.mean)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+    }
+    Ok(Over {
+        design_keys,
+        designs,
+        per_replicate,
+        setup: ScenarioSetup {
+            keys,
+            aggregate: c.aggregate,
+            scenarios: labelled,
+            weights,
+        },
+    })
+}
