@@ -661,7 +661,9 @@ fn scenario_chart(r: &crate::rank::Ranking, sc: &crate::rank::ScenarioSetup) -> 
         x_label,
         y_label: format!("mean {metric} ({})", crate::rank::unit(metric)),
         series,
-        log_x: one_key && lo > 0.0 && xs.iter().copied().fold(f64::NEG_INFINITY, f64::max) / lo > 50.0,
+        log_x: one_key
+            && lo > 0.0
+            && xs.iter().copied().fold(f64::NEG_INFINITY, f64::max) / lo > 50.0,
         log_y: spread > 100.0,
         bars,
     }

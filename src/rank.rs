@@ -141,7 +141,9 @@ pub enum RankError {
     UnknownMetric(String, String),
     #[error("scenario key `{0}` is not a parameter of the table; its parameters are {1}")]
     UnknownScenario(String, String),
-    #[error("every parameter of the table ({0}) is a scenario key: no design keys are left to rank")]
+    #[error(
+        "every parameter of the table ({0}) is a scenario key: no design keys are left to rank"
+    )]
     NoDesignKeys(String),
     #[error("{0}")]
     Polars(#[from] PolarsError),

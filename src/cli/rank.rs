@@ -297,12 +297,7 @@ fn json_of(r: &Ranking) -> Value {
 }
 
 fn params_json(params: &[(String, f64)]) -> Value {
-    Value::Object(
-        params
-            .iter()
-            .map(|(k, v)| (k.clone(), json!(v)))
-            .collect(),
-    )
+    Value::Object(params.iter().map(|(k, v)| (k.clone(), json!(v))).collect())
 }
 
 fn violations_json(v: &[rank::Violation]) -> Value {
@@ -348,7 +343,10 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
         let how = match (&sc.weights, sc.aggregate) {
             (Some(w), _) => format!(
                 "weighted mean, weights {}",
-                w.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(", ")
+                w.iter()
+                    .map(|w| w.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             (None, rank::Aggregate::Worst) => "the largest (worst) per replicate".to_string(),
             (None, _) => "mean".to_string(),

@@ -113,7 +113,10 @@ pub fn check_keys(axes: &[Axis], keys: &[String]) -> Vec<(String, String)> {
                 .iter()
                 .max_by(|a, b| strsim::jaro_winkler(k, a).total_cmp(&strsim::jaro_winkler(k, b)))
                 .map_or("the sweep has no axes".to_string(), |near| {
-                    format!("did you mean `{near}`? The swept keys are {}", swept.join(", "))
+                    format!(
+                        "did you mean `{near}`? The swept keys are {}",
+                        swept.join(", ")
+                    )
                 });
             problems.push((k.clone(), format!("not a swept key; {hint}")));
         }
@@ -281,14 +284,10 @@ pub(super) fn over_scenarios(
         aggs.push(v.null_count().alias(format!("{m}__nulls")));
     }
     let mut finish = vec![
-        when(
-            col("__bad")
-                .eq(lit(0))
-                .and(col("__rows").eq(lit(n as u32))),
-        )
-        .then(lit("ok"))
-        .otherwise(lit("incomplete"))
-        .alias("status"),
+        when(col("__bad").eq(lit(0)).and(col("__rows").eq(lit(n as u32))))
+            .then(lit("ok"))
+            .otherwise(lit("incomplete"))
+            .alias("status"),
     ];
     // A metric missing in one scenario has no aggregate.
     for m in metrics {
@@ -335,7 +334,12 @@ pub(super) fn over_scenarios(
         .collect();
     let (per_scenario, _) = summarise(jobs, param_keys, metrics, by)?;
     for p in per_scenario {
-        let value = |k: &String| p.params.iter().find(|(q, _)| q == k).map_or(f64::NAN, |q| q.1);
+        let value = |k: &String| {
+            p.params
+                .iter()
+                .find(|(q, _)| q == k)
+                .map_or(f64::NAN, |q| q.1)
+        };
         let Some(index) = list.iter().position(|s| {
             keys.iter()
                 .zip(s)

@@ -389,11 +389,7 @@ impl Parser {
                             self.fail(&at, &at, format!("`{key}` {message}"));
                         }
                     }
-                    _ => self.fail(
-                        &at,
-                        &at,
-                        format!("expected a list of swept keys, got {v}"),
-                    ),
+                    _ => self.fail(&at, &at, format!("expected a list of swept keys, got {v}")),
                 },
                 "aggregate" => match v.as_str().and_then(Aggregate::parse) {
                     Some(a) => out.aggregate = Some(a),
@@ -421,7 +417,10 @@ impl Parser {
             out.weights = self.weights(v, axes, &out);
         }
         if out.scenarios.is_empty() {
-            for k in ["aggregate", "weights"].into_iter().filter(|k| t.contains_key(*k)) {
+            for k in ["aggregate", "weights"]
+                .into_iter()
+                .filter(|k| t.contains_key(*k))
+            {
                 let at = format!("rank.{k}");
                 self.fail(
                     &at,
@@ -467,7 +466,12 @@ impl Parser {
         let (keys, list) = crate::rank::plan_order(axes, &r.scenarios);
         let names: Vec<String> = list
             .iter()
-            .map(|s| s.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))
+            .map(|s| {
+                s.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
             .collect();
         let weights: Vec<f64> = match v {
             Value::Array(items) => {
@@ -565,7 +569,11 @@ impl Parser {
             self.fail(
                 at,
                 at,
-                format!("weight {} ({}) is negative, {w}: weights are ≥ 0", i + 1, names[i]),
+                format!(
+                    "weight {} ({}) is negative, {w}: weights are ≥ 0",
+                    i + 1,
+                    names[i]
+                ),
             );
             return None;
         }
