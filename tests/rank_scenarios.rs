@@ -401,7 +401,9 @@ fn the_binary_takes_scenarios_from_the_sweep_file_and_flags_override_it() {
         table.contains("3 designs from 18 jobs, 2 feasible"),
         "{table}"
     );
-    assert!(table.contains("each design over 2 scenarios of excitation.frame.amplitude"));
+    assert!(
+        table.contains("each design over 2 scenarios (excitation.frame.amplitude = 0.005, 0.02)")
+    );
     assert!(table.contains("worst scenario"), "{table}");
     let header = table.lines().nth(2).unwrap();
     assert!(

@@ -342,25 +342,35 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
     if let Some(sc) = &r.scenarios {
         let how = match (&sc.weights, sc.aggregate) {
             (Some(w), _) => format!(
-                "weighted mean, weights {}",
+                "weighted mean (weights {})",
                 w.iter()
                     .map(|w| w.to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
-            (None, rank::Aggregate::Worst) => "the largest (worst) per replicate".to_string(),
+            (None, rank::Aggregate::Worst) => "largest (worst) of them".to_string(),
             (None, _) => "mean".to_string(),
         };
-        let _ = writeln!(
-            s,
-            "each design over {} scenarios of {} ({}): metrics are the {how}; limits hold in every scenario",
-            sc.scenarios.len(),
-            sc.keys.join(", "),
-            sc.scenarios
+        let which = match sc.keys.as_slice() {
+            [one] => format!(
+                "{one} = {}",
+                sc.scenarios
+                    .iter()
+                    .map(|p| p[0].1.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            _ => sc
+                .scenarios
                 .iter()
                 .map(|p| rank::label(p))
                 .collect::<Vec<_>>()
-                .join("; ")
+                .join("; "),
+        };
+        let _ = writeln!(
+            s,
+            "each design over {} scenarios ({which}): per replicate the {how}; limits hold in every scenario",
+            sc.scenarios.len(),
         );
     }
     let worst_width = r.scenarios.as_ref().map(|sc| {
