@@ -70,8 +70,18 @@ pub enum SensitivityError {
          (elementary effects)"
     )]
     NoEstimator { sweep: String, method: &'static str },
-    #[error("--metric {0}: not a result column; the result columns are {1}")]
-    UnknownMetric(String, String),
+    #[error("--metric {0}: not a result column; did you mean `{1}`? The result columns are {2}")]
+    UnknownMetric(String, &'static str, String),
+    #[error(
+        "{metric}: every one of the {blocks} {unit} touches a failed design, so --on-failure \
+         drop leaves nothing to analyse; narrow the factor ranges to the region that runs \
+         (the table's `status` column says which designs failed)"
+    )]
+    NothingLeft {
+        metric: String,
+        blocks: u64,
+        unit: &'static str,
+    },
     #[error(
         "the table lacks {missing} of the plan's {rows} designs (first: sample_index {first}); \
          finish the sweep with `mountsweep run` first"
@@ -134,9 +144,17 @@ pub fn analyze(
     let mut metrics = Vec::new();
     for metric in &options.metrics {
         let Some(column) = result_column(metric) else {
-            let names: Vec<&str> = crate::sweep::COLUMNS.iter().map(|c| c.name).collect();
+            let names: Vec<&'static str> = crate::sweep::COLUMNS.iter().map(|c| c.name).collect();
+            let near = names
+                .iter()
+                .copied()
+                .max_by(|a, b| {
+                    strsim::jaro_winkler(metric, a).total_cmp(&strsim::jaro_winkler(metric, b))
+                })
+                .expect("result columns");
             return Err(SensitivityError::UnknownMetric(
                 metric.clone(),
+                near,
                 names.join(", "),
             ));
         };
@@ -190,6 +208,16 @@ pub fn analyze(
                 (b * per_block..(b + 1) * per_block).all(|d| complete[d as usize].is_some())
             })
             .collect();
+        if kept.is_empty() {
+            return Err(SensitivityError::NothingLeft {
+                metric: metric.clone(),
+                blocks,
+                unit: match sampler.method() {
+                    Method::Morris { .. } => "trajectories",
+                    _ => "base points",
+                },
+            });
+        }
         let kept_designs: Vec<u64> = kept
             .iter()
             .flat_map(|&b| b * per_block..(b + 1) * per_block)

@@ -59,14 +59,17 @@ pub enum SampleError {
     NoFactors,
     #[error("n = 0: {method} needs at least one base point")]
     NoPoints { method: &'static str },
-    #[error("n = {n}: {method} needs a power of 2 base points (nearest: {below} or {above})")]
+    #[error(
+        "n = {n}: {method} needs a power of 2 base points (nearest: {below} or {above}); set \
+         n = {below} or n = {above}"
+    )]
     NotPowerOfTwo {
         method: &'static str,
         n: u64,
         below: u64,
         above: u64,
     },
-    #[error("n = {n}: {method} allows at most {max} base points")]
+    #[error("n = {n}: {method} allows at most {max} base points; lower n to {max} or less")]
     TooManyPoints {
         method: &'static str,
         n: u64,

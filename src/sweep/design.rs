@@ -124,14 +124,15 @@ impl Parser {
         }
     }
 
-    fn unknown_keys(&mut self, t: &Table, table: &str, known: &[&str]) {
+    /// Unknown keys of table `t`, found at `at` in the file and named `table.key` (for
+    /// `[[factor]]`: `factor.key`, the index is only for the line).
+    fn unknown_keys(&mut self, t: &Table, at: &str, table: &str, known: &[&str]) {
         for k in t.keys() {
             if !known.contains(&k.as_str()) {
-                let at = format!("{table}.{k}");
                 let near = nearest(k, known);
                 self.fail(
-                    &at,
-                    &at,
+                    &format!("{at}.{k}"),
+                    &format!("{table}.{k}"),
                     format!("unknown key; did you mean `{table}.{near}`?"),
                 );
             }
@@ -140,7 +141,7 @@ impl Parser {
 
     /// The `[design]` table.
     pub(super) fn design_table(&mut self, t: &Table) -> Option<DesignTable> {
-        self.unknown_keys(t, "design", &DESIGN_KEYS);
+        self.unknown_keys(t, "design", "design", &DESIGN_KEYS);
         let method = match t.get("method") {
             Some(Value::String(m)) if METHODS.contains(&m.as_str()) => m.as_str(),
             Some(v) => {
@@ -171,7 +172,7 @@ impl Parser {
                     &at,
                     &at,
                     format!(
-                        "`{key}` belongs to method {}, not {method}",
+                        "`{key}` belongs to method {}, not {method}; remove it",
                         methods.join(" or ")
                     ),
                 );
@@ -269,7 +270,7 @@ impl Parser {
                 self.fail(&at, "factor", "expected a table");
                 continue;
             };
-            self.unknown_keys(t, &at, &FACTOR_KEYS);
+            self.unknown_keys(t, &at, "factor", &FACTOR_KEYS);
             let keys_of = |p: &mut Self| -> Option<Vec<String>> {
                 match (t.get("key"), t.get("keys")) {
                     (Some(Value::String(k)), None) => Some(vec![k.clone()]),
@@ -385,7 +386,7 @@ impl Parser {
 
     /// The `[optimize]` table.
     pub(super) fn optimize_table(&mut self, t: &Table) -> OptimizeTable {
-        self.unknown_keys(t, "optimize", &OPTIMIZE_KEYS);
+        self.unknown_keys(t, "optimize", "optimize", &OPTIMIZE_KEYS);
         let mut out = OptimizeTable::default();
         let word = |p: &mut Self, key: &str| -> Option<String> {
             match t.get(key)? {

@@ -10,7 +10,7 @@ use toml::Value;
 
 use super::design::Factor;
 use super::file::{Axis, Base, SeedScope, SweepError, SweepFile};
-use crate::explore::sample::Sampler;
+use crate::explore::sample::{Method, SampleError, Sampler};
 use std::sync::Arc;
 
 use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
@@ -132,9 +132,18 @@ impl Plan {
             Some(d) => match Sampler::new(d.method, file.factors.len(), d.n, file.seed) {
                 Ok(sampler) => Some((sampler, file.factors.clone())),
                 Err(e) => {
+                    // Point at the option that is wrong, not at the table.
+                    let key = match (&e, d.method) {
+                        (SampleError::NoFactors | SampleError::TooManyFactors { .. }, _) => {
+                            "factor"
+                        }
+                        (SampleError::BadLevels { .. }, _) => "design.levels",
+                        (_, Method::Morris { .. }) => "design.trajectories",
+                        _ => "design.n",
+                    };
                     problems.push(Problem {
-                        place: file.place("design"),
-                        key: "design".into(),
+                        place: file.place(key),
+                        key: key.into(),
                         message: e.to_string(),
                     });
                     None
