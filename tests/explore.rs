@@ -357,7 +357,7 @@ fn plan_matrix_of_a_saltelli_design_has_salibs_rows_and_values() {
                 "sample_index",
                 "u_mounts.c1",
                 "u_mounts.k1",
-                "u_mounts.1.z.c1",
+                "u_mounts.1+2.z.c1",
                 "mounts.c1",
                 "mounts.k1",
                 "mounts.1.z.c1",

@@ -41,6 +41,8 @@ fn row(k1: f64, amp: f64, r: u32, status: &str, heat: f64, fz: f64) -> JobRow {
         elapsed_s: 0.1,
         params: vec![k1, amp],
         metrics,
+        sample_index: None,
+        iteration: None,
     }
 }
 

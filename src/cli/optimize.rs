@@ -82,9 +82,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let validate_out = out.with_extension("validate.parquet");
     if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            Failure::Failed(anyhow!("cannot make folder {}: {e}", dir.display()))
-        })?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Failed(anyhow!("cannot make folder {}: {e}", dir.display())))?;
     }
     let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
@@ -123,26 +122,37 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ..Budget::default()
     };
     let unit = mountsweep::sweep::result_column(&setup.objective).map_or("", |c| c.unit);
-    let sign = if setup.sense == Sense::Maximize { -1.0 } else { 1.0 };
+    let sign = if setup.sense == Sense::Maximize {
+        -1.0
+    } else {
+        1.0
+    };
     let quiet = args.quiet || args.json;
-    let outcome = run::run(&mut study, &solver, &initial, &budget, &Known::new(), |it| {
-        if !quiet {
-            let best = it
-                .incumbent
-                .filter(|r| r.evaluation.is_feasible())
-                .map_or("none feasible yet".to_string(), |r| {
-                    format!("{:.6e} {unit}", sign * r.evaluation.objective)
-                });
-            eprintln!(
-                "iteration {}: {} designs evaluated, {} rejected by the modal screen; {} in all; \
+    let outcome = run::run(
+        &mut study,
+        &solver,
+        &initial,
+        &budget,
+        &Known::new(),
+        |it| {
+            if !quiet {
+                let best = it
+                    .incumbent
+                    .filter(|r| r.evaluation.is_feasible())
+                    .map_or("none feasible yet".to_string(), |r| {
+                        format!("{:.6e} {unit}", sign * r.evaluation.objective)
+                    });
+                eprintln!(
+                    "iteration {}: {} designs evaluated, {} rejected by the modal screen; {} in all; \
                  incumbent {best}",
-                it.iteration,
-                it.evaluated.len(),
-                it.rejected.len(),
-                it.evaluations,
-            );
-        }
-    });
+                    it.iteration,
+                    it.evaluated.len(),
+                    it.rejected.len(),
+                    it.evaluations,
+                );
+            }
+        },
+    );
     match study.halted.take() {
         Some(Halt::Stopped(_)) => {
             return Err(Failure::Failed(anyhow!(
@@ -263,7 +273,9 @@ fn screen_the_band(plan: &Plan, study: &Study<'_>, limits: &Limits) -> Result<()
     let dims = plan.file.factors.len();
     let mut probes = initial_designs(dims, SCREEN_PROBES, plan.file.seed ^ 0x5eed);
     if dims <= 10 {
-        probes.extend((0..1u32 << dims).map(|m| (0..dims).map(|j| f64::from((m >> j) & 1)).collect()));
+        probes.extend(
+            (0..1u32 << dims).map(|m| (0..dims).map(|j| f64::from((m >> j) & 1)).collect()),
+        );
     }
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
     for x in &probes {
@@ -315,7 +327,10 @@ fn convergence_picture(
     let chart = mountsweep::plot::LineChart {
         title: format!("{}: the search's incumbent", plan.file.name),
         x_label: "designs evaluated".into(),
-        y_label: format!("{} ({unit}), replicate mean", objective.trim_end_matches("_j")),
+        y_label: format!(
+            "{} ({unit}), replicate mean",
+            objective.trim_end_matches("_j")
+        ),
         series: vec![
             mountsweep::plot::Series {
                 name: "incumbent (best feasible so far)".into(),
@@ -471,8 +486,13 @@ impl Report<'_> {
             );
         }
         for (name, v) in &self.saa[0].means {
-            if ["f_z_hz", "deform_peak_x_m", "deform_peak_y_m", "temp_rise_max_k"]
-                .contains(&name.as_str())
+            if [
+                "f_z_hz",
+                "deform_peak_x_m",
+                "deform_peak_y_m",
+                "temp_rise_max_k",
+            ]
+            .contains(&name.as_str())
             {
                 let _ = writeln!(s, "  {name}: {v:.4}");
             }

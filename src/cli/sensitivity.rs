@@ -138,8 +138,12 @@ fn text_of(r: &Report, options: &Options) -> String {
         };
         let _ = writeln!(
             s,
-            "{y}: the mean of {} replicates per design; {} with {} {unit}{}",
-            r.replicates,
+            "{y}: {} per design; {} with {} {unit}{}",
+            if r.replicates == 1 {
+                "one replicate".to_string()
+            } else {
+                format!("the mean of {} replicates", r.replicates)
+            },
             r.method,
             m.used,
             if m.dropped > 0 {
@@ -182,15 +186,14 @@ fn text_of(r: &Report, options: &Options) -> String {
                     }
                 }
                 let sum: f64 = indices.s1.iter().sum();
-                let _ = writeln!(
-                    s,
-                    "  Σ S1 = {sum:.3}: {}",
-                    if sum > 0.9 {
-                        "the factors act nearly additively"
-                    } else {
-                        "interactions carry the rest (ST − S1 shows where)"
-                    }
-                );
+                let reading = if sum > 1.1 {
+                    "above 1, so the estimates are still noisy at this many base points: raise n"
+                } else if sum > 0.9 {
+                    "the factors act nearly additively"
+                } else {
+                    "interactions carry the rest (ST − S1 shows where)"
+                };
+                let _ = writeln!(s, "  Σ S1 = {sum:.3}: {reading}");
                 if let Some(c) = convergence {
                     let _ = writeln!(
                         s,

@@ -268,7 +268,7 @@ fn write_matrix(plan: &Plan, path: &Path) -> Result<(), Failure> {
         |e: std::io::Error| Failure::Failed(anyhow!("cannot write {}: {e}", path.display()));
     let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(failed)?);
     let mut header = vec!["sample_index".to_string()];
-    header.extend(factors.iter().map(|f| format!("u_{}", f.keys[0])));
+    header.extend(factors.iter().map(|f| format!("u_{}", f.name())));
     header.extend(plan.param_keys());
     writeln!(w, "{}", header.join(",")).map_err(failed)?;
     for i in 0..sampler.rows() {
@@ -398,6 +398,15 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::Failed(anyhow!(
             "{} jobs failed, reaching --max-fails: {kept}",
             s.failed
+        )));
+    }
+    if s.stopped_early {
+        return Err(Failure::Failed(anyhow!(
+            "the run ended with {} of its {} jobs in the table; the finished ones are kept in {} \
+             — run again to resume",
+            s.ran + s.skipped,
+            s.jobs,
+            sweep::store::parts_dir(&s.out).display()
         )));
     }
     eprintln!("results: {}", s.out.display());

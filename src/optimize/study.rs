@@ -132,7 +132,10 @@ impl<'a> Study<'a> {
 
     /// The statistics of the design whose jobs are `specs`.
     pub fn assess(&self, specs: &[JobSpec]) -> Assessed {
-        let rows: Vec<&JobRow> = specs.iter().filter_map(|s| self.rows.get(&s.job_key)).collect();
+        let rows: Vec<&JobRow> = specs
+            .iter()
+            .filter_map(|s| self.rows.get(&s.job_key))
+            .collect();
         let failed = specs.len() - rows.iter().filter(|r| !r.failed()).count();
         let ok: Vec<&&JobRow> = rows.iter().filter(|r| !r.failed()).collect();
         let mut means = Vec::new();
@@ -161,7 +164,8 @@ impl<'a> Study<'a> {
     }
 
     fn limit_count(&self) -> usize {
-        self.limits.max_deform_xy_m.is_some() as usize + self.limits.max_temp_rise_k.is_some() as usize
+        self.limits.max_deform_xy_m.is_some() as usize
+            + self.limits.max_temp_rise_k.is_some() as usize
     }
 
     /// The limits on replicate means, as g ≤ 0 relative to each limit.
@@ -191,10 +195,14 @@ impl<'a> Study<'a> {
 pub fn stat(v: &[f64]) -> Stat {
     let n = v.len();
     let mean = v.iter().sum::<f64>() / n as f64;
-    let std = (n >= 2).then(|| {
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-    });
-    Stat::new(n, mean, std, v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+    let std = (n >= 2)
+        .then(|| (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
+    Stat::new(
+        n,
+        mean,
+        std,
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
 }
 
 /// Mean and 95 % interval of the paired differences b − a over the replicates both have.

@@ -298,7 +298,18 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     let t = Instant::now();
     // Round robin over the plan, so slow designs spread over the shards.
     let share = source.count();
-    let ids: HashMap<String, u64> = (0..share).map(|id| (source.spec(id).job_key, id)).collect();
+    // A design can stand at several places of a plan (Morris trajectories share grid points;
+    // an axis may repeat a value): its jobs run once, and the table has a row per place.
+    let mut ids: HashMap<String, u64> = HashMap::new();
+    let mut copies: Vec<(u64, String)> = Vec::new();
+    for id in 0..share {
+        let key = source.spec(id).job_key;
+        if ids.contains_key(&key) {
+            copies.push((id, key));
+        } else {
+            ids.insert(key, id);
+        }
+    }
     let wanted: HashMap<String, u64> = ids
         .iter()
         .map(|(key, &id)| (key.clone(), index_of(source, id)))
@@ -434,8 +445,23 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     }
 
     let too_many_failures = options.max_fails.is_some_and(|m| failed >= m);
-    let stopped_early = (rows.len() as u64) < share;
+    let stopped_early = (rows.len() + copies.len()) < share as usize;
     if !stopped_early {
+        let by_key: HashMap<&str, usize> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.job_key.as_str(), i))
+            .collect();
+        let extra: Vec<JobRow> = copies
+            .iter()
+            .map(|(id, key)| {
+                let mut row = rows[by_key[key.as_str()]].clone();
+                row.plan_index = index_of(source, *id);
+                row.sample_index = source.spec(*id).sample_index;
+                row
+            })
+            .collect();
+        rows.extend(extra);
         let t = Instant::now();
         rows.sort_by_key(|r| r.plan_index);
         store::write_table(out, &rows, &keys, &meta, store::Kind::Table)?;

@@ -131,7 +131,9 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
     let files = collect_inputs(inputs)?;
     let keys = param_columns(&files[0])?;
     let mut first: Option<(PathBuf, TableMeta)> = None;
-    let mut rows: BTreeMap<String, (JobRow, PathBuf)> = BTreeMap::new();
+    // A row is a place in the plan: one design can stand at several (Morris trajectories share
+    // grid points), each with the same job.
+    let mut rows: BTreeMap<(String, u64), (JobRow, PathBuf)> = BTreeMap::new();
     let mut duplicates = 0;
     let mut shard_counts = BTreeSet::new();
     for path in &files {
@@ -169,7 +171,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
             }
         }
         for row in table.rows {
-            match rows.get(&row.job_key) {
+            let place = (row.job_key.clone(), row.plan_index);
+            match rows.get(&place) {
                 Some((other, from)) if same(other, &row) => {
                     let _ = from;
                     duplicates += 1;
@@ -182,7 +185,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
                     });
                 }
                 None => {
-                    rows.insert(row.job_key.clone(), (row, path.clone()));
+                    rows.insert(place, (row, path.clone()));
                 }
             }
         }

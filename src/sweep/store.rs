@@ -413,6 +413,10 @@ pub fn existing(
             match wanted.get(&row.job_key) {
                 Some(&index) => {
                     row.plan_index = index;
+                    // A design at several places of the plan was read back at one of them.
+                    if row.sample_index.is_some() {
+                        row.sample_index = Some(index / plan.replicates() as u64);
+                    }
                     if other_plan {
                         found.reused_from_other_plans += 1;
                     }
