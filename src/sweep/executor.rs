@@ -303,11 +303,11 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     let mut ids: HashMap<String, u64> = HashMap::new();
     let mut copies: Vec<(u64, String)> = Vec::new();
     for id in 0..share {
-        let key = source.spec(id).job_key;
-        if ids.contains_key(&key) {
-            copies.push((id, key));
-        } else {
-            ids.insert(key, id);
+        match ids.entry(source.spec(id).job_key) {
+            std::collections::hash_map::Entry::Occupied(e) => copies.push((id, e.key().clone())),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(id);
+            }
         }
     }
     let wanted: HashMap<String, u64> = ids
