@@ -24,6 +24,7 @@ pub use crate::integrate::{Divergence, Status};
 use crate::integrate::{Outcome, Run};
 pub use crate::lanes::Simd;
 use crate::lanes::{Lanes, Real};
+use crate::modal::{self, Modes};
 use crate::model::Model;
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
@@ -251,12 +252,24 @@ fn batch<V: Real>(
     let mut observers = Observers::new(V::LANES, estimators, model0.steps, options);
     let outcomes = kernel(run, &mut observers);
     let per_job_s = started.elapsed().as_secs_f64() / jobs.len() as f64;
+    // The modes depend on the model alone: once for the replicates of a design.
+    let mut modes: Vec<(&Model, Modes)> = Vec::new();
+    for &(model, _) in jobs {
+        if !modes.iter().any(|(m, _)| std::ptr::eq(*m, model)) {
+            modes.push((model, modal::modes(model)));
+        }
+    }
     let results = jobs
         .iter()
         .enumerate()
         .map(|(i, &(model, seed))| {
             let seen = observers.of_lane(i, &outcomes[i]);
-            result::finish(model, seed, &outcomes[i], seen, per_job_s)
+            let modes = modes
+                .iter()
+                .find(|(m, _)| std::ptr::eq(*m, model))
+                .map(|(_, modes)| modes.clone())
+                .expect("the modes of every model");
+            result::finish(model, seed, &outcomes[i], seen, modes, per_job_s)
         })
         .collect();
     workspace.keep(observers.into_estimators());

@@ -58,6 +58,7 @@ pub(super) fn finish(
     seed: u64,
     outcome: &Outcome,
     seen: Seen,
+    modes: Modes,
     elapsed_s: f64,
 ) -> JobResult {
     let mut warnings = model.warnings.clone();
@@ -110,7 +111,7 @@ pub(super) fn finish(
         ledger: outcome.ledger,
         flux: seen.flux,
         motion: seen.motion,
-        modes: modal::modes(model),
+        modes,
         energy,
         temperature_rise_k,
         temperature_final_rise_k: match (&outcome.temperatures_c, &model.thermal) {

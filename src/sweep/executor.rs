@@ -356,7 +356,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         );
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
         let batch = batch_size(pending.len(), options.threads);
-        let (tx, rx) = mpsc::channel::<JobRow>();
+        let (tx, rx) = mpsc::channel::<Vec<JobRow>>();
         // One workspace per pool thread, kept for the whole run: each thread's estimators
         // serve all its batches (rayon's `for_each_init` would make one per split).
         let workspaces: Vec<Mutex<Workspace>> = (0..options.threads)
@@ -375,16 +375,16 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
                         let thread = rayon::current_thread_index().expect("on the pool");
                         let mut workspace =
                             workspaces[thread].lock().unwrap_or_else(|e| e.into_inner());
-                        for row in run_jobs(plan, &specs, &mut workspace) {
-                            if row.failed() {
-                                let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
-                                if options.max_fails.is_some_and(|m| n >= m) {
-                                    stop.store(true, Ordering::Relaxed);
-                                }
+                        let rows = run_jobs(plan, &specs, &mut workspace);
+                        let failed = rows.iter().filter(|r| r.failed()).count() as u64;
+                        if failed > 0 {
+                            let n = failures.fetch_add(failed, Ordering::Relaxed) + failed;
+                            if options.max_fails.is_some_and(|m| n >= m) {
+                                stop.store(true, Ordering::Relaxed);
                             }
-                            // The receiver only goes away on a write error, which ends the run.
-                            let _ = tx.send(row);
                         }
+                        // The receiver only goes away on a write error, which ends the run.
+                        let _ = tx.send(rows);
                     });
                 });
             });
@@ -392,7 +392,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
             let mut last_part = Instant::now() - PART_INTERVAL;
             loop {
                 let first = match rx.recv_timeout(Duration::from_secs(1)) {
-                    Ok(row) => row,
+                    Ok(rows) => rows,
                     Err(mpsc::RecvTimeoutError::Timeout) => {
                         if interrupted() {
                             stop.store(true, Ordering::Relaxed);
@@ -405,15 +405,15 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
                 // Rows that arrive within PART_INTERVAL of the previous part join this one: a
                 // finished job is on disk within that interval (plus the write), and short
                 // jobs on many threads do not cost one file each.
-                let mut batch = vec![first];
+                let mut batch = first;
                 let wait_until = last_part + PART_INTERVAL;
                 while let Some(left) = wait_until.checked_duration_since(Instant::now()) {
                     match rx.recv_timeout(left) {
-                        Ok(row) => batch.push(row),
+                        Ok(rows) => batch.extend(rows),
                         Err(_) => break,
                     }
                 }
-                batch.extend(rx.try_iter());
+                batch.extend(rx.try_iter().flatten());
                 let t = Instant::now();
                 let part = parts.join(format!("part-{run_id}-{seq:06}.parquet"));
                 seq += 1;
