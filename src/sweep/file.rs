@@ -59,6 +59,11 @@ impl Axis {
     }
 }
 
+/// The most values a `linspace` or `logspace` axis may have: every value is checked on the
+/// model before anything runs, and a grid's designs are counted in 64 bits, so a longer axis
+/// cannot be planned.
+pub const MAX_AXIS_VALUES: u64 = 100_000;
+
 /// A parsed sweep file. Its model keys are known to exist; whether their values make a valid
 /// model is checked by [`Plan::expand`](super::Plan::expand).
 #[derive(Debug, Clone, PartialEq)]
@@ -396,15 +401,25 @@ impl Parser {
             .filter(|k| t.contains_key(*k))
             .collect();
         if kinds.len() != 1 {
+            // Named by the axis's model key when it has one, and by the keys that clash.
+            let name = match t.get("key") {
+                Some(Value::String(k)) => k.clone(),
+                _ => "axis".to_string(),
+            };
+            let at_kind = kinds.get(1).map_or(at.clone(), |k| format!("{at}.{k}"));
             self.fail(
-                &at,
-                "axis",
+                &at_kind,
+                &name,
                 format!(
                     "expected exactly one of `values`, `linspace`, `logspace` or `zip`, got {}",
                     if kinds.is_empty() {
                         "none".to_string()
                     } else {
-                        kinds.join(", ")
+                        kinds
+                            .iter()
+                            .map(|k| format!("`axis.{k}`"))
+                            .collect::<Vec<_>>()
+                            .join(" and ")
                     }
                 ),
             );
@@ -560,7 +575,18 @@ impl Parser {
             return None;
         }
         let count = match &items[2] {
-            Value::Integer(n) if *n >= 1 => *n as usize,
+            Value::Integer(n) if *n >= 1 && *n as u64 <= MAX_AXIS_VALUES => *n as usize,
+            Value::Integer(n) if *n >= 1 => {
+                self.fail(
+                    at,
+                    key,
+                    format!(
+                        "{form}: count must be at most {MAX_AXIS_VALUES} (each value is checked \
+                         on the model before the sweep runs), got {n}"
+                    ),
+                );
+                return None;
+            }
             other => {
                 self.fail(
                     at,
