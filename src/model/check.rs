@@ -200,9 +200,23 @@ impl ModelFile {
         };
 
         let dt_s = c.positive("solver.dt", self.solver.dt);
+        // A step so small that no run could cover a measurable time, and whose times would
+        // print with hundreds of digits.
+        if dt_s > 0.0 && dt_s < MIN_DT_S {
+            c.fail(
+                "solver.dt",
+                format!("expected a step of at least {MIN_DT_S:e} s, got {dt_s:e}"),
+            );
+        }
         let steps = self.solver.steps;
         if steps == 0 {
-            c.fail("solver.steps", "expected a whole number ≥ 1, got 0");
+            c.fail(
+                "solver.steps",
+                format!(
+                    "expected a whole number ≥ 1 (and at most {}), got 0",
+                    i64::MAX
+                ),
+            );
         }
         let divergence_limit_m =
             c.positive("solver.divergence_limit", self.solver.divergence_limit);
@@ -881,6 +895,9 @@ fn per_mount(c: &mut Checker, key: &str, v: &PerMount) -> [f64; 4] {
 }
 
 /// Sylvester's criterion for a symmetric 3×3 matrix.
+/// The smallest integration step accepted (s).
+pub const MIN_DT_S: f64 = 1e-9;
+
 fn positive_definite(m: &[[f64; 3]; 3]) -> bool {
     let d1 = m[0][0];
     let d2 = m[0][0] * m[1][1] - m[0][1] * m[1][0];

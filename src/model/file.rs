@@ -465,22 +465,41 @@ pub enum PerMount {
     Each(Vec<f64>),
 }
 
-/// Accepts an integer, or a float with no fractional part (sweep axes carry floats).
+/// Accepts an integer, or a float with no fractional part (sweep axes carry floats), from 1
+/// to 2⁶³ − 1; every other value is named in one message with that range (0 passes here and
+/// is refused by the model's check, with the same words).
 fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    #[derive(Deserialize)]
-    #[serde(untagged)]
-    enum Num {
-        Int(i64),
-        Float(f64),
+    struct Whole;
+    const LARGEST: u64 = i64::MAX as u64;
+    fn wrong<E: serde::de::Error>(got: impl std::fmt::Display) -> E {
+        E::custom(format!(
+            "expected a whole number ≥ 1 (and at most {LARGEST}), got {got}"
+        ))
     }
-    match Num::deserialize(d)? {
-        Num::Int(i) if i >= 0 => Ok(i as u64),
-        Num::Float(f) if f >= 0.0 && f.fract() == 0.0 && f < 2f64.powi(63) => Ok(f as u64),
-        Num::Int(i) => Err(serde::de::Error::custom(format!(
-            "expected a whole number ≥ 0, got {i}"
-        ))),
-        Num::Float(f) => Err(serde::de::Error::custom(format!(
-            "expected a whole number ≥ 0, got {f}"
-        ))),
+    impl serde::de::Visitor<'_> for Whole {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "a whole number ≥ 1")
+        }
+        fn visit_i64<E: serde::de::Error>(self, i: i64) -> Result<u64, E> {
+            u64::try_from(i).map_err(|_| wrong(i))
+        }
+        fn visit_u64<E: serde::de::Error>(self, u: u64) -> Result<u64, E> {
+            if u <= LARGEST { Ok(u) } else { Err(wrong(u)) }
+        }
+        fn visit_f64<E: serde::de::Error>(self, f: f64) -> Result<u64, E> {
+            if f >= 0.0 && f.fract() == 0.0 && f < 2f64.powi(63) {
+                Ok(f as u64)
+            } else {
+                Err(wrong(f))
+            }
+        }
+        fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<u64, E> {
+            Err(wrong(format!("\"{s}\"")))
+        }
+        fn visit_bool<E: serde::de::Error>(self, b: bool) -> Result<u64, E> {
+            Err(wrong(b))
+        }
     }
+    d.deserialize_any(Whole)
 }
