@@ -13,8 +13,10 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
+            use std::io::Write as _;
+            let mut stderr = std::io::stderr().lock();
             for line in failure.message().lines() {
-                eprintln!("error: {line}");
+                let _ = writeln!(stderr, "error: {line}");
             }
             ExitCode::from(failure.code())
         }

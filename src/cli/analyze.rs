@@ -74,15 +74,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .collect();
     let summary = condition(&spectra).summary(&inputs, args.nperseg, spectra.averages);
     if args.json {
-        println!("{}", summary.json());
+        outln!("{}", summary.json());
     } else {
         let output = signals.names.last().expect("at least two columns");
-        println!(
+        outln!(
             "{file}: {} samples at {} Hz, output `{output}`",
             signals.len(),
             args.fs
         );
-        print!("{}", coherence_table(&summary));
+        out!("{}", coherence_table(&summary));
     }
     Ok(())
 }

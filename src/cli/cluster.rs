@@ -64,20 +64,20 @@ pub fn merge(args: MergeArgs) -> Result<(), Failure> {
         }
         other => Failure::BadInput(other.into()),
     })?;
-    eprintln!(
+    note!(
         "merged {} files: {} of {} jobs done ({} failed), {} missing; {} exact duplicates dropped",
         c.files, c.done, c.jobs, c.failed, c.missing, c.duplicates
     );
     if c.missing > 0 {
         let list: Vec<String> = c.missing_shards.iter().map(u64::to_string).collect();
-        eprintln!(
+        note!(
             "INCOMPLETE: jobs are missing from shard(s) {} (of {}); `mountsweep slurm … --missing` \
              resubmits them",
             list.join(", "),
             c.shards
         );
     }
-    eprintln!("results: {}", args.out.display());
+    note!("results: {}", args.out.display());
     Ok(())
 }
 
@@ -101,7 +101,7 @@ pub fn slurm(args: SlurmArgs) -> Result<(), Failure> {
         .filter(|&k| !args.missing || !complete(&plan, k, n))
         .collect();
     if shards.is_empty() {
-        eprintln!(
+        note!(
             "every one of the {n} shards in {} is complete: nothing to submit \
              (mountsweep merge {} --out results/{}.parquet joins them)",
             shards_dir(&plan.file.name).display(),
@@ -122,7 +122,7 @@ pub fn slurm(args: SlurmArgs) -> Result<(), Failure> {
         throttle: args.throttle,
         account: args.account,
     };
-    print!(
+    out!(
         "{}",
         slurm::script(
             &absolute(&args.sweep),

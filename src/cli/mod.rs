@@ -2,6 +2,29 @@
 
 use clap::{Parser, Subcommand};
 
+/// `print!` to stdout, returning from the command when stdout is closed (`| head`): a closed
+/// pipe ends the command quietly, with exit status 0, as in ripgrep.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::stdout(format_args!($($arg)*))?
+    };
+}
+
+/// `println!` to stdout, as [`out!`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::stdout(format_args!("{}\n", format_args!($($arg)*)))?
+    };
+}
+
+/// `eprintln!` that ignores a closed stderr: diagnostics never stop a command.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod analyze;
 mod cluster;
 mod rank;
@@ -41,6 +64,21 @@ pub enum Failure {
     BadInput(anyhow::Error),
     /// A run that could not finish (I/O): exit 1.
     Failed(anyhow::Error),
+    /// Stdout was closed by its reader (`| head`): nothing more to say, exit 0.
+    Closed,
+}
+
+/// Writes to stdout and flushes, so a closed pipe is seen here and ends the command quietly.
+pub fn stdout(args: std::fmt::Arguments<'_>) -> Result<(), Failure> {
+    use std::io::Write as _;
+    let mut s = std::io::stdout().lock();
+    match s.write_fmt(args).and_then(|()| s.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::Closed),
+        Err(e) => Err(Failure::Failed(anyhow::anyhow!(
+            "cannot write to stdout: {e}"
+        ))),
+    }
 }
 
 impl Failure {
@@ -48,6 +86,7 @@ impl Failure {
         match self {
             Failure::BadInput(_) => 2,
             Failure::Failed(_) => 1,
+            Failure::Closed => 0,
         }
     }
 
@@ -56,6 +95,7 @@ impl Failure {
     pub fn message(&self) -> String {
         let e = match self {
             Failure::BadInput(e) | Failure::Failed(e) => e,
+            Failure::Closed => return String::new(),
         };
         let mut text = e.to_string();
         for cause in e.chain().skip(1) {

@@ -117,11 +117,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
-        println!("{}", json_of(&ranking));
+        outln!("{}", json_of(&ranking));
     } else {
-        print!("{}", table_of(&ranking, path, jobs, args.top));
+        out!("{}", table_of(&ranking, path, jobs, args.top));
         for p in &pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
     }
     Ok(())

@@ -72,8 +72,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if args.print_model {
         let file = source.model_file()?;
         let text = toml::to_string(&file).map_err(|e| Failure::Failed(e.into()))?;
-        println!("# mountsweep {} model: {name}", mountsweep::VERSION);
-        println!("{}", text.trim_end());
+        outln!("# mountsweep {} model: {name}", mountsweep::VERSION);
+        outln!("{}", text.trim_end());
         return Ok(());
     }
     if let Some(path) = &args.trace {
@@ -95,7 +95,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
 
     for w in &result.warnings {
-        eprintln!("warning: {w}");
+        note!("warning: {w}");
     }
     if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
         mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
@@ -114,11 +114,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 "relative_change": c.relative_change,
             });
         }
-        println!("{j}");
+        outln!("{j}");
     } else {
-        print!("{}", summary(&name, &result));
+        out!("{}", summary(&name, &result));
         if let Some(c) = &dt_check {
-            println!(
+            outln!(
                 "\ntime-step check: at Δt = {:e} s the heat is {:.4e} J, {:+.3} % of the run above",
                 c.dt_s,
                 c.heat_j.unwrap_or(f64::NAN),
@@ -126,10 +126,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
             );
         }
         if let Some(path) = &args.trace {
-            println!("\ntrace: {}", path.display());
+            outln!("\ntrace: {}", path.display());
         }
         for p in &pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
     }
     Ok(())

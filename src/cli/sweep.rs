@@ -124,7 +124,7 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
                 plan.jobs().saturating_sub(1)
             )));
         }
-        println!("{}", plan.simulate_command(&plan.job(i)));
+        outln!("{}", plan.simulate_command(&plan.job(i)));
         return Ok(());
     }
     let threads = threads_available();
@@ -136,7 +136,7 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
         .map(|a| json!({"keys": a.keys, "count": a.len(), "values": a.values}))
         .collect();
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "name": plan.file.name,
@@ -154,7 +154,7 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    println!(
+    outln!(
         "{}: {} designs × {} replicates = {} jobs (seeds: {})",
         plan.file.name,
         plan.designs(),
@@ -165,7 +165,7 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
     for (i, a) in plan.axes().iter().enumerate() {
         let first = &a.values[0];
         let last = &a.values[a.len() - 1];
-        println!(
+        outln!(
             "  axis {}: {} — {} values, {:?} … {:?}",
             i + 1,
             a.keys.join(" + "),
@@ -174,13 +174,13 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
             last
         );
     }
-    println!(
+    outln!(
         "estimated CPU time: {} ({:.3} s a job), about {} on {threads} threads",
         duration(cpu),
         per_job,
         duration(cpu / threads as f64)
     );
-    println!("plan {} · model {}", plan.plan_hash, plan.fingerprint);
+    outln!("plan {} · model {}", plan.plan_hash, plan.fingerprint);
     Ok(())
 }
 
@@ -250,7 +250,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     } else {
         String::new()
     };
-    eprintln!(
+    note!(
         "{}: {} jobs — ran {}, skipped {} (already done), failed {} ({} in the table); \
          wall {:.2} s, compute {:.2} s on {} threads, engine {:.3} s{share}",
         plan.file.name,
@@ -265,7 +265,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         s.engine_s,
     );
     if s.reused_from_other_plans > 0 {
-        eprintln!(
+        note!(
             "reused {} rows from an earlier plan of the same model (their keys are unchanged)",
             s.reused_from_other_plans
         );
@@ -291,6 +291,6 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             s.failed
         )));
     }
-    eprintln!("results: {}", s.out.display());
+    note!("results: {}", s.out.display());
     Ok(())
 }
