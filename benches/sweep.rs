@@ -43,6 +43,7 @@ fn sweep_bench(bencher: divan::Bencher, text: &str, threads: usize) {
             quiet: true,
             shard: None,
             interrupt: None,
+            pause_before_table: None,
         };
         let s = sweep::run(&plan, &options).expect("the sweep runs");
         eprintln!(

@@ -66,7 +66,12 @@ pub fn merge(args: MergeArgs) -> Result<(), Failure> {
     })?;
     note!(
         "merged {} files: {} of {} jobs done ({} failed), {} missing; {} exact duplicates dropped",
-        c.files, c.done, c.jobs, c.failed, c.missing, c.duplicates
+        c.files,
+        c.done,
+        c.jobs,
+        c.failed,
+        c.missing,
+        c.duplicates
     );
     if c.missing > 0 {
         let list: Vec<String> = c.missing_shards.iter().map(u64::to_string).collect();

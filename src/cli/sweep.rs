@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::anyhow;
 use mountsweep::job;
 use mountsweep::model::Model;
-use mountsweep::sweep::{self, Plan, RunOptions, SweepFile, store::StoreError};
+use mountsweep::sweep::{self, Plan, RunOptions, SweepFile};
 use serde_json::json;
 
 use super::Failure;
@@ -30,8 +30,8 @@ pub struct RunArgs {
     /// The results table (default: results/<name>.parquet).
     #[arg(long, value_name = "FILE.parquet")]
     out: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Worker threads (default: all cores; at most 1024).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=sweep::executor::MAX_THREADS as i64))]
     threads: Option<u32>,
     /// Start over: remove what the output already holds instead of resuming.
     #[arg(long)]
@@ -204,6 +204,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                     path.display()
                 )));
             }
+            if path.is_dir() {
+                return Err(Failure::BadInput(anyhow!(
+                    "--out {}: is a folder; expected a results file ending in .parquet",
+                    path.display()
+                )));
+            }
             let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
             if parent.is_some_and(|p| !p.is_dir()) {
                 return Err(Failure::BadInput(anyhow!(
@@ -224,11 +230,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             path
         }
     };
-    // SIGTERM (preemption, a time limit): finish the jobs in flight, keep them, exit 1, so a
-    // requeued task resumes where this one stopped.
+    // SIGTERM (preemption, a time limit) or Ctrl-C: finish the jobs in flight, keep them, exit
+    // 1, so a requeued task resumes where this one stopped. A second one exits at once (1).
     let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
-        signal_hook::flag::register(signal, interrupt.clone())
+        signal_hook::flag::register_conditional_shutdown(signal, 1, interrupt.clone())
+            .and_then(|_| signal_hook::flag::register(signal, interrupt.clone()))
             .map_err(|e| Failure::Failed(anyhow!("cannot handle signal {signal}: {e}")))?;
     }
     let options = RunOptions {
@@ -239,13 +246,22 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         quiet: args.quiet,
         shard: args.shard,
         interrupt: Some(interrupt),
+        // A test seam: a pause in which a signal arrives after the last job (see tests).
+        pause_before_table: std::env::var("MOUNTSWEEP_PAUSE_BEFORE_TABLE_MS")
+            .ok()
+            .and_then(|ms| ms.parse().ok())
+            .map(std::time::Duration::from_millis),
     };
-    let summary = sweep::run(&plan, &options).map_err(|e| match e {
-        sweep::executor::RunError::Store(StoreError::Foreign { .. }) => Failure::BadInput(e.into()),
-        other => Failure::Failed(other.into()),
+    let summary = sweep::run(&plan, &options).map_err(|e| {
+        if e.is_bad_input() {
+            Failure::BadInput(e.into())
+        } else {
+            Failure::Failed(e.into())
+        }
     })?;
     let s = &summary;
-    let share = if s.compute_s > 0.0 {
+    // A failed job takes next to no time: its share of compute would mean nothing.
+    let share = if s.compute_s > 0.0 && s.failed < s.ran {
         format!(" ({:.2} % of compute)", 100.0 * s.engine_s / s.compute_s)
     } else {
         String::new()
@@ -270,7 +286,18 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             s.reused_from_other_plans
         );
     }
-    if s.interrupted {
+    if s.ran > 0 && s.failed == s.ran {
+        note!(
+            "warning: every one of the {} jobs run failed; their `status` and `error` columns \
+             say why, and `mountsweep plan {} --job INDEX` reproduces one",
+            s.ran,
+            args.sweep.display()
+        );
+    }
+    if s.interrupted && !s.stopped_early {
+        // The signal came after the last job: the table is complete, the run is done.
+        note!("a signal arrived after the last job; the table is complete");
+    } else if s.interrupted {
         return Err(Failure::Failed(anyhow!(
             "stopped by a signal after {} jobs; they are kept in {} — run again to resume",
             s.ran,

@@ -9,7 +9,7 @@
 //! divided by the batch's jobs.
 
 use std::collections::HashMap;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -27,6 +27,10 @@ use crate::model::Model;
 
 /// The longest a finished job waits for others to share its part file.
 pub const PART_INTERVAL: Duration = Duration::from_millis(250);
+
+/// The most worker threads a run takes (`--threads`): beyond, a pool spends its time spawning
+/// threads, not running jobs.
+pub const MAX_THREADS: usize = 1024;
 
 /// Jobs per batch for `jobs` jobs on `threads` threads: as many side by side as the CPU has
 /// lanes, but no fewer batches than threads.
@@ -52,6 +56,9 @@ pub struct RunOptions {
     /// Set by a signal handler (SIGTERM: preemption, a time limit): finish the jobs in flight,
     /// write them, and stop.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// A pause after the last job, before the table is written: a seam for the tests of a
+    /// signal that arrives then (none in use).
+    pub pause_before_table: Option<Duration>,
 }
 
 /// What a run did.
@@ -90,6 +97,13 @@ pub enum RunError {
     Store(#[from] StoreError),
     #[error("cannot build a pool of {threads} threads: {message}")]
     Pool { threads: usize, message: String },
+}
+
+impl RunError {
+    /// Whether the error is the user's input (exit status 2) rather than a failed run.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, RunError::Store(e) if e.is_bad_input())
+    }
 }
 
 /// Runs jobs of the plan together ([`job::run_jobs`]: jobs of one shape side by side in SIMD
@@ -193,7 +207,9 @@ impl Progress {
             } else {
                 "?".into()
             };
-            eprintln!(
+            // A closed stderr is no reason to stop a sweep.
+            let _ = writeln!(
+                std::io::stderr(),
                 "progress: {done}/{} jobs, {failed} failed, {rate:.2} jobs/s, ETA {eta}",
                 self.total
             );
@@ -225,18 +241,38 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
 
     let mut engine_s = 0.0;
     let t = Instant::now();
+    // One process writes an output at a time; what killed writers left is theirs no longer.
+    let lock = store::lock_output(out)?;
+    if lock.writable {
+        store::remove_stale_temporaries_of(out);
+    }
     // Round robin over the plan, so slow designs spread over the shards.
     let mine = (k..plan.jobs()).step_by(n as usize);
     let share = plan.jobs().saturating_sub(k).div_ceil(n);
     let wanted: HashMap<String, u64> = mine.clone().map(|i| (plan.job(i).job_key, i)).collect();
+    let unwritable = |path: &std::path::Path| StoreError::Unwritable {
+        path: path.to_path_buf(),
+        source: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
+    };
     if options.fresh {
-        let _ = std::fs::remove_file(out);
-        let _ = std::fs::remove_dir_all(&parts);
+        if !lock.writable && (out.exists() || parts.exists()) {
+            return Err(unwritable(out).into());
+        }
+        store::remove_output(out)?;
     }
     let existing = store::existing(out, plan, &wanted)?;
     let pending: Vec<u64> = mine
         .filter(|&i| !existing.rows.contains_key(&plan.job(i).job_key))
         .collect();
+    // Nothing to run and nothing to fold in: the table is already what this run would write.
+    let current = pending.is_empty()
+        && existing.parts.is_empty()
+        && existing.table.as_ref().is_some_and(|(m, rows)| {
+            m.plan_hash == meta.plan_hash && m.shard == meta.shard && *rows as u64 == share
+        });
+    if !lock.writable && !current {
+        return Err(unwritable(out).into());
+    }
     engine_s += t.elapsed().as_secs_f64();
 
     let skipped = existing.rows.len() as u64;
@@ -252,11 +288,13 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
             path: parts.clone(),
             source,
         })?;
+        // No more threads than jobs: the others would only be spawned and wait.
+        let threads = options.threads.clamp(1, MAX_THREADS).min(pending.len());
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(options.threads)
+            .num_threads(threads)
             .build()
             .map_err(|e| RunError::Pool {
-                threads: options.threads,
+                threads,
                 message: e.to_string(),
             })?;
         let run_id = format!(
@@ -267,11 +305,11 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
             std::process::id()
         );
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
-        let batch = batch_size(pending.len(), options.threads);
+        let batch = batch_size(pending.len(), threads);
         let (tx, rx) = mpsc::channel::<JobRow>();
         // One workspace per pool thread, kept for the whole run: each thread's estimators
         // serve all its batches (rayon's `for_each_init` would make one per split).
-        let workspaces: Vec<Mutex<Workspace>> = (0..options.threads)
+        let workspaces: Vec<Mutex<Workspace>> = (0..threads)
             .map(|_| Mutex::new(Workspace::default()))
             .collect();
         let failures = AtomicU64::new(0);
@@ -358,7 +396,10 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
 
     let too_many_failures = options.max_fails.is_some_and(|m| failed >= m);
     let stopped_early = (rows.len() as u64) < share;
-    if !stopped_early {
+    if !stopped_early && !current {
+        if let Some(pause) = options.pause_before_table {
+            std::thread::sleep(pause);
+        }
         let t = Instant::now();
         rows.sort_by_key(|r| r.plan_index);
         store::write_table(out, &rows, &keys, &meta, store::Kind::Table)?;
@@ -366,10 +407,11 @@ pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
         for part in &written_parts {
             let _ = std::fs::remove_file(part);
         }
-        store::remove_stale_temporaries(&parts);
+        store::remove_stale_temporaries(&parts, "");
         let _ = std::fs::remove_dir(&parts);
         engine_s += t.elapsed().as_secs_f64();
     }
+    drop(lock);
     Ok(RunSummary {
         out: out.clone(),
         jobs: share,

@@ -3,6 +3,10 @@
 //! Inputs must come from one plan of one model (same plan hash and fingerprint). A job found
 //! twice with the same values is kept once; found twice with different values it is a
 //! conflict, refused. The output is sorted by plan index; merging again changes nothing.
+//!
+//! The output is locked as `run` locks it, so a merge never writes a table a run is writing. A
+//! part found in a folder that vanishes before it is read (its shard just consolidated it into
+//! its table) makes the merge look at the folders again.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -124,21 +128,45 @@ fn same(a: &JobRow, b: &JobRow) -> bool {
         && bits(&a.metrics) == bits(&b.metrics)
 }
 
+/// How often a merge looks at its folders again when a part vanished while it read them.
+const RESCANS: usize = 5;
+
 /// Merges `inputs` into `out` and reports the coverage.
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
-    let files = collect_inputs(inputs)?;
+    let _lock = store::lock_output(out)?;
+    if out.is_file() {
+        // Another program's file is never overwritten.
+        store::read_meta(out)?;
+    }
+    let mut attempt = 0;
+    loop {
+        let files = collect_inputs(inputs)?;
+        match merge_files(&files, out) {
+            // A file found in a folder, gone when read: a shard consolidated its parts.
+            Err(MergeError::Store(StoreError::Io { path, source }))
+                if source.kind() == std::io::ErrorKind::NotFound
+                    && !inputs.contains(&path)
+                    && attempt < RESCANS =>
+            {
+                attempt += 1;
+            }
+            other => return other,
+        }
+    }
+}
+
+fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
     let keys = param_columns(&files[0])?;
     let mut first: Option<(PathBuf, TableMeta)> = None;
     let mut rows: BTreeMap<String, (JobRow, PathBuf)> = BTreeMap::new();
     let mut duplicates = 0;
     let mut shard_counts = BTreeSet::new();
-    for path in &files {
-        let table = store::read_table(path, &keys)?;
-        let meta = table
-            .meta
-            .clone()
-            .filter(|m| !m.plan_hash.is_empty())
-            .ok_or_else(|| MergeError::NoMeta { path: path.clone() })?;
+    for path in files {
+        let table = store::read_table(path, &keys).map_err(|e| match e {
+            StoreError::NotOurs { path } => MergeError::NoMeta { path },
+            other => MergeError::Store(other),
+        })?;
+        let meta = table.meta.clone();
         match &first {
             None => first = Some((path.clone(), meta.clone())),
             Some((a, m)) => {

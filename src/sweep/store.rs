@@ -5,10 +5,17 @@
 //! written to a temporary name and renamed, so a reader (or a crash) never sees half a file.
 //! The consolidated table is written the same way; once it is in place the parts it holds are
 //! removed. Every file carries the plan hash, the model fingerprint, the version and the shard
-//! as key-value metadata.
+//! as key-value metadata; a Parquet file without it is not ours, and is never read as empty,
+//! overwritten or removed.
+//!
+//! One process at a time writes an output: [`lock_output`] takes an advisory lock on a
+//! `.name.parquet.lock` file beside it (released by the OS when the process dies) holding the
+//! process id. Rows an output holds that the run would not keep (another plan of the model,
+//! another shard) are refused, never dropped.
 
 use std::collections::HashMap;
 use std::fs::File;
+use std::io::{Read as _, Seek as _, Write};
 use std::path::{Path, PathBuf};
 
 use polars::prelude::{Column, DataFrame, PolarsError};
@@ -77,6 +84,48 @@ pub enum StoreError {
         found: String,
         expected: String,
     },
+    /// A Parquet file without mountsweep's metadata: another program's (bad input).
+    #[error(
+        "{path} has no mountsweep metadata (plan hash, model fingerprint): it is not a mountsweep \
+         results table, and is left as it is; move it away, or pass --out to write elsewhere"
+    )]
+    NotOurs { path: PathBuf },
+    /// Rows the run would not keep, which rewriting the table would lose (bad input).
+    #[error(
+        "{path} holds {rows} rows this run would not keep ({why}); rather than lose them: pass \
+         --fresh to replace them, or --out to write this sweep elsewhere"
+    )]
+    OtherRows {
+        path: PathBuf,
+        rows: usize,
+        why: String,
+    },
+    /// Another process writes the output (bad input: the command would race it).
+    #[error(
+        "{path} is being written by mountsweep process {pid} (lock {lock}); wait for it to \
+         finish, or pass --out to write elsewhere"
+    )]
+    Locked {
+        path: PathBuf,
+        lock: PathBuf,
+        pid: String,
+    },
+    /// The output is a folder (bad input).
+    #[error("{path} is a folder; expected a results file ending in .parquet")]
+    NotAFile { path: PathBuf },
+    /// The output's folder cannot be written (bad input, found before anything runs).
+    #[error("cannot write {path}: {source}")]
+    Unwritable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl StoreError {
+    /// Whether the error is the user's input (exit status 2) rather than a failed write.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, StoreError::Io { .. } | StoreError::Parquet { .. })
+    }
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
@@ -102,15 +151,141 @@ pub fn parts_dir(out: &Path) -> PathBuf {
     out.with_file_name(format!("{name}.parts"))
 }
 
-/// Removes the temporary files (`.name.tmp-PID`) a killed writer left in `dir`.
-pub fn remove_stale_temporaries(dir: &Path) {
+/// Removes the temporary files (`.name.tmp-PID`) killed writers left in `dir` whose name
+/// starts with `prefix` (all with `""`); this process's own are kept. Called with the output's
+/// lock held, so no other live process writes them.
+pub fn remove_stale_temporaries(dir: &Path, prefix: &str) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
+    let own = format!(".tmp-{}", std::process::id());
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with('.') && name.contains(".tmp-") {
+        if name.starts_with('.')
+            && name[1..].starts_with(prefix)
+            && name.contains(".tmp-")
+            && !name.ends_with(&own)
+        {
             let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// The stale temporaries of an output: its table's beside it, its parts' in its parts folder.
+pub fn remove_stale_temporaries_of(out: &Path) {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty());
+    remove_stale_temporaries(dir.unwrap_or(Path::new(".")), &format!("{name}.tmp-"));
+    remove_stale_temporaries(&parts_dir(out), "");
+}
+
+/// The advisory lock of an output, held while a process writes it.
+#[derive(Debug)]
+pub struct OutputLock {
+    _file: Option<File>,
+    /// Whether the output's folder can be written (a read-only folder can still be read).
+    pub writable: bool,
+}
+
+/// `dir/.name.lock` beside `out`.
+pub fn lock_path(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!(".{name}.lock"))
+}
+
+/// Takes the output's lock, or says which process holds it. The lock file stays (removing it
+/// would let two processes lock two files of one name); the OS releases the lock when the
+/// holder exits or dies. A folder that cannot be written yields an unwritable lock: reading
+/// is still possible, writing is refused by the caller.
+pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
+    if out.is_dir() {
+        return Err(StoreError::NotAFile {
+            path: out.to_path_buf(),
+        });
+    }
+    let path = lock_path(out);
+    let mut file = match File::options()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+    {
+        Ok(f) => f,
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::ReadOnlyFilesystem
+            ) =>
+        {
+            return Ok(OutputLock {
+                _file: None,
+                writable: false,
+            });
+        }
+        Err(source) => return Err(StoreError::Unwritable { path, source }),
+    };
+    // Fully qualified: std's inherent `File::try_lock` (Rust 1.89) would shadow the trait.
+    match fs4::FileExt::try_lock(&file) {
+        Ok(()) => {}
+        Err(fs4::TryLockError::WouldBlock) => {
+            let mut pid = String::new();
+            let _ = file.read_to_string(&mut pid);
+            let pid = pid.trim();
+            return Err(StoreError::Locked {
+                path: out.to_path_buf(),
+                lock: path.clone(),
+                pid: if pid.is_empty() {
+                    "?".into()
+                } else {
+                    pid.into()
+                },
+            });
+        }
+        Err(fs4::TryLockError::Error(source)) => {
+            return Err(StoreError::Unwritable { path, source });
+        }
+    }
+    let written = file
+        .set_len(0)
+        .and_then(|()| file.rewind())
+        .and_then(|()| writeln!(file, "{}", std::process::id()));
+    if let Err(source) = written {
+        return Err(StoreError::Unwritable { path, source });
+    }
+    Ok(OutputLock {
+        _file: Some(file),
+        writable: true,
+    })
+}
+
+/// A writer that keeps the first I/O error it met, which polars reports only as a thrift or
+/// page error ("Invalid thrift: transport error" on a full disk).
+struct Recording<W> {
+    inner: W,
+    error: Option<std::io::Error>,
+}
+
+impl<W: Write> Write for Recording<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.inner.write(buf).inspect_err(|e| self.keep(e))
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush().inspect_err(|e| self.keep(e))
+    }
+}
+
+impl<W> Recording<W> {
+    fn keep(&mut self, e: &std::io::Error) {
+        if self.error.is_none() {
+            self.error = Some(std::io::Error::new(e.kind(), e.to_string()));
         }
     }
 }
@@ -190,8 +365,12 @@ pub fn write_table(
 ) -> Result<(), StoreError> {
     let mut df = frame(rows, param_keys).map_err(pq(path))?;
     let tmp = temporary_name(path);
-    let file = std::io::BufWriter::new(File::create(&tmp).map_err(io(&tmp))?);
-    let writer = ParquetWriter::new(file)
+    let file = File::create(&tmp).map_err(io(&tmp))?;
+    let mut sink = Recording {
+        inner: std::io::BufWriter::new(file),
+        error: None,
+    };
+    let writer = ParquetWriter::new(&mut sink)
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(meta.pairs())));
     let writer = match kind {
         Kind::Part => writer
@@ -200,10 +379,19 @@ pub fn write_table(
             .set_parallel(false),
         Kind::Table => writer,
     };
-    let written = writer.finish(&mut df);
+    // The buffer is flushed here, not on drop, where a full disk would go unnoticed.
+    let written = writer
+        .finish(&mut df)
+        .map(|_| ())
+        .map_err(pq(path))
+        .and_then(|()| sink.flush().map_err(io(&tmp)));
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
-        return Err(pq(path)(e));
+        // The I/O error beneath polars' words, with the file it happened to.
+        return Err(match sink.error.take() {
+            Some(source) => StoreError::Io { path: tmp, source },
+            None => e,
+        });
     }
     std::fs::rename(&tmp, path).map_err(io(path))
 }
@@ -211,37 +399,73 @@ pub fn write_table(
 /// A results file read back: its metadata and its rows.
 #[derive(Debug, Clone)]
 pub struct Table {
-    pub meta: Option<TableMeta>,
+    pub meta: TableMeta,
     pub rows: Vec<JobRow>,
+    /// Rows of a file that lacks a parameter column asked for (it belongs to another grid):
+    /// counted, not read.
+    pub unread: usize,
+}
+
+/// A Parquet error, with what to do when the file is a part cut short.
+fn parquet_error(path: &Path, e: PolarsError) -> StoreError {
+    let mut message = e.to_string();
+    if path
+        .parent()
+        .is_some_and(|d| d.to_string_lossy().ends_with(".parts"))
+    {
+        message.push_str(
+            "; this part is damaged (cut short?): delete it to run its jobs again, or pass \
+             --fresh to start over",
+        );
+    }
+    StoreError::Parquet {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+/// The mountsweep metadata of a results file; a file without it is not ours.
+pub fn read_meta(path: &Path) -> Result<TableMeta, StoreError> {
+    let file = File::open(path).map_err(io(path))?;
+    meta_of(path, &mut ParquetReader::new(file))
+}
+
+fn meta_of(path: &Path, reader: &mut ParquetReader<File>) -> Result<TableMeta, StoreError> {
+    let kv = reader
+        .get_metadata()
+        .map_err(|e| parquet_error(path, e))?
+        .key_value_metadata()
+        .clone()
+        .unwrap_or_default();
+    let get = |k: &str| {
+        kv.iter()
+            .find(|p| p.key == k)
+            .and_then(|p| p.value.clone())
+            .unwrap_or_default()
+    };
+    let meta = TableMeta {
+        plan_hash: get("plan_hash"),
+        model_fingerprint: get("model_fingerprint"),
+        version: get("mountsweep_version"),
+        shard: get("shard"),
+        jobs: get("jobs").parse().unwrap_or(0),
+    };
+    if meta.plan_hash.is_empty() || meta.model_fingerprint.is_empty() {
+        return Err(StoreError::NotOurs {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(meta)
 }
 
 /// Reads a results file, with the parameter columns named by `param_keys`. A file without a
-/// parameter column the plan needs yields no rows (it belongs to another grid).
+/// parameter column the plan needs yields no rows, only their count (it belongs to another
+/// grid); a file without mountsweep's metadata is refused.
 pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreError> {
     let file = File::open(path).map_err(io(path))?;
     let mut reader = ParquetReader::new(file);
-    let kv = reader
-        .get_metadata()
-        .map_err(pq(path))?
-        .key_value_metadata()
-        .clone();
-    let meta = kv.map(|pairs| {
-        let get = |k: &str| {
-            pairs
-                .iter()
-                .find(|p| p.key == k)
-                .and_then(|p| p.value.clone())
-                .unwrap_or_default()
-        };
-        TableMeta {
-            plan_hash: get("plan_hash"),
-            model_fingerprint: get("model_fingerprint"),
-            version: get("mountsweep_version"),
-            shard: get("shard"),
-            jobs: get("jobs").parse().unwrap_or(0),
-        }
-    });
-    let df = reader.finish().map_err(pq(path))?;
+    let meta = meta_of(path, &mut reader)?;
+    let df = reader.finish().map_err(|e| parquet_error(path, e))?;
     let bad = |what: &str| StoreError::Parquet {
         path: path.to_path_buf(),
         message: format!("not a mountsweep results table: {what}"),
@@ -264,6 +488,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         return Ok(Table {
             meta,
             rows: Vec::new(),
+            unread: df.height(),
         });
     }
     let job_key = strings("job_key")?;
@@ -315,7 +540,11 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             metrics: metrics.iter().map(|m| m[i]).collect(),
         })
         .collect();
-    Ok(Table { meta, rows })
+    Ok(Table {
+        meta,
+        rows,
+        unread: 0,
+    })
 }
 
 /// What an output already holds for a plan: the rows of its jobs, by job key, and the files
@@ -325,21 +554,14 @@ pub struct Existing {
     pub rows: HashMap<String, JobRow>,
     /// Files read (the table and its parts), to remove once consolidated.
     pub parts: Vec<PathBuf>,
-    /// Rows found that belong to an earlier plan of the same model but not to this one.
-    pub foreign_plan_rows: usize,
     /// Rows reused from files of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
+    /// The consolidated table's metadata and row count, when there is one.
+    pub table: Option<(TableMeta, usize)>,
 }
 
-/// Reads the output table and its parts for resume. Files of another model fingerprint are an
-/// error; rows of the same model from another plan are reused when their key is in this plan.
-pub fn existing(
-    out: &Path,
-    plan: &Plan,
-    wanted: &HashMap<String, u64>,
-) -> Result<Existing, StoreError> {
-    let keys = plan.param_keys();
-    let mut found = Existing::default();
+/// The output table and its parts: the files [`existing`] reads and `--fresh` removes.
+pub fn output_files(out: &Path) -> Result<Vec<PathBuf>, StoreError> {
     let mut files = Vec::new();
     if out.is_file() {
         files.push(out.to_path_buf());
@@ -359,21 +581,53 @@ pub fn existing(
         parts.sort();
         files.extend(parts);
     }
-    for path in files {
+    Ok(files)
+}
+
+/// Removes the output table and its parts for `--fresh`, once each is known to be a
+/// mountsweep file: another program's file is refused, never removed.
+pub fn remove_output(out: &Path) -> Result<(), StoreError> {
+    let files = output_files(out)?;
+    for path in &files {
+        read_meta(path)?;
+    }
+    for path in &files {
+        std::fs::remove_file(path).map_err(io(path))?;
+    }
+    let dir = parts_dir(out);
+    remove_stale_temporaries(&dir, "");
+    let _ = std::fs::remove_dir(&dir);
+    Ok(())
+}
+
+/// Reads the output table and its parts for resume. Files of another model fingerprint, or
+/// of another program, are an error; rows of the same model from another plan are reused when
+/// their key is in this plan. Rows the run would not keep (of another plan, or of another
+/// shard: `wanted` is this run's share) are an error too, since rewriting the table would lose
+/// them.
+pub fn existing(
+    out: &Path,
+    plan: &Plan,
+    wanted: &HashMap<String, u64>,
+) -> Result<Existing, StoreError> {
+    let keys = plan.param_keys();
+    let mut found = Existing::default();
+    let (mut other_plan_rows, mut other_share_rows) = (0, 0);
+    for path in output_files(out)? {
         let table = read_table(&path, &keys)?;
-        if let Some(meta) = &table.meta {
-            if meta.model_fingerprint != plan.fingerprint {
-                return Err(StoreError::Foreign {
-                    path,
-                    found: meta.model_fingerprint.clone(),
-                    expected: plan.fingerprint.clone(),
-                });
-            }
+        let meta = &table.meta;
+        if meta.model_fingerprint != plan.fingerprint {
+            return Err(StoreError::Foreign {
+                path,
+                found: meta.model_fingerprint.clone(),
+                expected: plan.fingerprint.clone(),
+            });
         }
-        let other_plan = table
-            .meta
-            .as_ref()
-            .is_some_and(|m| m.plan_hash != plan.plan_hash);
+        let other_plan = meta.plan_hash != plan.plan_hash;
+        if path == out {
+            found.table = Some((meta.clone(), table.rows.len() + table.unread));
+        }
+        other_plan_rows += table.unread;
         for mut row in table.rows {
             match wanted.get(&row.job_key) {
                 Some(&index) => {
@@ -384,12 +638,29 @@ pub fn existing(
                     // An exact duplicate (a part consolidated before a crash) is kept once.
                     found.rows.insert(row.job_key.clone(), row);
                 }
-                None => found.foreign_plan_rows += 1,
+                None if other_plan => other_plan_rows += 1,
+                None => other_share_rows += 1,
             }
         }
         if path != out {
             found.parts.push(path);
         }
+    }
+    if other_plan_rows + other_share_rows > 0 {
+        let mut why = Vec::new();
+        if other_plan_rows > 0 {
+            why.push(format!(
+                "{other_plan_rows} of another plan of this model: other axes or values"
+            ));
+        }
+        if other_share_rows > 0 {
+            why.push(format!("{other_share_rows} of other shards of this plan"));
+        }
+        return Err(StoreError::OtherRows {
+            path: out.to_path_buf(),
+            rows: other_plan_rows + other_share_rows,
+            why: why.join(", "),
+        });
     }
     Ok(found)
 }
