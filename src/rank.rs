@@ -1,5 +1,9 @@
 //! Ranking the designs of a results table: statistics over replicates (polars, lazy), opt-in
 //! design limits, the Pareto front, and paired differences under common random numbers.
+//!
+//! A replicate whose value of a metric is missing or not finite (NaN, ±∞) failed for that
+//! metric: it is left out of the metric's statistics, counted in [`DesignRank::missing`], and
+//! makes the design infeasible when the metric is the ranking's, a limit's or an objective's.
 
 use std::collections::BTreeMap;
 
@@ -101,6 +105,8 @@ pub struct DesignRank {
     pub pareto: bool,
     /// Statistics of every metric (and the derived quantities) with at least one value.
     pub stats: BTreeMap<String, Stat>,
+    /// Replicates that finished (status ok) without a finite value, by metric.
+    pub missing: BTreeMap<String, usize>,
     /// Against the first design, for the next few (`by` metric).
     pub vs_first: Option<Paired>,
 }
@@ -177,9 +183,28 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
         return Err(RankError::UnknownMetric(by.to_string(), metrics.join(", ")));
     }
 
-    let larger = |a: Expr, b: Expr| when(a.clone().gt_eq(b.clone())).then(a).otherwise(b);
+    // Null where either is missing or NaN: a comparison with NaN decides nothing.
+    let larger = |a: Expr, b: Expr| {
+        when(a.clone().gt_eq(b.clone()))
+            .then(a.clone())
+            .when(b.clone().gt(a))
+            .then(b)
+            .otherwise(lit(NULL).cast(DataType::Float64))
+    };
     let square = |c: &str| col(c) * col(c);
-    let jobs = table.lazy().with_columns([
+    // Non-finite values are no values: never averaged, and counted as missing below.
+    let finite = |c: &str| {
+        when(col(c).is_finite())
+            .then(col(c))
+            .otherwise(lit(NULL).cast(DataType::Float64))
+            .alias(c)
+    };
+    let measured: Vec<Expr> = COLUMNS
+        .iter()
+        .filter(|c| names.iter().any(|n| n == c.name))
+        .map(|c| finite(c.name))
+        .collect();
+    let jobs = table.lazy().with_columns(measured).with_columns([
         larger(col("deform_peak_x_m"), col("deform_peak_y_m")).alias("deform_peak_xy_m"),
         larger(
             larger(col("deform_peak_x_m"), col("deform_peak_y_m")),
@@ -282,15 +307,33 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
         let replicates = replicate_counts[i].unwrap_or(0.0) as usize;
         let failed = failure_counts[i].unwrap_or(0.0) as usize;
         let mut design_stats = BTreeMap::new();
-        if let Some(&row) = stats_row.get(&id) {
-            for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
-                let n = n[row].unwrap_or(0.0) as usize;
-                if let (true, Some(mean), Some(max)) = (n > 0, mean[row], max[row]) {
+        let mut missing = BTreeMap::new();
+        let finished = replicates.saturating_sub(failed);
+        for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
+            let row = stats_row.get(&id).copied();
+            let n = row.and_then(|r| n[r]).unwrap_or(0.0) as usize;
+            // A metric no replicate has (spectra off, no [thermal]) is not asked for, unless
+            // the ranking judges by it.
+            if finished > n && (n > 0 || judged(m, by, limits)) {
+                missing.insert(m.clone(), finished - n);
+            }
+            if let (Some(row), true) = (row, n > 0) {
+                if let (Some(mean), Some(max)) = (mean[row], max[row]) {
                     design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
                 }
             }
         }
         let mut violations = violations(&design_stats, limits);
+        // A replicate without a finite value of a metric the ranking judges by.
+        for (m, k) in &missing {
+            if judged(m, by, limits) {
+                violations.push(Violation {
+                    limit: format!("replicates without a finite {m} (of {replicates})"),
+                    value: *k as f64,
+                    bound: 0.0,
+                });
+            }
+        }
         if failed > 0 {
             violations.insert(
                 0,
@@ -311,6 +354,7 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
             violations,
             pareto: false,
             stats: design_stats,
+            missing,
             vs_first: None,
         });
     }
@@ -336,6 +380,16 @@ pub fn rank(table: DataFrame, by: &str, limits: &Limits) -> Result<Ranking, Rank
         designs: out,
         common_seeds,
     })
+}
+
+/// Whether `metric` decides a design's feasibility or place: the ranking's, a limit's, an
+/// objective of the Pareto front.
+fn judged(metric: &str, by: &str, limits: &Limits) -> bool {
+    metric == by
+        || OBJECTIVES.contains(&metric)
+        || (limits.fz_band_hz.is_some() && metric == "f_z_hz")
+        || (limits.max_deform_xy_m.is_some() && metric == "deform_peak_xy_m")
+        || (limits.max_temp_rise_k.is_some() && metric == "temp_rise_max_k")
 }
 
 fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation> {

@@ -166,6 +166,9 @@ fn json_of(r: &Ranking) -> Value {
                         .collect::<Vec<_>>()
                 ),
             );
+            if !d.missing.is_empty() {
+                o.insert("missing".into(), json!(d.missing));
+            }
             if let Some(p) = d.vs_first {
                 o.insert(
                     "vs_first".into(),
