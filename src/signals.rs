@@ -32,6 +32,12 @@ pub enum SignalError {
         column: String,
         message: String,
     },
+    #[error("{path}:{line}: {message}")]
+    Line {
+        path: PathBuf,
+        line: u64,
+        message: String,
+    },
     #[error("{path}: row {row}: column `{column}`: {message}")]
     Value {
         path: PathBuf,
@@ -100,14 +106,26 @@ fn read_csv(path: &Path) -> Result<Signals, SignalError> {
     }
     let mut columns = vec![Vec::new(); names.len()];
     for record in reader.records() {
-        let record = record.map_err(|e| match e.position() {
-            Some(p) => SignalError::Cell {
-                path: path.to_path_buf(),
-                line: p.line(),
-                column: String::new(),
-                message: e.to_string(),
-            },
-            None => format(e.to_string()),
+        let record = record.map_err(|e| {
+            // The column of a cell that is not UTF-8, by its name.
+            let column = match e.kind() {
+                csv::ErrorKind::Utf8 { err, .. } => names.get(err.field()).cloned(),
+                _ => None,
+            };
+            match (e.position(), column) {
+                (Some(p), Some(column)) => SignalError::Cell {
+                    path: path.to_path_buf(),
+                    line: p.line(),
+                    column,
+                    message: "the cell is not UTF-8 text".into(),
+                },
+                (Some(p), None) => SignalError::Line {
+                    path: path.to_path_buf(),
+                    line: p.line(),
+                    message: e.to_string(),
+                },
+                (None, _) => format(e.to_string()),
+            }
         })?;
         let line = record.position().map_or(0, |p| p.line());
         for (c, cell) in record.iter().enumerate() {

@@ -5,9 +5,16 @@ use std::path::PathBuf;
 
 use anyhow::anyhow;
 use mountsweep::signals::Signals;
-use mountsweep::spectral::{CoherenceSummary, condition, welch_record};
+use mountsweep::spectral::{CoherenceSummary, analysis_bytes, condition, welch_record};
 
 use super::Failure;
+
+/// The most memory the estimator may take (bytes): it grows with columns², and past this a
+/// machine swaps or the allocation aborts.
+const MEMORY_LIMIT: u64 = 4 << 30;
+
+/// The fewest samples a record needs: one segment of the shortest --nperseg.
+const MIN_NPERSEG: usize = 16;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -23,6 +30,10 @@ pub struct Args {
     /// The column that is the output; the other columns are the inputs, in file order.
     #[arg(long, value_name = "COLUMN")]
     output: Option<String>,
+    /// Only these columns are the inputs, in this conditioning order (default: every column
+    /// but the output).
+    #[arg(long, value_name = "COL,COL,...", value_delimiter = ',')]
+    inputs: Option<Vec<String>>,
     /// Print the coherence object as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -52,10 +63,48 @@ pub fn run(args: Args) -> Result<(), Failure> {
             )));
         }
     }
+    if let Some(inputs) = &args.inputs {
+        let output = signals.names.len().checked_sub(1);
+        let mut names = Vec::new();
+        let mut columns = Vec::new();
+        for name in inputs {
+            match signals.names.iter().position(|n| n == name) {
+                Some(i) if Some(i) != output => {
+                    names.push(name.clone());
+                    columns.push(std::mem::take(&mut signals.columns[i]));
+                }
+                Some(_) => {
+                    return Err(bad(format!(
+                        "--inputs {name}: `{name}` is the output; name it with --output, or \
+                         choose another output"
+                    )));
+                }
+                None => {
+                    return Err(bad(format!(
+                        "--inputs {name}: {file} has no such column; its columns are {}",
+                        signals.names.join(", ")
+                    )));
+                }
+            }
+        }
+        if let (Some(o), Some(name)) = (output, signals.names.last().cloned()) {
+            names.push(name);
+            columns.push(std::mem::take(&mut signals.columns[o]));
+        }
+        signals.names = names;
+        signals.columns = columns;
+    }
     if signals.names.len() < 2 {
         return Err(bad(format!(
             "{file}: expected at least two columns (one or more inputs and the output), got {}",
             signals.names.len()
+        )));
+    }
+    if signals.len() < MIN_NPERSEG {
+        return Err(bad(format!(
+            "{file}: the record has {} samples; coherence needs at least {MIN_NPERSEG} (one \
+             segment of the shortest --nperseg)",
+            signals.len()
         )));
     }
     if signals.len() < args.nperseg {
@@ -65,6 +114,26 @@ pub fn run(args: Args) -> Result<(), Failure> {
             signals.len(),
             args.nperseg,
             signals.len()
+        )));
+    }
+    // The estimator grows with columns²: estimated before anything is allocated.
+    let columns = signals.names.len();
+    let bytes = analysis_bytes(columns, args.nperseg);
+    if bytes > MEMORY_LIMIT {
+        let fits = (2..columns)
+            .rev()
+            .find(|&c| analysis_bytes(c, args.nperseg) <= MEMORY_LIMIT)
+            .unwrap_or(1);
+        let gb = |b: u64| b as f64 / 1e9;
+        return Err(bad(format!(
+            "{file}: the coherence of {columns} columns at --nperseg {} would take about \
+             {:.1} GB of memory, more than the limit of {:.1} GB; pass at most {} inputs with \
+             --inputs COL,COL,… (the output, --output or the last column, is added), or a \
+             smaller --nperseg",
+            args.nperseg,
+            gb(bytes),
+            gb(MEMORY_LIMIT),
+            fits.saturating_sub(1)
         )));
     }
     let spectra = welch_record(&signals.columns, args.nperseg, args.fs);

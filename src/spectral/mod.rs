@@ -9,7 +9,7 @@ pub mod conditioning;
 pub mod welch;
 
 pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition};
-pub use welch::{CrossSpectra, WelchMatrix, welch_record};
+pub use welch::{CrossSpectra, WelchMatrix, analysis_bytes, welch_record};
 
 use crate::integrate::{Observer, Sample};
 use crate::lanes::Real;

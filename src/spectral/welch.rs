@@ -618,6 +618,28 @@ pub fn welch_record(record: &[Vec<f64>], nperseg: usize, fs_hz: f64) -> CrossSpe
     w.finish()
 }
 
+/// About the bytes [`welch_record`] and then [`condition`](super::condition) take for
+/// `channels` series at `nperseg`: the estimator's sums of the c(c+1)/2 pairs, the spectral
+/// matrix and the conditioning's transfer functions (c² per bin each, the terms that grow with
+/// columns²), and the buffers linear in c. Saturates rather than overflows, so a count that
+/// could never be allocated still compares as too large.
+pub fn analysis_bytes(channels: usize, nperseg: usize) -> u64 {
+    let c = channels as u64;
+    let bins = (nperseg / 2 + 1) as u64;
+    let square = c.saturating_mul(c).saturating_mul(bins);
+    let pairs = (c.saturating_mul(c.saturating_add(1)) / 2).saturating_mul(bins);
+    let sums = pairs.saturating_mul(2 * 8);
+    let matrix = square.saturating_mul(16);
+    let transfer = square.saturating_mul(16);
+    let linear = c
+        .saturating_mul(bins)
+        .saturating_mul((2 * BATCH as u64 + 4) * 8)
+        .saturating_add(c.saturating_mul(nperseg as u64 + 16).saturating_mul(8));
+    sums.saturating_add(matrix)
+        .saturating_add(transfer)
+        .saturating_add(linear)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
