@@ -151,21 +151,36 @@ pub const TRACE_COLUMNS: [&str; 16] = [
 ];
 
 /// Every `every`-th sample of the time series, column by column, for plotting elsewhere.
+///
+/// When [`crate::trace::stream_to`] has opened a file for it, the trace writes a row group
+/// there every [`crate::trace::ROW_GROUP`] rows and keeps only the rows since: its memory is
+/// bounded whatever the run's length. Otherwise it keeps every row in `columns`.
 #[derive(Debug, Clone)]
 pub struct Trace {
     every: u64,
+    /// The rows not yet written (all of them without a stream).
     pub columns: Vec<Vec<f64>>,
+    pub(crate) stream: Option<crate::trace::Stream>,
 }
 
 impl Trace {
-    /// Keeps samples n = 0, every, 2·every, …; `capacity` is the number of steps expected.
+    /// Keeps samples n = 0, every, 2·every, …; `steps` is the number of steps expected.
     pub fn new(every: u64, steps: u64) -> Self {
+        let stream = crate::trace::take_stream();
         let rows = steps.div_ceil(every.max(1)) as usize;
+        let capacity = if stream.is_some() {
+            rows.min(crate::trace::ROW_GROUP)
+        } else {
+            // Grown as rows come rather than reserved up front, so that a run too long for
+            // memory fails where it is, not at the start.
+            rows.min(1 << 20)
+        };
         Self {
             every: every.max(1),
             columns: (0..TRACE_COLUMNS.len())
-                .map(|_| Vec::with_capacity(rows))
+                .map(|_| Vec::with_capacity(capacity))
                 .collect(),
+            stream,
         }
     }
 }
@@ -189,6 +204,11 @@ impl Trace {
             ]);
         for (col, v) in self.columns.iter_mut().zip(row) {
             col.push(v);
+        }
+        if let Some(stream) = &self.stream {
+            if self.columns[0].len() >= crate::trace::ROW_GROUP {
+                stream.write(&mut self.columns);
+            }
         }
     }
 }

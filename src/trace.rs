@@ -1,12 +1,21 @@
 //! Writing a job's time-series trace as a Parquet table (`simulate --trace`).
+//!
+//! [`stream_to`] opens the table before the run; the run's trace then writes a row group of
+//! [`ROW_GROUP`] rows whenever it has one, and [`write_trace`] writes the rest and the footer,
+//! so a trace of any length takes a bounded memory. The table is written under a temporary
+//! name and renamed into place, so a reader never sees half of one.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
-use polars::prelude::{Column, DataFrame};
-use polars_io::parquet::write::ParquetWriter;
+use polars::prelude::{Column, DataFrame, DataType, PolarsError, Schema};
+use polars_io::parquet::write::{BatchedWriter, ParquetWriter};
 
 use crate::observe::{TRACE_COLUMNS, Trace};
+
+/// Rows per row group of a streamed trace (16 columns of f64: 8 MiB).
+pub const ROW_GROUP: usize = 65_536;
 
 /// Why a trace could not be written (an I/O failure, not bad input).
 #[derive(Debug, thiserror::Error)]
@@ -20,24 +29,145 @@ pub enum TraceError {
     Parquet { path: PathBuf, message: String },
 }
 
-/// Writes `trace` to `path` through a temporary file renamed into place, so a reader never
-/// sees half a table.
-pub fn write_trace(path: &Path, trace: &Trace) -> Result<(), TraceError> {
-    let parquet = |e: polars::prelude::PolarsError| TraceError::Parquet {
+/// An open trace table: the writer, its temporary file, and the first error met.
+struct Sink {
+    path: PathBuf,
+    tmp: PathBuf,
+    writer: Option<BatchedWriter<File>>,
+    error: Option<TraceError>,
+}
+
+/// A trace table being written, shared by [`stream_to`]'s caller and the run's [`Trace`].
+#[derive(Clone)]
+pub struct Stream(Arc<Mutex<Sink>>);
+
+impl std::fmt::Debug for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sink = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        write!(f, "Stream({})", sink.path.display())
+    }
+}
+
+/// The stream the next [`Trace`] writes to: set by [`stream_to`], taken by `Trace::new`.
+static NEXT: Mutex<Option<Stream>> = Mutex::new(None);
+
+/// The stream [`stream_to`] opened, for the trace being made (once).
+pub(crate) fn take_stream() -> Option<Stream> {
+    NEXT.lock().unwrap_or_else(|e| e.into_inner()).take()
+}
+
+fn parquet_error(path: &Path) -> impl Fn(PolarsError) -> TraceError + '_ {
+    move |e| TraceError::Parquet {
         path: path.to_path_buf(),
         message: e.to_string(),
+    }
+}
+
+fn frame(columns: &[Vec<f64>]) -> Result<DataFrame, PolarsError> {
+    let height = columns.first().map_or(0, Vec::len);
+    let columns = TRACE_COLUMNS
+        .iter()
+        .zip(columns)
+        .map(|(name, values)| Column::new((*name).into(), values.as_slice()))
+        .collect();
+    DataFrame::new(height, columns)
+}
+
+/// Opens `path` (under a temporary name) for the trace of the next job run: its rows go there
+/// in row groups as the job runs, and [`write_trace`] completes the table.
+pub fn stream_to(path: &Path) -> Result<Stream, TraceError> {
+    let tmp = temporary_name(path);
+    let file = File::create(&tmp).map_err(|source| TraceError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let schema: Schema = TRACE_COLUMNS
+        .iter()
+        .map(|n| ((*n).into(), DataType::Float64))
+        .collect();
+    let writer = match ParquetWriter::new(file).batched(&schema) {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(parquet_error(path)(e));
+        }
     };
+    let stream = Stream(Arc::new(Mutex::new(Sink {
+        path: path.to_path_buf(),
+        tmp,
+        writer: Some(writer),
+        error: None,
+    })));
+    *NEXT.lock().unwrap_or_else(|e| e.into_inner()) = Some(stream.clone());
+    Ok(stream)
+}
+
+impl Stream {
+    /// Writes `columns` as one row group and empties them; after an error, only empties them
+    /// (the error is reported by [`write_trace`]).
+    pub(crate) fn write(&self, columns: &mut [Vec<f64>]) {
+        let mut sink = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if sink.error.is_none() {
+            let written = frame(columns).and_then(|df| match sink.writer.as_mut() {
+                Some(w) => w.write_batch(&df),
+                None => Ok(()),
+            });
+            if let Err(e) = written {
+                let error = parquet_error(&sink.path)(e);
+                sink.error = Some(error);
+            }
+        }
+        for c in columns {
+            c.clear();
+        }
+    }
+
+    /// Writes the footer and renames the table into place; on an error removes it.
+    fn finish(&self) -> Result<(), TraceError> {
+        let mut sink = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let writer = sink.writer.take();
+        let result = match (sink.error.take(), writer) {
+            (Some(e), _) => Err(e),
+            (None, Some(w)) => w.finish().map(|_| ()).map_err(parquet_error(&sink.path)),
+            (None, None) => Ok(()),
+        }
+        .and_then(|()| {
+            std::fs::rename(&sink.tmp, &sink.path).map_err(|source| TraceError::Io {
+                path: sink.path.clone(),
+                source,
+            })
+        });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&sink.tmp);
+        }
+        result
+    }
+
+    /// Gives up the table: removes the temporary file (a run that wrote no trace).
+    pub fn abandon(&self) {
+        let mut sink = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        sink.writer = None;
+        let _ = std::fs::remove_file(&sink.tmp);
+        NEXT.lock().unwrap_or_else(|e| e.into_inner()).take();
+    }
+}
+
+/// Writes `trace` to `path` through a temporary file renamed into place, so a reader never
+/// sees half a table. A streamed trace gets its last rows and its footer.
+pub fn write_trace(path: &Path, trace: &Trace) -> Result<(), TraceError> {
+    if let Some(stream) = &trace.stream {
+        let mut rest = trace.columns.clone();
+        if rest.first().is_some_and(|c| !c.is_empty()) {
+            stream.write(&mut rest);
+        }
+        return stream.finish();
+    }
+    let parquet = parquet_error(path);
     let io = |source| TraceError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let height = trace.columns.first().map_or(0, Vec::len);
-    let columns = TRACE_COLUMNS
-        .iter()
-        .zip(&trace.columns)
-        .map(|(name, values)| Column::new((*name).into(), values.as_slice()))
-        .collect();
-    let mut df = DataFrame::new(height, columns).map_err(parquet)?;
+    let mut df = frame(&trace.columns).map_err(&parquet)?;
     let tmp = temporary_name(path);
     let file = File::create(&tmp).map_err(io)?;
     let written = ParquetWriter::new(file).finish(&mut df);

@@ -87,6 +87,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         trace_every: args.trace.as_ref().map(|_| args.trace_every),
         curves: args.plot.is_some(),
     };
+    // The trace goes to its file in row groups as the job runs, not held whole in memory.
+    let stream = match &args.trace {
+        Some(path) => {
+            Some(mountsweep::trace::stream_to(path).map_err(|e| Failure::Failed(e.into()))?)
+        }
+        None => None,
+    };
     let mut result = job::simulate(&model, args.seed, options);
     let dt_check = if args.check_dt {
         Some(check_dt(&source, &model, args.seed, &mut result)?)
@@ -97,8 +104,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     for w in &result.warnings {
         note!("warning: {w}");
     }
-    if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
-        mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
+    match (&args.trace, &result.trace) {
+        (Some(path), Some(trace)) => {
+            mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
+        }
+        _ => {
+            if let Some(s) = &stream {
+                s.abandon();
+            }
+        }
     }
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
