@@ -515,7 +515,7 @@ fn analyze_rejects_bad_signals_with_the_row_and_column() {
     assert_bad_input(&analyze(&["one.csv"]), &["at least two columns", "got 1"]);
     assert_bad_input(
         &analyze(&["short.csv"]),
-        &["2 samples", "shorter than one segment"],
+        &["2 samples", "needs at least 16"],
     );
     assert_bad_input(&analyze(&["ragged.csv"]), &["ragged.csv:3"]);
     assert_bad_input(&analyze(&["absent.csv"]), &["cannot read absent.csv"]);
@@ -839,4 +839,191 @@ fn a_parquet_signal_gives_what_its_csv_gives() {
     let (a, b) = (heat(csv), heat("s.parquet"));
     assert!(a > 0.0);
     assert_eq!(a.to_bits(), b.to_bits());
+}
+
+#[test]
+fn a_closed_stdout_ends_every_command_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("s.toml"),
+        "name = \"s\"\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+         [[axis]]\nkey = \"mounts.k1\"\nvalues = [600.0, 900.0]\n",
+    )
+    .unwrap();
+    let run = mountsweep(&["run", "s.toml", "--quiet"], d);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+    write_signals_csv(&d.join("sig.csv"), 600);
+    let commands: &[&[&str]] = &[
+        &["rank", "results/s.parquet", "--json"],
+        &["rank", "results/s.parquet"],
+        &["plan", "s.toml", "--json"],
+        &["plan", "s.toml", "--job", "1"],
+        &[
+            "simulate",
+            "--set",
+            "solver.steps=2000",
+            "--set",
+            "spectral.enabled=false",
+        ],
+        &["simulate", "--print-model"],
+        &[
+            "analyze",
+            "sig.csv",
+            "--fs",
+            "100",
+            "--nperseg",
+            "64",
+            "--json",
+        ],
+        &["slurm", "s.toml", "--shards", "2"],
+    ];
+    for args in commands {
+        // The reader is gone before the command writes: `| head -c 0`.
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mountsweep"))
+            .args(*args)
+            .current_dir(d)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!err.contains("Broken pipe"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn analyze_refuses_an_estimator_too_large_for_memory_and_says_how_to_pass_fewer_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 1500 columns: the estimator would take about 12 GB at --nperseg 256.
+    let columns = 1500;
+    let mut body = (0..columns)
+        .map(|c| format!("c{c}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    body.push('\n');
+    for r in 0..300 {
+        let row: Vec<String> = (0..columns)
+            .map(|c| (((r * 7 + c * 13) % 101) as f64 / 101.0).to_string())
+            .collect();
+        body.push_str(&row.join(","));
+        body.push('\n');
+    }
+    std::fs::write(d.join("wide.csv"), body).unwrap();
+    let started = std::time::Instant::now();
+    let out = mountsweep(
+        &["analyze", "wide.csv", "--fs", "100", "--nperseg", "256"],
+        d,
+    );
+    assert_bad_input(
+        &out,
+        &["wide.csv", "1500 columns", "GB", "--inputs", "limit"],
+    );
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+    let fewer = mountsweep(
+        &[
+            "analyze",
+            "wide.csv",
+            "--fs",
+            "100",
+            "--nperseg",
+            "256",
+            "--inputs",
+            "c3,c1",
+            "--output",
+            "c9",
+            "--json",
+        ],
+        d,
+    );
+    assert_eq!(fewer.status.code(), Some(0), "{}", text(&fewer.stderr));
+    let j = json_of(&fewer);
+    assert_eq!(j["inputs"], serde_json::json!(["c3", "c1"]), "{j}");
+    assert_bad_input(
+        &mountsweep(
+            &[
+                "analyze",
+                "wide.csv",
+                "--fs",
+                "100",
+                "--nperseg",
+                "256",
+                "--inputs",
+                "zz",
+            ],
+            d,
+        ),
+        &["--inputs zz", "no such column"],
+    );
+}
+
+#[test]
+fn analyze_names_a_short_record_and_a_cell_that_is_not_utf8() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("one.csv"), "a,y\n1,2\n").unwrap();
+    let out = mountsweep(&["analyze", "one.csv", "--fs", "100"], d);
+    assert_bad_input(&out, &["1 samples", "at least 16"]);
+    assert!(!text(&out.stderr).contains("at most 1"));
+    let mut bytes = b"a,b,y\n".to_vec();
+    for i in 0..40 {
+        bytes.extend(format!("{i},{i},{i}\n").as_bytes());
+    }
+    bytes.extend(b"1,\xff\xfe,3\n");
+    std::fs::write(d.join("latin.csv"), bytes).unwrap();
+    let out = mountsweep(
+        &["analyze", "latin.csv", "--fs", "100", "--nperseg", "16"],
+        d,
+    );
+    assert_bad_input(&out, &["latin.csv:42", "column `b`", "not UTF-8"]);
+}
+
+#[test]
+fn a_long_trace_streams_to_parquet_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 4 million rows of 16 columns are 512 MB held whole; the process may map 150 MB.
+    let exe = env!("CARGO_BIN_EXE_mountsweep");
+    let out = std::process::Command::new("sh")
+        .args([
+            "-c",
+            &format!(
+                "ulimit -v 150000; exec '{exe}' simulate --set solver.steps=4000000 \
+                 --set spectral.enabled=false --trace t.parquet --trace-every 1 --json"
+            ),
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    use polars_io::SerReader;
+    let file = std::fs::File::open(d.join("t.parquet")).unwrap();
+    let rows = polars_io::parquet::read::ParquetReader::new(file)
+        .num_rows()
+        .unwrap();
+    assert_eq!(rows, 4_000_000);
+}
+
+#[test]
+fn whole_numbers_and_steps_are_refused_in_the_same_words() {
+    let dir = tempfile::tempdir().unwrap();
+    for v in ["18446744073709551616", "-1", "0", "2.5", "\"ten\""] {
+        let out = simulate(&["--set", &format!("solver.steps={v}")], dir.path());
+        assert_bad_input(
+            &out,
+            &[
+                "`solver.steps`",
+                "expected a whole number ≥ 1 (and at most 9223372036854775807)",
+            ],
+        );
+        assert!(!text(&out.stderr).contains("untagged"));
+    }
+    let out = simulate(&["--set", "solver.dt=5e-324"], dir.path());
+    assert_bad_input(&out, &["`solver.dt`", "at least 1e-9 s", "got 5e-324"]);
+    assert!(text(&out.stderr).lines().all(|l| l.len() < 300));
 }

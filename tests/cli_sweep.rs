@@ -140,6 +140,25 @@ fn bad_sweep_files_exit_2_naming_file_line_and_key_and_write_nothing() {
             vec!["dt.toml:5", "`solver.dt`", "got 0"],
         ),
         (
+            "both",
+            axis("key = \"mounts.k1\"\nvalues = [1.0]\nlinspace = [1.0, 2.0, 3]"),
+            vec![
+                "both.toml:",
+                "`mounts.k1`",
+                "`axis.values` and `axis.linspace`",
+            ],
+        ),
+        (
+            "huge",
+            axis("key = \"mounts.k1\"\nlinspace = [1.0, 2.0, 9223372036854775807]"),
+            vec!["huge.toml:8", "`mounts.k1`", "at most 100000"],
+        ),
+        (
+            "large",
+            axis("key = \"mounts.k1\"\nlogspace = [1.0, 2.0, 4000000000000]"),
+            vec!["large.toml:8", "`mounts.k1`", "at most 100000"],
+        ),
+        (
             "dtaxis",
             axis("key = \"solver.dt\"\nvalues = [1e-4, -1e-4]"),
             vec!["dtaxis.toml:", "`solver.dt`", "got -0.0001"],
@@ -436,4 +455,472 @@ fn results_of_another_model_are_never_mixed_in() {
             .code(),
         Some(0)
     );
+}
+
+/// A tiny sweep: `values` of `mounts.k1`, one replicate, jobs of a few milliseconds.
+fn tiny(dir: &Path, name: &str, k1: &str, extra: &str) -> String {
+    small_sweep(
+        dir,
+        name,
+        &format!(
+            "[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+             [[axis]]\nkey = \"mounts.k1\"\nvalues = [{k1}]\n{extra}"
+        ),
+    )
+}
+
+#[test]
+fn rows_of_another_plan_or_shard_are_refused_never_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "keep", "600.0, 900.0", "");
+    assert_eq!(mountsweep(&["run", &file], d).status.code(), Some(0));
+    let table = d.join("results/keep.parquet");
+    let before = std::fs::read(&table).unwrap();
+    let refused = |out: &std::process::Output, needles: &[&str]| {
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "expected {n:?} in: {err}");
+        }
+        // The table is as it was: no row lost.
+        assert_eq!(std::fs::read(&table).unwrap(), before);
+    };
+    // A shrunk axis: the row of 900 is not in the plan any more.
+    tiny(d, "keep", "600.0", "");
+    refused(
+        &mountsweep(&["run", &file], d),
+        &[
+            "keep.parquet holds 1 rows",
+            "another plan",
+            "--fresh",
+            "--out",
+        ],
+    );
+    // An axis added: no row has its column.
+    tiny(
+        d,
+        "keep",
+        "600.0, 900.0",
+        "[[axis]]\nkey = \"mounts.c1\"\nvalues = [1.0e6]\n",
+    );
+    refused(
+        &mountsweep(&["run", &file], d),
+        &["holds 2 rows", "another plan"],
+    );
+    // One shard onto the complete table: the other shard's row would go.
+    tiny(d, "keep", "600.0, 900.0", "");
+    refused(
+        &mountsweep(
+            &[
+                "run",
+                &file,
+                "--shard",
+                "0/2",
+                "--out",
+                "results/keep.parquet",
+            ],
+            d,
+        ),
+        &["holds 1 rows", "other shards"],
+    );
+    // A grown axis keeps every row and runs only the new one.
+    tiny(d, "keep", "600.0, 900.0, 1200.0", "");
+    let grown = mountsweep(&["run", &file], d);
+    let err = text(&grown.stderr);
+    assert_eq!(grown.status.code(), Some(0), "{err}");
+    assert!(err.contains("ran 1, skipped 2"), "{err}");
+    // --fresh is the way to replace them.
+    tiny(d, "keep", "600.0", "");
+    let fresh = mountsweep(&["run", &file, "--fresh"], d);
+    assert_eq!(fresh.status.code(), Some(0), "{}", text(&fresh.stderr));
+    assert_eq!(read(&table).height(), 1);
+}
+
+/// A Parquet file with no key-value metadata, as another program writes one.
+fn foreign_parquet(path: &Path) {
+    use polars::prelude::*;
+    let mut df = df!("job_key" => ["a"], "x" => [1.0]).unwrap();
+    let file = std::fs::File::create(path).unwrap();
+    polars_io::parquet::write::ParquetWriter::new(file)
+        .finish(&mut df)
+        .unwrap();
+}
+
+#[test]
+fn a_parquet_file_of_another_program_is_refused_and_left_as_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "other", "600.0", "");
+    let theirs = d.join("theirs.parquet");
+    foreign_parquet(&theirs);
+    let bytes = std::fs::read(&theirs).unwrap();
+    for extra in [&[][..], &["--fresh"][..]] {
+        let mut args = vec!["run", &file, "--out", "theirs.parquet"];
+        args.extend(extra);
+        let out = mountsweep(&args, d);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(
+            err.contains("theirs.parquet has no mountsweep metadata"),
+            "{err}"
+        );
+        assert!(!err.contains("fingerprint ,"), "{err}");
+        assert_eq!(std::fs::read(&theirs).unwrap(), bytes, "{extra:?}");
+    }
+    // Among the parts: refused, and never removed at consolidation.
+    let parts = d.join("results/other.parquet.parts");
+    std::fs::create_dir_all(&parts).unwrap();
+    let part = parts.join("part-theirs.parquet");
+    foreign_parquet(&part);
+    let out = mountsweep(&["run", &file], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("part-theirs.parquet has no mountsweep metadata"),
+        "{err}"
+    );
+    assert!(part.exists());
+    assert!(!d.join("results/other.parquet").exists());
+}
+
+#[test]
+fn threads_beyond_1024_are_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tiny(dir.path(), "threads", "600.0, 900.0", "");
+    for n in ["4294967295", "1025"] {
+        let started = Instant::now();
+        let out = mountsweep(&["run", &file, "--threads", n], dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("1..=1024"), "{err}");
+        assert!(started.elapsed() < Duration::from_secs(5));
+    }
+    // The largest is fine, and takes no more threads than there are jobs.
+    let out = mountsweep(&["run", &file, "--threads", "1024"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}
+
+fn spawn_run(args: &[&str], dir: &Path, env: &[(&str, &str)]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_mountsweep"))
+        .args(args)
+        .envs(env.iter().copied())
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn wait_for(what: &str, mut done: impl FnMut() -> bool) {
+    let started = Instant::now();
+    while !done() {
+        assert!(started.elapsed() < Duration::from_secs(60), "never: {what}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn signal(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Waits for `child` at most `limit`; its exit status, or None when it is still running.
+fn wait_at_most(child: &mut std::process::Child, limit: Duration) -> Option<i32> {
+    let started = Instant::now();
+    while started.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.code();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    None
+}
+
+/// Jobs of about a second each on this machine (none finishes within the tests' waits).
+const LONG: &str = "[set]\n\"solver.steps\" = 2000000\n\"spectral.enabled\" = false\n\
+                    [[axis]]\nkey = \"mounts.k1\"\nlinspace = [600.0, 6000.0, 8]\n";
+
+#[test]
+fn a_second_run_or_a_merge_onto_a_running_output_is_refused_naming_its_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = small_sweep(d, "busy", LONG);
+    let mut first = spawn_run(&["run", &file, "--threads", "1", "--quiet"], d, &[]);
+    let lock = d.join("results/.busy.parquet.lock");
+    let pid = first.id().to_string();
+    wait_for("the lock holds the first run's pid", || {
+        std::fs::read_to_string(&lock).is_ok_and(|s| s.trim() == pid)
+    });
+    let started = Instant::now();
+    let second = mountsweep(&["run", &file], d);
+    let err = text(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("mountsweep process {pid}")), "{err}");
+    assert!(
+        started.elapsed() < Duration::from_secs(10),
+        "refused at once"
+    );
+    // A merge onto the output the run writes, from anything, is refused the same way.
+    let ok = tiny(d, "small", "600.0", "");
+    assert_eq!(mountsweep(&["run", &ok], d).status.code(), Some(0));
+    let merge = mountsweep(
+        &[
+            "merge",
+            "results/small.parquet",
+            "--out",
+            "results/busy.parquet",
+        ],
+        d,
+    );
+    let err = text(&merge.stderr);
+    assert_eq!(merge.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("mountsweep process {pid}")), "{err}");
+    // The OS releases the lock of a killed run: the next run takes it.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let again = mountsweep(&["run", &ok, "--out", "results/busy.parquet"], d);
+    assert_eq!(again.status.code(), Some(0), "{}", text(&again.stderr));
+}
+
+#[test]
+fn a_signal_after_the_last_job_exits_0_with_the_table_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "late", "600.0, 900.0", "");
+    // The run waits 3 s between its last job (milliseconds in) and the table.
+    let mut child = spawn_run(
+        &["run", &file, "--quiet"],
+        d,
+        &[("MOUNTSWEEP_PAUSE_BEFORE_TABLE_MS", "3000")],
+    );
+    let parts = d.join("results/late.parquet.parts");
+    wait_for("the jobs' part", || {
+        std::fs::read_dir(&parts).is_ok_and(|mut e| e.next().is_some())
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    signal(&child, "TERM");
+    let code = wait_at_most(&mut child, Duration::from_secs(30));
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err.contains("kept in"), "{err}");
+    assert_eq!(read(&d.join("results/late.parquet")).height(), 2);
+    assert!(!parts.exists());
+}
+
+#[test]
+fn a_second_ctrl_c_exits_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = small_sweep(d, "impatient", LONG);
+    let mut child = spawn_run(&["run", &file, "--threads", "1", "--quiet"], d, &[]);
+    let lock = d.join("results/.impatient.parquet.lock");
+    wait_for("the run started", || lock.exists());
+    std::thread::sleep(Duration::from_millis(200));
+    signal(&child, "INT");
+    std::thread::sleep(Duration::from_millis(100));
+    let started = Instant::now();
+    signal(&child, "INT");
+    let code = wait_at_most(&mut child, Duration::from_secs(5));
+    assert_eq!(code, Some(1), "the second Ctrl-C did not end the run");
+    assert!(started.elapsed() < Duration::from_secs(2));
+}
+
+#[test]
+fn stale_temporaries_go_and_a_folder_as_output_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "stale", "600.0", "");
+    std::fs::create_dir_all(d.join("results/stale.parquet.parts")).unwrap();
+    // What a SIGKILLed writer (pid 999999, long gone) left: a table and a part half written.
+    let table_tmp = d.join("results/.stale.parquet.tmp-999999");
+    let part_tmp = d.join("results/stale.parquet.parts/.part-1-000000.parquet.tmp-999999");
+    let other = d.join("results/.other.parquet.tmp-999999");
+    for f in [&table_tmp, &part_tmp, &other] {
+        std::fs::write(f, b"half a table").unwrap();
+    }
+    let out = mountsweep(&["run", &file], d);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(!table_tmp.exists() && !part_tmp.exists());
+    assert!(
+        other.exists(),
+        "another output's temporaries are not this run's"
+    );
+
+    std::fs::create_dir_all(d.join("folder.parquet")).unwrap();
+    std::fs::create_dir_all(d.join("results/stale2.parquet")).unwrap();
+    let file2 = tiny(d, "stale2", "600.0", "");
+    for (f, args) in [(&file, vec!["--out", "folder.parquet"]), (&file2, vec![])] {
+        let mut all = vec!["run", f.as_str()];
+        all.extend(args);
+        let out = mountsweep(&all, d);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("is a folder"), "{err}");
+        assert!(!err.contains("ran"), "nothing ran: {err}");
+    }
+    assert!(!d.join("folder.parquet.parts").exists());
+    assert!(!d.join("results/stale2.parquet.parts").exists());
+}
+
+#[test]
+fn a_write_error_names_the_file_and_the_cause_not_thrift() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "full", "600.0, 900.0", "");
+    // Files of at most 8 blocks, as on a full disk: the part cannot be written.
+    let exe = env!("CARGO_BIN_EXE_mountsweep");
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            &format!("trap '' XFSZ; ulimit -f 8; exec '{exe}' run {file} --quiet"),
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("File too large"), "{err}");
+    assert!(err.contains(".parquet.tmp-"), "names the file: {err}");
+    assert!(!err.contains("thrift"), "{err}");
+}
+
+#[test]
+fn a_sweep_whose_every_job_failed_says_so_and_no_meaningless_share() {
+    let dir = tempfile::tempdir().unwrap();
+    // dt = 1 s diverges at once.
+    let file = small_sweep(
+        dir.path(),
+        "allfail",
+        "[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\"solver.dt\" = 1.0\n\
+         [[axis]]\nkey = \"mounts.k1\"\nvalues = [600.0, 900.0]\n",
+    );
+    let out = mountsweep(&["run", &file], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("% of compute"), "{err}");
+    assert!(err.contains("every one of the 2 jobs run failed"), "{err}");
+}
+
+#[test]
+fn a_damaged_part_says_to_delete_it_or_pass_fresh() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "cut", "600.0", "");
+    assert_eq!(
+        mountsweep(&["run", &file, "--out", "ref.parquet"], d)
+            .status
+            .code(),
+        Some(0)
+    );
+    let parts = d.join("results/cut.parquet.parts");
+    std::fs::create_dir_all(&parts).unwrap();
+    let whole = std::fs::read(d.join("ref.parquet")).unwrap();
+    std::fs::write(parts.join("part-x.parquet"), &whole[..whole.len() / 2]).unwrap();
+    let out = mountsweep(&["run", &file], d);
+    let err = text(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("part-x.parquet"), "{err}");
+    assert!(
+        err.contains("delete it") && err.contains("--fresh"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_rerun_with_nothing_to_do_reads_a_read_only_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = tiny(d, "ro", "600.0", "");
+    std::fs::create_dir_all(d.join("ro")).unwrap();
+    let out = mountsweep(&["run", &file, "--out", "ro/t.parquet"], d);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    std::fs::remove_file(d.join("ro/.t.parquet.lock")).unwrap();
+    let ro = d.join("ro");
+    let mut perms = std::fs::metadata(&ro).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);
+    std::fs::set_permissions(&ro, perms.clone()).unwrap();
+    if std::fs::write(ro.join("probe"), b"").is_ok() {
+        // Root writes anyway: nothing to learn here.
+        eprintln!("skipped: the folder is writable whatever its mode (root?)");
+        return;
+    }
+    let again = mountsweep(&["run", &file, "--out", "ro/t.parquet"], d);
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
+    std::fs::set_permissions(&ro, perms).unwrap();
+    let err = text(&again.stderr);
+    assert_eq!(again.status.code(), Some(0), "{err}");
+    assert!(err.contains("ran 0, skipped 1"), "{err}");
+}
+
+#[test]
+fn rank_leaves_non_finite_metrics_out_counts_them_and_never_calls_them_feasible() {
+    use polars::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = small_sweep(
+        d,
+        "nan",
+        "replicates = 3\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+         [[axis]]\nkey = \"mounts.k1\"\nvalues = [600.0, 900.0, 1200.0]\n",
+    );
+    assert_eq!(mountsweep(&["run", &file], d).status.code(), Some(0));
+    let df = read(&d.join("results/nan.parquet"));
+    // Design 0 (rows 0-2): one NaN heat_j. Design 1 (rows 3-5): NaN f_z_hz everywhere.
+    let heat: Vec<Option<f64>> = df.column("heat_j").unwrap().f64().unwrap().iter().collect();
+    let fz: Vec<Option<f64>> = df.column("f_z_hz").unwrap().f64().unwrap().iter().collect();
+    let clean_heat_of_0 = (heat[1].unwrap() + heat[2].unwrap()) / 2.0;
+    let heat: Vec<Option<f64>> = heat
+        .iter()
+        .enumerate()
+        .map(|(i, v)| if i == 0 { Some(f64::NAN) } else { *v })
+        .collect();
+    let fz: Vec<Option<f64>> = fz
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            if (3..6).contains(&i) {
+                Some(f64::NAN)
+            } else {
+                *v
+            }
+        })
+        .collect();
+    let mut df = df;
+    df.with_column(Column::new("heat_j".into(), heat)).unwrap();
+    df.with_column(Column::new("f_z_hz".into(), fz)).unwrap();
+    let file = std::fs::File::create(d.join("nan.parquet")).unwrap();
+    polars_io::parquet::write::ParquetWriter::new(file)
+        .finish(&mut df)
+        .unwrap();
+    let out = mountsweep(
+        &["rank", "nan.parquet", "--json", "--fz-band", "0.1,1000"],
+        d,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let designs = j["designs"].as_array().unwrap();
+    let by_k1 = |k1: f64| {
+        designs
+            .iter()
+            .find(|x| x["params"]["mounts.k1"].as_f64() == Some(k1))
+            .unwrap()
+    };
+    let (a, b, c) = (by_k1(600.0), by_k1(900.0), by_k1(1200.0));
+    assert_eq!(a["feasible"], false, "{a}");
+    assert_eq!(a["pareto"], false);
+    assert_eq!(a["missing"]["heat_j"], 1, "{a}");
+    assert_eq!(a["heat_j"]["n"], 2);
+    assert_eq!(a["heat_j"]["mean"].as_f64().unwrap(), clean_heat_of_0);
+    assert_eq!(
+        b["feasible"], false,
+        "a NaN frequency is not in the band: {b}"
+    );
+    assert_eq!(b["missing"]["f_z_hz"], 3, "{b}");
+    assert_eq!(c["feasible"], true, "{c}");
+    assert_eq!(designs[0]["params"]["mounts.k1"].as_f64(), Some(1200.0));
 }
