@@ -164,7 +164,7 @@ fn merge_refuses_other_plans_and_conflicting_rows() {
     let keys = vec!["mounts.k1".to_string()];
     let mut table = store::read_table(&dir.path().join("c.parquet"), &keys).unwrap();
     table.rows[4].metrics[1] = table.rows[4].metrics[1].map(|h| h * 2.0);
-    let meta = table.meta.clone().unwrap();
+    let meta = table.meta.clone();
     store::write_table(
         &dir.path().join("d.parquet"),
         &table.rows,
