@@ -69,7 +69,6 @@ fn sobol_indices_of_100k_rows(bencher: divan::Bencher) {
     let mut state = 7;
     let y: Vec<f64> = (0..n * (dims + 2)).map(|_| noise(&mut state)).collect();
     bencher.bench_local(|| {
-        sobol::analyze(divan::black_box(&y), dims, false, &Bootstrap::default())
-            .expect("indices")
+        sobol::analyze(divan::black_box(&y), dims, false, &Bootstrap::default()).expect("indices")
     });
 }

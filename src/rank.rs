@@ -1,5 +1,9 @@
 //! Ranking the designs of a results table: statistics over replicates (polars, lazy), opt-in
 //! design limits, the Pareto front, and paired differences under common random numbers.
+//!
+//! A replicate whose value of a metric is missing or not finite (NaN, ±∞) failed for that
+//! metric: it is left out of the metric's statistics, counted in [`DesignRank::missing`], and
+//! makes the design infeasible when the metric is the ranking's, a limit's or an objective's.
 
 use std::collections::BTreeMap;
 
@@ -109,6 +113,8 @@ pub struct DesignRank {
     pub pareto: bool,
     /// Statistics of every metric (and the derived quantities) with at least one value.
     pub stats: BTreeMap<String, Stat>,
+    /// Replicates that finished (status ok) without a finite value, by metric.
+    pub missing: BTreeMap<String, usize>,
     /// Against the first design, for the next few (`by` metric).
     pub vs_first: Option<Paired>,
     /// With scenarios: each of the design's scenarios, in plan order (empty without).
@@ -184,13 +190,18 @@ pub fn rank_over(
     conditions: Option<&Conditions>,
 ) -> Result<Ranking, RankError> {
     let (param_keys, metrics) = columns(&table, by)?;
-    let jobs = with_derived(table.lazy());
+    let names: Vec<String> = table
+        .get_column_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let jobs = with_derived(table.lazy(), &names);
     let common_seeds = common_seeds(&jobs)?;
     let (param_keys, mut out, per_replicate, scenario) = match conditions {
         None => {
-            let (mut designs, per_replicate) = summarise(jobs, &param_keys, &metrics, by)?;
+            let (mut designs, per_replicate) = summarise(jobs, &param_keys, &metrics, by, limits)?;
             for d in &mut designs {
-                d.violations = violations_with_failures(d, limits);
+                d.violations = violations_with_failures(d, by, limits);
                 d.feasible = d.violations.is_empty() && d.stats.contains_key(by);
             }
             (param_keys, designs, per_replicate, None)
@@ -262,11 +273,30 @@ fn columns(table: &DataFrame, by: &str) -> Result<(Vec<String>, Vec<String>), Ra
     Ok((param_keys, metrics))
 }
 
-/// The jobs with the [`DERIVED`] quantities.
-fn with_derived(jobs: LazyFrame) -> LazyFrame {
-    let larger = |a: Expr, b: Expr| when(a.clone().gt_eq(b.clone())).then(a).otherwise(b);
+/// The jobs with non-finite values made null (a NaN or ±∞ is no value: never averaged,
+/// counted as missing) and the [`DERIVED`] quantities.
+fn with_derived(jobs: LazyFrame, names: &[String]) -> LazyFrame {
+    // Null where either is missing or NaN: a comparison with NaN decides nothing.
+    let larger = |a: Expr, b: Expr| {
+        when(a.clone().gt_eq(b.clone()))
+            .then(a.clone())
+            .when(b.clone().gt(a))
+            .then(b)
+            .otherwise(lit(NULL).cast(DataType::Float64))
+    };
     let square = |c: &str| col(c) * col(c);
-    jobs.with_columns([
+    let finite = |c: &str| {
+        when(col(c).is_finite())
+            .then(col(c))
+            .otherwise(lit(NULL).cast(DataType::Float64))
+            .alias(c)
+    };
+    let measured: Vec<Expr> = COLUMNS
+        .iter()
+        .filter(|c| names.iter().any(|n| n == c.name))
+        .map(|c| finite(c.name))
+        .collect();
+    jobs.with_columns(measured).with_columns([
         larger(col("deform_peak_x_m"), col("deform_peak_y_m")).alias("deform_peak_xy_m"),
         larger(
             larger(col("deform_peak_x_m"), col("deform_peak_y_m")),
@@ -301,6 +331,7 @@ fn summarise(
     param_keys: &[String],
     metrics: &[String],
     by: &str,
+    limits: &Limits,
 ) -> Result<(Vec<DesignRank>, DataFrame), RankError> {
     // Every design, with its parameters and its counts of replicates and failures.
     let mut per_design: Vec<Expr> = param_keys.iter().map(|k| col(k.as_str()).first()).collect();
@@ -375,10 +406,18 @@ fn summarise(
         let replicates = replicate_counts[i].unwrap_or(0.0) as usize;
         let failed = failure_counts[i].unwrap_or(0.0) as usize;
         let mut design_stats = BTreeMap::new();
-        if let Some(&row) = stats_row.get(&id) {
-            for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
-                let n = n[row].unwrap_or(0.0) as usize;
-                if let (true, Some(mean), Some(max)) = (n > 0, mean[row], max[row]) {
+        let mut missing = BTreeMap::new();
+        let finished = replicates.saturating_sub(failed);
+        for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
+            let row = stats_row.get(&id).copied();
+            let n = row.and_then(|r| n[r]).unwrap_or(0.0) as usize;
+            // A metric no replicate has (spectra off, no [thermal]) is not asked for, unless
+            // the ranking judges by it.
+            if finished > n && (n > 0 || judged(m, by, limits)) {
+                missing.insert(m.clone(), finished - n);
+            }
+            if let (Some(row), true) = (row, n > 0) {
+                if let (Some(mean), Some(max)) = (mean[row], max[row]) {
                     design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
                 }
             }
@@ -393,6 +432,7 @@ fn summarise(
             violations: Vec::new(),
             pareto: false,
             stats: design_stats,
+            missing,
             vs_first: None,
             scenarios: Vec::new(),
             worst_scenario: None,
@@ -412,8 +452,18 @@ fn floats(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, RankError> {
 }
 
 /// The limits a design breaks, after the failed replicates if there are any.
-fn violations_with_failures(d: &DesignRank, limits: &Limits) -> Vec<Violation> {
+fn violations_with_failures(d: &DesignRank, by: &str, limits: &Limits) -> Vec<Violation> {
     let mut v = violations(&d.stats, limits);
+    // A replicate without a finite value of a metric the ranking judges by.
+    for (m, k) in &d.missing {
+        if judged(m, by, limits) {
+            v.push(Violation {
+                limit: format!("replicates without a finite {m} (of {})", d.replicates),
+                value: *k as f64,
+                bound: 0.0,
+            });
+        }
+    }
     if d.failed > 0 {
         v.insert(
             0,
@@ -425,6 +475,16 @@ fn violations_with_failures(d: &DesignRank, limits: &Limits) -> Vec<Violation> {
         );
     }
     v
+}
+
+/// Whether `metric` decides a design's feasibility or place: the ranking's, a limit's, an
+/// objective of the Pareto front.
+fn judged(metric: &str, by: &str, limits: &Limits) -> bool {
+    metric == by
+        || OBJECTIVES.contains(&metric)
+        || (limits.fz_band_hz.is_some() && metric == "f_z_hz")
+        || (limits.max_deform_xy_m.is_some() && metric == "deform_peak_xy_m")
+        || (limits.max_temp_rise_k.is_some() && metric == "temp_rise_max_k")
 }
 
 fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation> {

@@ -101,6 +101,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         quiet: true,
         shard: None,
         interrupt: Some(interrupt),
+        pause_before_table: None,
     };
     if args.fresh {
         for path in [&out, &validate_out] {
@@ -142,7 +143,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                     .map_or("none feasible yet".to_string(), |r| {
                         format!("{:.6e} {unit}", sign * r.evaluation.objective)
                     });
-                eprintln!(
+                note!(
                     "iteration {}: {} designs evaluated, {} rejected by the modal screen; {} in all; \
                  incumbent {best}",
                     it.iteration,
@@ -233,13 +234,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         study: &study,
     };
     if args.json {
-        println!("{}", report.json());
+        outln!("{}", report.json());
     } else {
-        print!("{}", report.text());
+        out!("{}", report.text());
         for p in pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
-        println!(
+        outln!(
             "results: {} (every evaluation; `mountsweep rank {} --sweep {}` lists the incumbent \
              first), validation: {}",
             out.display(),

@@ -124,11 +124,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
-        println!("{}", json_of(&ranking));
+        outln!("{}", json_of(&ranking));
     } else {
-        print!("{}", table_of(&ranking, path, jobs, args.top));
+        out!("{}", table_of(&ranking, path, jobs, args.top));
         for p in &pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
     }
     Ok(())
@@ -254,6 +254,9 @@ fn json_of(r: &Ranking) -> Value {
             o.insert("feasible".into(), json!(d.feasible));
             o.insert("pareto".into(), json!(d.pareto));
             o.insert("violations".into(), violations_json(&d.violations));
+            if !d.missing.is_empty() {
+                o.insert("missing".into(), json!(d.missing));
+            }
             if let Some(p) = d.vs_first {
                 o.insert(
                     "vs_first".into(),

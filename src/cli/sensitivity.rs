@@ -58,33 +58,25 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let plan = Plan::expand(file).map_err(|e| bad(e.into()))?;
     let path = &args.results;
     let table = store::read_table(path, &plan.param_keys()).map_err(|e| bad(e.into()))?;
-    match &table.meta {
-        None => {
-            return Err(bad(anyhow!(
-                "{}: not a mountsweep results table (no plan hash in its metadata)",
-                path.display()
-            )));
-        }
-        Some(meta) if meta.model_fingerprint != plan.fingerprint => {
-            return Err(bad(anyhow!(
-                "{}: results of another model than {} makes (fingerprint {}, the sweep's is \
-                 {}); pass the sweep file that made the table",
-                path.display(),
-                args.sweep.display(),
-                meta.model_fingerprint,
-                plan.fingerprint
-            )));
-        }
-        Some(meta) if meta.plan_hash != plan.plan_hash => {
-            return Err(bad(anyhow!(
-                "{}: made by another plan than {} (another design, factors, replicates or \
-                 seed); run `mountsweep run {}` to bring the table to this plan",
-                path.display(),
-                args.sweep.display(),
-                args.sweep.display()
-            )));
-        }
-        Some(_) => {}
+    let meta = &table.meta;
+    if meta.model_fingerprint != plan.fingerprint {
+        return Err(bad(anyhow!(
+            "{}: results of another model than {} makes (fingerprint {}, the sweep's is {}); \
+             pass the sweep file that made the table",
+            path.display(),
+            args.sweep.display(),
+            meta.model_fingerprint,
+            plan.fingerprint
+        )));
+    }
+    if meta.plan_hash != plan.plan_hash {
+        return Err(bad(anyhow!(
+            "{}: made by another plan than {} (another design, factors, replicates or seed); \
+             run `mountsweep run {}` to bring the table to this plan",
+            path.display(),
+            args.sweep.display(),
+            args.sweep.display()
+        )));
     }
     let options = Options {
         metrics: if args.metrics.is_empty() {
@@ -113,11 +105,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
-        println!("{}", json_of(&report));
+        outln!("{}", json_of(&report));
     } else {
-        print!("{}", text_of(&report, &options));
+        out!("{}", text_of(&report, &options));
         for p in pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
     }
     Ok(())

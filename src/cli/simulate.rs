@@ -72,8 +72,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if args.print_model {
         let file = source.model_file()?;
         let text = toml::to_string(&file).map_err(|e| Failure::Failed(e.into()))?;
-        println!("# mountsweep {} model: {name}", mountsweep::VERSION);
-        println!("{}", text.trim_end());
+        outln!("# mountsweep {} model: {name}", mountsweep::VERSION);
+        outln!("{}", text.trim_end());
         return Ok(());
     }
     if let Some(path) = &args.trace {
@@ -87,6 +87,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
         trace_every: args.trace.as_ref().map(|_| args.trace_every),
         curves: args.plot.is_some(),
     };
+    // The trace goes to its file in row groups as the job runs, not held whole in memory.
+    let stream = match &args.trace {
+        Some(path) => {
+            Some(mountsweep::trace::stream_to(path).map_err(|e| Failure::Failed(e.into()))?)
+        }
+        None => None,
+    };
     let mut result = job::simulate(&model, args.seed, options);
     let dt_check = if args.check_dt {
         Some(check_dt(&source, &model, args.seed, &mut result)?)
@@ -95,10 +102,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
 
     for w in &result.warnings {
-        eprintln!("warning: {w}");
+        note!("warning: {w}");
     }
-    if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
-        mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
+    match (&args.trace, &result.trace) {
+        (Some(path), Some(trace)) => {
+            mountsweep::trace::write_trace(path, trace).map_err(|e| Failure::Failed(e.into()))?;
+        }
+        _ => {
+            if let Some(s) = &stream {
+                s.abandon();
+            }
+        }
     }
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
@@ -114,11 +128,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 "relative_change": c.relative_change,
             });
         }
-        println!("{j}");
+        outln!("{j}");
     } else {
-        print!("{}", summary(&name, &result));
+        out!("{}", summary(&name, &result));
         if let Some(c) = &dt_check {
-            println!(
+            outln!(
                 "\ntime-step check: at Δt = {:e} s the heat is {:.4e} J, {:+.3} % of the run above",
                 c.dt_s,
                 c.heat_j.unwrap_or(f64::NAN),
@@ -126,10 +140,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
             );
         }
         if let Some(path) = &args.trace {
-            println!("\ntrace: {}", path.display());
+            outln!("\ntrace: {}", path.display());
         }
         for p in &pictures {
-            println!("picture: {}", p.display());
+            outln!("picture: {}", p.display());
         }
     }
     Ok(())

@@ -320,7 +320,8 @@ pub(super) fn over_scenarios(
         })
         .collect();
     aggregated.with_column(Column::new("design_id".into(), ids))?;
-    let (mut designs, per_replicate) = summarise(aggregated.lazy(), &design_keys, metrics, by)?;
+    let (mut designs, per_replicate) =
+        summarise(aggregated.lazy(), &design_keys, metrics, by, limits)?;
 
     // Each scenario's own statistics, given to its design.
     let at: BTreeMap<Vec<u64>, usize> = designs
@@ -332,7 +333,7 @@ pub(super) fn over_scenarios(
         .iter()
         .map(|s| keys.iter().cloned().zip(s.iter().copied()).collect())
         .collect();
-    let (per_scenario, _) = summarise(jobs, param_keys, metrics, by)?;
+    let (per_scenario, _) = summarise(jobs, param_keys, metrics, by, limits)?;
     for p in per_scenario {
         let value = |k: &String| {
             p.params
