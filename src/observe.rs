@@ -152,7 +152,7 @@ pub const TRACE_COLUMNS: [&str; 16] = [
 
 /// Every `every`-th sample of the time series, column by column, for plotting elsewhere.
 ///
-/// When [`crate::trace::stream_to`] has opened a file for it, the trace writes a row group
+/// Given a stream ([`crate::trace::stream_to`]), the trace writes a row group
 /// there every [`crate::trace::ROW_GROUP`] rows and keeps only the rows since: its memory is
 /// bounded whatever the run's length. Otherwise it keeps every row in `columns`.
 #[derive(Debug, Clone)]
@@ -164,9 +164,9 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// Keeps samples n = 0, every, 2·every, …; `steps` is the number of steps expected.
-    pub fn new(every: u64, steps: u64) -> Self {
-        let stream = crate::trace::take_stream();
+    /// Keeps samples n = 0, every, 2·every, …; `steps` is the number of steps expected; the rows
+    /// go to `stream` as they come, when one is given.
+    pub fn new(every: u64, steps: u64, stream: Option<crate::trace::Stream>) -> Self {
         let rows = steps.div_ceil(every.max(1)) as usize;
         let capacity = if stream.is_some() {
             rows.min(crate::trace::ROW_GROUP)
@@ -189,7 +189,7 @@ impl Trace {
     /// Takes lane `lane`'s sample when its step is one to keep.
     #[inline(always)]
     pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
-        if s.n % self.every != 0 {
+        if !s.n.is_multiple_of(self.every) {
             return;
         }
         let at = |x: &V| x.lane(lane);
@@ -205,11 +205,10 @@ impl Trace {
         for (col, v) in self.columns.iter_mut().zip(row) {
             col.push(v);
         }
-        if let Some(stream) = &self.stream {
-            if self.columns[0].len() >= crate::trace::ROW_GROUP {
+        if let Some(stream) = &self.stream
+            && self.columns[0].len() >= crate::trace::ROW_GROUP {
                 stream.write(&mut self.columns);
             }
-        }
     }
 }
 
@@ -238,7 +237,7 @@ impl Curves {
     /// Takes lane `lane`'s sample when its step is one to keep.
     #[inline(always)]
     pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
-        if s.n % self.every != 0 {
+        if !s.n.is_multiple_of(self.every) {
             return;
         }
         self.t_s.push(s.t_s);

@@ -48,14 +48,6 @@ impl std::fmt::Debug for Stream {
     }
 }
 
-/// The stream the next [`Trace`] writes to: set by [`stream_to`], taken by `Trace::new`.
-static NEXT: Mutex<Option<Stream>> = Mutex::new(None);
-
-/// The stream [`stream_to`] opened, for the trace being made (once).
-pub(crate) fn take_stream() -> Option<Stream> {
-    NEXT.lock().unwrap_or_else(|e| e.into_inner()).take()
-}
-
 fn parquet_error(path: &Path) -> impl Fn(PolarsError) -> TraceError + '_ {
     move |e| TraceError::Parquet {
         path: path.to_path_buf(),
@@ -73,8 +65,9 @@ fn frame(columns: &[Vec<f64>]) -> Result<DataFrame, PolarsError> {
     DataFrame::new(height, columns)
 }
 
-/// Opens `path` (under a temporary name) for the trace of the next job run: its rows go there
-/// in row groups as the job runs, and [`write_trace`] completes the table.
+/// Opens `path` (under a temporary name) for a job's trace: given to
+/// [`crate::job::simulate_traced`], its rows go there in row groups as the job runs, and
+/// [`write_trace`] completes the table.
 pub fn stream_to(path: &Path) -> Result<Stream, TraceError> {
     let tmp = temporary_name(path);
     let file = File::create(&tmp).map_err(|source| TraceError::Io {
@@ -98,7 +91,6 @@ pub fn stream_to(path: &Path) -> Result<Stream, TraceError> {
         writer: Some(writer),
         error: None,
     })));
-    *NEXT.lock().unwrap_or_else(|e| e.into_inner()) = Some(stream.clone());
     Ok(stream)
 }
 
@@ -148,7 +140,6 @@ impl Stream {
         let mut sink = self.0.lock().unwrap_or_else(|e| e.into_inner());
         sink.writer = None;
         let _ = std::fs::remove_file(&sink.tmp);
-        NEXT.lock().unwrap_or_else(|e| e.into_inner()).take();
     }
 }
 

@@ -156,7 +156,7 @@ fn plain_welch(
     }
     let scale = 1.0 / (fs * window.iter().map(|w| w * w).sum::<f64>());
     for (k, row) in sums.iter_mut().enumerate() {
-        let one_sided = if k == 0 || (k == bins - 1 && nperseg % 2 == 0) {
+        let one_sided = if k == 0 || (k == bins - 1 && nperseg.is_multiple_of(2)) {
             1.0
         } else {
             2.0

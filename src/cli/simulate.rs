@@ -94,7 +94,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
         None => None,
     };
-    let mut result = job::simulate(&model, args.seed, options);
+    let mut result = match &stream {
+        Some(s) => job::simulate_traced(&model, args.seed, options, s.clone()),
+        None => job::simulate(&model, args.seed, options),
+    };
     let dt_check = if args.check_dt {
         Some(check_dt(&source, &model, args.seed, &mut result)?)
     } else {

@@ -125,7 +125,7 @@ pub fn elementary_effects(
     y: &[f64],
     levels: u32,
 ) -> Result<Vec<Vec<f64>>, MorrisError> {
-    if levels < 2 || levels % 2 != 0 {
+    if levels < 2 || !levels.is_multiple_of(2) {
         return Err(MorrisError::BadLevels { levels });
     }
     let dims = x.first().map_or(0, Vec::len);
@@ -133,7 +133,7 @@ pub fn elementary_effects(
         return Err(MorrisError::NoFactors);
     }
     let per = dims + 1;
-    if x.len() != y.len() || x.len() % per != 0 || x.len() / per < 2 {
+    if x.len() != y.len() || !x.len().is_multiple_of(per) || x.len() / per < 2 {
         return Err(MorrisError::BadLength {
             rows: x.len(),
             outputs: y.len(),

@@ -109,7 +109,7 @@ impl Layout {
             return Err(SobolError::NoFactors);
         }
         let per = if second_order { 2 * dims + 2 } else { dims + 2 };
-        if y.is_empty() || y.len() % per != 0 {
+        if y.is_empty() || !y.len().is_multiple_of(per) {
             return Err(SobolError::BadLength {
                 len: y.len(),
                 per,

@@ -105,6 +105,19 @@ pub fn simulate(model: &Model, seed: u64, options: JobOptions) -> JobResult {
     run_batch_on(None, &[(model, seed)], options, &mut Workspace::default()).remove(0)
 }
 
+/// [`simulate`], its trace (with [`JobOptions::trace_every`]) written to `stream` in row
+/// groups as the job runs rather than held in memory.
+pub fn simulate_traced(
+    model: &Model,
+    seed: u64,
+    options: JobOptions,
+    stream: crate::trace::Stream,
+) -> JobResult {
+    let job = [(model, seed)];
+    let mut workspace = Workspace::default();
+    batch::<f64>(&job, options, Some(stream), &mut workspace, run_scalar).remove(0)
+}
+
 /// Runs `jobs` (model, seed) of any shapes: those of one [`Shape`] together in batches
 /// ([`run_batch`]); results in the order of `jobs`.
 pub fn run_jobs(
@@ -173,7 +186,15 @@ pub fn run_batch_on(
     let Some(simd) = path else {
         return jobs
             .iter()
-            .flat_map(|job| batch::<f64>(std::slice::from_ref(job), options, workspace, run_scalar))
+            .flat_map(|job| {
+                batch::<f64>(
+                    std::slice::from_ref(job),
+                    options,
+                    None,
+                    workspace,
+                    run_scalar,
+                )
+            })
             .collect();
     };
     assert!(!options.records(), "records are kept on the scalar path");
@@ -187,13 +208,15 @@ pub fn run_batch_on(
         results.extend(match simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX-512F (checked against `Simd::available` above).
-            Simd::Avx512 => batch(chunk, options, workspace, |r, o| unsafe {
+            Simd::Avx512 => batch(chunk, options, None, workspace, |r, o| unsafe {
                 run_avx512(r, o)
             }),
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX2 (checked above).
-            Simd::Avx2 => batch(chunk, options, workspace, |r, o| unsafe { run_avx2(r, o) }),
-            _ => batch(chunk, options, workspace, run_portable),
+            Simd::Avx2 => batch(chunk, options, None, workspace, |r, o| unsafe {
+                run_avx2(r, o)
+            }),
+            _ => batch(chunk, options, None, workspace, run_portable),
         });
     }
     results
@@ -223,6 +246,7 @@ fn run_portable(run: Run<Lanes<2>>, obs: &mut Observers<Lanes<2>>) -> Vec<Outcom
 fn batch<V: Real>(
     jobs: &[(&Model, u64)],
     options: JobOptions,
+    stream: Option<crate::trace::Stream>,
     workspace: &mut Workspace,
     kernel: impl FnOnce(Run<V>, &mut Observers<V>) -> Vec<Outcome>,
 ) -> Vec<JobResult> {
@@ -249,7 +273,7 @@ fn batch<V: Real>(
         heating: (!heating.is_empty()).then(|| Heating::side_by_side(&heating)),
     };
     let estimators = jobs.iter().map(|(m, _)| workspace.estimator(m)).collect();
-    let mut observers = Observers::new(V::LANES, estimators, model0.steps, options);
+    let mut observers = Observers::new(V::LANES, estimators, model0.steps, options, stream);
     let outcomes = kernel(run, &mut observers);
     let per_job_s = started.elapsed().as_secs_f64() / jobs.len() as f64;
     // The modes depend on the model alone: once for the replicates of a design.

@@ -40,6 +40,7 @@ impl<V: Real> Observers<V> {
         estimators: Vec<Option<HeatCoherence>>,
         steps: u64,
         options: JobOptions,
+        stream: Option<crate::trace::Stream>,
     ) -> Self {
         let scalar = lanes == 1;
         Self {
@@ -51,7 +52,7 @@ impl<V: Real> Observers<V> {
             trace: options
                 .trace_every
                 .filter(|_| scalar)
-                .map(|k| Trace::new(k, steps)),
+                .map(|k| Trace::new(k, steps, stream)),
             curves: (options.curves && scalar).then(|| Curves::new(steps, 4000)),
         }
     }

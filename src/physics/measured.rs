@@ -90,7 +90,7 @@ fn integrate_twice(a: &[f64], h: f64, fc: f64) -> (Vec<f64>, Vec<f64>) {
     let mut disp = spectrum.clone();
     let mut vel = spectrum;
     for j in 0..disp.len() {
-        let nyquist = n % 2 == 0 && j == n / 2;
+        let nyquist = n.is_multiple_of(2) && j == n / 2;
         if j == 0 || nyquist {
             disp[j] = Complex64::new(0.0, 0.0);
             vel[j] = Complex64::new(0.0, 0.0);

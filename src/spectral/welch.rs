@@ -283,7 +283,7 @@ impl Transform {
         }
         let half = n / 2;
         let fft = FftPlanner::<f64>::new().plan_fft_forward(half);
-        let count = if n % 4 == 0 { n / 4 } else { n / 4 + 1 };
+        let count = if n.is_multiple_of(4) { n / 4 } else { n / 4 + 1 };
         // realfft's compute_twiddle, then its scaling by one half.
         let angle = |k: usize| -2f64 * std::f64::consts::PI / n as f64 * k as f64;
         let zero = Complex64::new(0.0, 0.0);
@@ -349,7 +349,7 @@ fn as_reals(z: &mut [Complex64]) -> &mut [f64] {
 /// [`sum`] of the segment over its length.
 fn window_into(older: &[f64], newer: &[f64], window: &[f64], out: &mut [f64]) {
     let n = out.len();
-    let mean = if older.len() % 8 == 0 {
+    let mean = if older.len().is_multiple_of(8) {
         sum_of_two(older, newer) / n as f64
     } else {
         out[..older.len()].copy_from_slice(older);
@@ -428,7 +428,7 @@ fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64]
         *r_hi = half_sum_re - twiddled_re;
         *i_hi = twiddled_im - half_diff_im;
     }
-    if half % 2 == 0 {
+    if half.is_multiple_of(2) {
         // The centre bin, N/4, pairs with itself.
         let centre = z[half / 2];
         re[half / 2] = centre.re;
