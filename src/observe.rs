@@ -206,9 +206,10 @@ impl Trace {
             col.push(v);
         }
         if let Some(stream) = &self.stream
-            && self.columns[0].len() >= crate::trace::ROW_GROUP {
-                stream.write(&mut self.columns);
-            }
+            && self.columns[0].len() >= crate::trace::ROW_GROUP
+        {
+            stream.write(&mut self.columns);
+        }
     }
 }
 

@@ -417,9 +417,10 @@ fn summarise(
                 missing.insert(m.clone(), finished - n);
             }
             if let (Some(row), true) = (row, n > 0)
-                && let (Some(mean), Some(max)) = (mean[row], max[row]) {
-                    design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
-                }
+                && let (Some(mean), Some(max)) = (mean[row], max[row])
+            {
+                design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
+            }
         }
         out.push(DesignRank {
             rank: 0,
@@ -504,13 +505,14 @@ fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation>
         }
     }
     if let (Some(max), Some(s)) = (limits.max_deform_xy_m, stats.get("deform_peak_xy_m"))
-        && s.mean > max {
-            v.push(Violation {
-                limit: "horizontal peak deformation (m)".into(),
-                value: s.mean,
-                bound: max,
-            });
-        }
+        && s.mean > max
+    {
+        v.push(Violation {
+            limit: "horizontal peak deformation (m)".into(),
+            value: s.mean,
+            bound: max,
+        });
+    }
     if let Some(max) = limits.max_temp_rise_k {
         match stats.get("temp_rise_max_k") {
             Some(s) if s.mean > max => v.push(Violation {

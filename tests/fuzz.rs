@@ -150,11 +150,12 @@ fn feed(kind: Kind, input: &[u8], scratch: &Path) {
             if let Ok(file) = SweepFile::parse(&path, &text) {
                 // Planning checks each axis value on the model: only for small grids.
                 if file.axes.iter().map(|a| a.len()).sum::<usize>() <= 64
-                    && let Ok(plan) = Plan::expand(file) {
-                        for i in 0..plan.jobs().min(3) {
-                            let _ = plan.model(&plan.job(i));
-                        }
+                    && let Ok(plan) = Plan::expand(file)
+                {
+                    for i in 0..plan.jobs().min(3) {
+                        let _ = plan.model(&plan.job(i));
                     }
+                }
             }
         }
         Kind::Model => {

@@ -56,12 +56,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut signals = Signals::read(&args.signals).map_err(|e| Failure::BadInput(e.into()))?;
     let file = args.signals.display();
     if let Some(name) = &args.output
-        && !signals.move_to_end(name) {
-            return Err(bad(format!(
-                "--output {name}: {file} has no such column; its columns are {}",
-                signals.names.join(", ")
-            )));
-        }
+        && !signals.move_to_end(name)
+    {
+        return Err(bad(format!(
+            "--output {name}: {file} has no such column; its columns are {}",
+            signals.names.join(", ")
+        )));
+    }
     if let Some(inputs) = &args.inputs {
         let output = signals.names.len().checked_sub(1);
         let mut names = Vec::new();

@@ -20,12 +20,13 @@ use std::time::Instant;
 use observers::Observers;
 pub use result::{EnergyAudit, JobResult};
 
-pub use crate::integrate::{Divergence, Status};
+pub use crate::integrate::{Divergence, HeatLedger, Status};
 use crate::integrate::{Outcome, Run};
 pub use crate::lanes::Simd;
 use crate::lanes::{Lanes, Real};
 use crate::modal::{self, Modes};
 use crate::model::Model;
+pub use crate::observe::{Curves, FluxStats, MotionStats, TRACE_COLUMNS, Trace};
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
 use crate::physics::thermal::Heating;

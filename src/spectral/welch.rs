@@ -283,7 +283,11 @@ impl Transform {
         }
         let half = n / 2;
         let fft = FftPlanner::<f64>::new().plan_fft_forward(half);
-        let count = if n.is_multiple_of(4) { n / 4 } else { n / 4 + 1 };
+        let count = if n.is_multiple_of(4) {
+            n / 4
+        } else {
+            n / 4 + 1
+        };
         // realfft's compute_twiddle, then its scaling by one half.
         let angle = |k: usize| -2f64 * std::f64::consts::PI / n as f64 * k as f64;
         let zero = Complex64::new(0.0, 0.0);

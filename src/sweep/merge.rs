@@ -194,9 +194,10 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
             }
         }
         if let Some((_, n)) = meta.shard.split_once('/')
-            && let Ok(n) = n.parse::<u64>() {
-                shard_counts.insert(n);
-            }
+            && let Ok(n) = n.parse::<u64>()
+        {
+            shard_counts.insert(n);
+        }
         for row in table.rows {
             let place = (row.job_key.clone(), row.plan_index);
             match rows.get(&place) {

@@ -87,9 +87,10 @@ impl Plan {
         }
         let signals = Arc::new(SignalCache::default());
         if problems.is_empty()
-            && let Err(e) = base.build_with(&signals) {
-                problems.extend(model_problem(e, file.place("set")));
-            }
+            && let Err(e) = base.build_with(&signals)
+        {
+            problems.extend(model_problem(e, file.place("set")));
+        }
         if !problems.is_empty() {
             return Err(SweepError::Invalid(problems));
         }
@@ -245,12 +246,13 @@ impl Plan {
         };
         // The first design as a whole (combinations beyond it become error rows).
         if plan.jobs() > 0
-            && let Err(e) = plan.design_model(0) {
-                return Err(SweepError::Invalid(model_problem(
-                    e,
-                    plan.file.place("axis"),
-                )));
-            }
+            && let Err(e) = plan.design_model(0)
+        {
+            return Err(SweepError::Invalid(model_problem(
+                e,
+                plan.file.place("axis"),
+            )));
+        }
         Ok(plan)
     }
 
