@@ -55,15 +55,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
             args.sweep.display()
         )));
     };
-    if !study::is_objective(&setup.objective) {
-        let names: Vec<&str> = mountsweep::sweep::COLUMNS.iter().map(|c| c.name).collect();
-        return Err(bad(anyhow!(
-            "{}: `optimize.objective`: {:?} is not a numeric result column; the columns are {}",
-            plan.file.place("optimize.objective"),
-            setup.objective,
-            names.join(", ")
-        )));
-    }
     let r = &plan.file.rank;
     let limits = Limits {
         fz_band_hz: r.fz_band_hz,
@@ -81,10 +72,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         )));
     }
     let validate_out = out.with_extension("validate.parquet");
-    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Failure::Failed(anyhow!("cannot make folder {}: {e}", dir.display())))?;
-    }
     let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, interrupt.clone())
@@ -102,14 +89,19 @@ pub fn run(args: Args) -> Result<(), Failure> {
         shard: None,
         interrupt: Some(interrupt),
     };
+    let mut study = Study::new(&plan, options.clone(), limits);
+    // Before anything is written or removed: a band no design meets is bad input.
+    screen_the_band(&plan, &study, &limits)?;
+    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Failed(anyhow!("cannot make folder {}: {e}", dir.display())))?;
+    }
     if args.fresh {
         for path in [&out, &validate_out] {
             let _ = std::fs::remove_file(path);
             let _ = std::fs::remove_dir_all(mountsweep::sweep::store::parts_dir(path));
         }
     }
-    let mut study = Study::new(&plan, options.clone(), limits);
-    screen_the_band(&plan, &study, &limits)?;
 
     let dims = plan.file.factors.len();
     let initial = initial_designs(dims, setup.initial, plan.file.seed);
@@ -144,15 +136,19 @@ pub fn run(args: Args) -> Result<(), Failure> {
                     });
                 eprintln!(
                     "iteration {}: {} designs evaluated, {} rejected by the modal screen; {} in all; \
-                 incumbent {best}",
+                 incumbent {best}; search step {:.2e}",
                     it.iteration,
                     it.evaluated.len(),
                     it.rejected.len(),
                     it.evaluations,
+                    it.scale,
                 );
             }
         },
     );
+    if let Err(e) = study.finish_search() {
+        return Err(Failure::Failed(e.into()));
+    }
     match study.halted.take() {
         Some(Halt::Stopped(_)) => {
             return Err(Failure::Failed(anyhow!(
@@ -413,6 +409,12 @@ impl Report<'_> {
                     "iteration": r.iteration,
                     "objective": self.saa[i].objective.as_ref().map(stat_json),
                     "validated": v.and_then(|v| v.objective.as_ref()).map(stat_json),
+                    "validated_metrics": v.map(|v| {
+                        v.means
+                            .iter()
+                            .map(|(k, x)| (k.clone(), json!(x)))
+                            .collect::<Map<String, Value>>()
+                    }),
                     "vs_best": vs_best.map(|(m, ci)| json!({
                         "mean": m, "ci95_low": ci.map(|c| c.0), "ci95_high": ci.map(|c| c.1)
                     })),
@@ -490,6 +492,7 @@ impl Report<'_> {
                 "f_z_hz",
                 "deform_peak_x_m",
                 "deform_peak_y_m",
+                "deform_peak_xy_m",
                 "temp_rise_max_k",
             ]
             .contains(&name.as_str())

@@ -13,14 +13,14 @@ use super::problem::{Evaluation, Problem, Screen};
 use crate::model::Model;
 use crate::rank::{Limits, Stat, t_975};
 use crate::sweep::executor::{RunError, RunOptions, RunSummary, run_specs};
-use crate::sweep::{JobRow, JobSpec, Plan, Sense, result_column, store};
+use crate::sweep::{JobRow, JobSpec, Plan, Sense, store};
 
 /// The objective and constraints of a design, from its replicates' rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assessed {
     /// Statistics of the objective column over the replicates that finished.
     pub objective: Option<Stat>,
-    /// Replicate means of every result column.
+    /// Replicate means of every result column, and of rank's `deform_peak_xy_m`.
     pub means: Vec<(String, f64)>,
     /// Replicates that failed.
     pub failed: usize,
@@ -39,12 +39,18 @@ pub struct Study<'a> {
     specs: Vec<JobSpec>,
     /// The rows of the table, by job key.
     rows: HashMap<String, JobRow>,
+    /// The rows the search's table and parts held when the search started, by job key (read
+    /// at the first batch): a resumed search takes a design's result from here.
+    found: Option<HashMap<String, JobRow>>,
+    /// Whether some of `found` came from parts (a batch that was killed).
+    found_in_parts: bool,
+    /// Whether this process rewrote the search's table: from then on it holds exactly the
+    /// jobs of the batches so far, and rows of `found` beyond them are no longer on disk.
+    rewrote: bool,
     /// Jobs run, over all batches and tables.
     pub ran: u64,
-    /// Jobs found already done in the tables when the search started (a resumed search).
+    /// Jobs whose rows were found done in the tables (a resumed search or validation).
     pub skipped: u64,
-    /// Jobs run by this process, per table: a batch's table holds every earlier batch's.
-    ran_into: HashMap<std::path::PathBuf, u64>,
     pub compute_s: f64,
     /// Set when a batch did not finish: every later evaluation fails at once, and the caller
     /// reports this instead of the search's outcome.
@@ -80,9 +86,11 @@ impl<'a> Study<'a> {
             limits,
             specs: Vec::new(),
             rows: HashMap::new(),
+            found: None,
+            found_in_parts: false,
+            rewrote: false,
             ran: 0,
             skipped: 0,
-            ran_into: HashMap::new(),
             compute_s: 0.0,
             halted: None,
         }
@@ -109,23 +117,108 @@ impl<'a> Study<'a> {
             .collect()
     }
 
-    /// Runs `specs` (those already in the output are skipped) and keeps their rows.
+    /// Runs `specs` (those already in the output are skipped, and counted in
+    /// [`Study::skipped`]) and keeps their rows. For a table written in one call, like the
+    /// validation's; the search's batches go through [`Problem::evaluate_batch`].
     pub fn run(&mut self, specs: &[JobSpec], options: &RunOptions) -> Result<(), StudyError> {
+        let skipped = self.run_table(specs, options)?;
+        self.skipped += skipped;
+        Ok(())
+    }
+
+    /// Runs `specs` into `options.out`, keeps the rows; returns the jobs found done.
+    fn run_table(&mut self, specs: &[JobSpec], options: &RunOptions) -> Result<u64, StudyError> {
         let summary = run_specs(self.plan, specs, options)?;
-        let before = self.ran_into.entry(options.out.clone()).or_default();
-        // Of the jobs found done, those this process ran in an earlier batch are not resumed.
-        let resumed = summary.skipped.saturating_sub(*before);
-        *before += summary.ran;
         self.ran += summary.ran;
-        self.skipped = self.skipped.max(resumed);
         self.compute_s += summary.compute_s;
+        let skipped = summary.skipped;
         if summary.stopped_early {
             self.halted = Some(Halt::Stopped(summary));
-            return Ok(());
+            return Ok(skipped);
         }
         let table = store::read_table(&options.out, &self.plan.param_keys())?;
         for row in table.rows {
             self.rows.insert(row.job_key.clone(), row);
+        }
+        Ok(skipped)
+    }
+
+    /// Runs the search's jobs so far, `all`, whose last `fresh` are the new batch's.
+    ///
+    /// Resume: the executor rewrites the table with exactly the jobs it is given, so a
+    /// resumed search that passed it only the first batch would drop every later batch's rows
+    /// from disk and run them again. Instead, a batch whose every job is in the rows found at
+    /// the start is taken from them without the executor, as long as this process has not
+    /// rewritten the table (a killed search left the table of batches 0…k−1 and the parts of
+    /// batch k, so the replay reaches the first batch with a job to run before any rewrite).
+    /// Found rows that a rewrite dropped are put back as a part before they are needed.
+    fn run_search(&mut self, all: &[JobSpec], fresh: usize) -> Result<(), StudyError> {
+        if self.found.is_none() {
+            let (found, in_parts) = store::rows_on_disk(&self.options.out, self.plan)?;
+            self.found = Some(found);
+            self.found_in_parts = in_parts;
+        }
+        let found = self.found.as_ref().expect("read above");
+        let batch = &all[all.len() - fresh..];
+        let hits = batch
+            .iter()
+            .filter(|s| found.contains_key(&s.job_key))
+            .count();
+        self.skipped += hits as u64;
+        if !self.rewrote && hits == batch.len() {
+            for s in batch {
+                self.rows
+                    .insert(s.job_key.clone(), found[&s.job_key].clone());
+            }
+            return Ok(());
+        }
+        if self.rewrote {
+            let lost: Vec<JobRow> = all
+                .iter()
+                .filter(|s| !self.rows.contains_key(&s.job_key))
+                .filter_map(|s| found.get(&s.job_key).cloned())
+                .collect();
+            if !lost.is_empty() {
+                self.put_back(&lost)?;
+            }
+        }
+        let options = self.options.clone();
+        self.run_table(all, &options)?;
+        self.rewrote = true;
+        Ok(())
+    }
+
+    /// Writes rows found at the start back as a part of the search's table.
+    fn put_back(&self, rows: &[JobRow]) -> Result<(), StudyError> {
+        let dir = store::parts_dir(&self.options.out);
+        std::fs::create_dir_all(&dir).map_err(|source| store::StoreError::Io {
+            path: dir.clone(),
+            source,
+        })?;
+        let part = dir.join(format!("part-found-{}.parquet", std::process::id()));
+        let meta = store::TableMeta::of(self.plan, "0/1");
+        store::write_table(
+            &part,
+            rows,
+            &self.plan.param_keys(),
+            &meta,
+            store::Kind::Part,
+        )?;
+        Ok(())
+    }
+
+    /// Brings the search's table to exactly the jobs evaluated, once the search is over: a
+    /// search replayed wholly from what it found may have left a killed batch's parts
+    /// unconsolidated, or rows of a longer earlier search in the table.
+    pub fn finish_search(&mut self) -> Result<(), StudyError> {
+        if self.rewrote || self.specs.is_empty() || self.halted.is_some() {
+            return Ok(());
+        }
+        let found = self.found.as_ref().map_or(0, |f| f.len());
+        if self.found_in_parts || found != self.specs.len() {
+            let (all, options) = (self.specs.clone(), self.options.clone());
+            self.run_table(&all, &options)?;
+            self.rewrote = true;
         }
         Ok(())
     }
@@ -144,6 +237,26 @@ impl<'a> Study<'a> {
             if !v.is_empty() && v.len() == ok.len() {
                 means.push((c.name.to_string(), v.iter().sum::<f64>() / v.len() as f64));
             }
+        }
+        // rank's horizontal deformation (`deform_peak_xy_m`): per replicate the larger of x
+        // and y, then the mean, so that `rank --sweep` and the search judge a design alike
+        // (the larger of the two means would be smaller, and pass designs rank refuses).
+        let column = |name: &str| {
+            crate::sweep::COLUMNS
+                .iter()
+                .position(|c| c.name == name)
+                .expect("a results column")
+        };
+        let (x, y) = (column("deform_peak_x_m"), column("deform_peak_y_m"));
+        let xy: Vec<f64> = ok
+            .iter()
+            .filter_map(|r| Some(r.metrics[x]?.max(r.metrics[y]?)))
+            .collect();
+        if !xy.is_empty() && xy.len() == ok.len() {
+            means.push((
+                "deform_peak_xy_m".to_string(),
+                xy.iter().sum::<f64>() / xy.len() as f64,
+            ));
         }
         let m = crate::sweep::COLUMNS
             .iter()
@@ -173,11 +286,7 @@ impl<'a> Study<'a> {
         let mean = |name: &str| a.means.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
         let mut g = Vec::new();
         if let Some(max) = self.limits.max_deform_xy_m {
-            let xy = match (mean("deform_peak_x_m"), mean("deform_peak_y_m")) {
-                (Some(x), Some(y)) => x.max(y),
-                _ => f64::NAN,
-            };
-            g.push(xy / max - 1.0);
+            g.push(mean("deform_peak_xy_m").map_or(f64::NAN, |xy| xy / max - 1.0));
         }
         if let Some(max) = self.limits.max_temp_rise_k {
             g.push(mean("temp_rise_max_k").map_or(f64::NAN, |t| t / max - 1.0));
@@ -256,10 +365,10 @@ impl Problem for Study<'_> {
         }
         self.specs.extend(batch.iter().flatten().cloned());
         let all = self.specs.clone();
-        let options = self.options.clone();
+        let fresh = batch.iter().map(Vec::len).sum();
         let count = self.limit_count();
         if self.halted.is_none()
-            && let Err(e) = self.run(&all, &options)
+            && let Err(e) = self.run_search(&all, fresh)
         {
             self.halted = Some(Halt::Failed(e));
         }
@@ -284,9 +393,4 @@ impl Problem for Study<'_> {
             })
             .collect()
     }
-}
-
-/// Whether `column` is a numeric result column an objective can be.
-pub fn is_objective(column: &str) -> bool {
-    result_column(column).is_some()
 }

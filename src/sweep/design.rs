@@ -401,18 +401,47 @@ impl Parser {
         let objective = word(self, "objective");
         let minimize = word(self, "minimize");
         let maximize = word(self, "maximize");
-        match (objective, minimize, maximize) {
-            (o, None, None) => out.objective = o.unwrap_or(out.objective),
-            (None, Some(m), None) => out.objective = m,
+        let named = match (objective, minimize, maximize) {
+            (None, None, None) => None,
+            (Some(o), None, None) => Some(("objective", o)),
+            (None, Some(m), None) => Some(("minimize", m)),
             (None, None, Some(m)) => {
-                out.objective = m;
                 out.sense = Sense::Maximize;
+                Some(("maximize", m))
             }
-            _ => self.fail(
-                "optimize",
-                "optimize.objective",
-                "give one of `objective` (minimised), `minimize` or `maximize`",
-            ),
+            _ => {
+                // At the second of the keys given: maximize, or else minimize.
+                let at = if t.contains_key("maximize") {
+                    "optimize.maximize"
+                } else {
+                    "optimize.minimize"
+                };
+                self.fail(
+                    at,
+                    at,
+                    "give one of `objective` (minimised), `minimize` or `maximize`",
+                );
+                None
+            }
+        };
+        // Checked here, where the key is known, so the message names the line it is on.
+        if let Some((key, column)) = named {
+            if crate::sweep::result_column(&column).is_some() {
+                out.objective = column;
+            } else {
+                let names: Vec<&str> = crate::sweep::COLUMNS.iter().map(|c| c.name).collect();
+                let at = format!("optimize.{key}");
+                self.fail(
+                    &at,
+                    &at,
+                    format!(
+                        "{column:?} is not a numeric result column; did you mean \"{}\"? The \
+                         columns are {}",
+                        nearest(&column, &names),
+                        names.join(", ")
+                    ),
+                );
+            }
         }
         if let Some(v) = t.get("budget") {
             out.budget = self.whole("optimize.budget", v, 1).unwrap_or(out.budget);

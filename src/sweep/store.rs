@@ -375,36 +375,10 @@ pub fn existing(
 ) -> Result<Existing, StoreError> {
     let keys = plan.param_keys();
     let mut found = Existing::default();
-    let mut files = Vec::new();
-    if out.is_file() {
-        files.push(out.to_path_buf());
-    }
-    let dir = parts_dir(out);
-    if dir.is_dir() {
-        let mut parts: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .map_err(io(&dir))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.extension().is_some_and(|e| e == "parquet")
-                    && !p
-                        .file_name()
-                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
-            })
-            .collect();
-        parts.sort();
-        files.extend(parts);
-    }
+    let files = files_of(out)?;
     for path in files {
         let table = read_table(&path, &keys)?;
-        if let Some(meta) = &table.meta {
-            if meta.model_fingerprint != plan.fingerprint {
-                return Err(StoreError::Foreign {
-                    path,
-                    found: meta.model_fingerprint.clone(),
-                    expected: plan.fingerprint.clone(),
-                });
-            }
-        }
+        check_model(&table, &path, plan)?;
         let other_plan = table
             .meta
             .as_ref()
@@ -431,4 +405,62 @@ pub fn existing(
         }
     }
     Ok(found)
+}
+
+/// The output table and its parts (temporaries left by a killed run excluded), parts in name
+/// order.
+fn files_of(out: &Path) -> Result<Vec<PathBuf>, StoreError> {
+    let mut files = Vec::new();
+    if out.is_file() {
+        files.push(out.to_path_buf());
+    }
+    let dir = parts_dir(out);
+    if dir.is_dir() {
+        let mut parts: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(io(&dir))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension().is_some_and(|e| e == "parquet")
+                    && !p
+                        .file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+            })
+            .collect();
+        parts.sort();
+        files.extend(parts);
+    }
+    Ok(files)
+}
+
+/// Refuses a file written for another model.
+fn check_model(table: &Table, path: &Path, plan: &Plan) -> Result<(), StoreError> {
+    match &table.meta {
+        Some(meta) if meta.model_fingerprint != plan.fingerprint => Err(StoreError::Foreign {
+            path: path.to_path_buf(),
+            found: meta.model_fingerprint.clone(),
+            expected: plan.fingerprint.clone(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Every row an output holds for the model of `plan` (the table and its parts), by job key,
+/// whichever plan wrote it, and whether any came from a part. What a resumed search replays:
+/// unlike [`existing`], which keeps only the rows of the jobs asked for, it keeps them all.
+pub fn rows_on_disk(
+    out: &Path,
+    plan: &Plan,
+) -> Result<(HashMap<String, JobRow>, bool), StoreError> {
+    let keys = plan.param_keys();
+    let mut rows = HashMap::new();
+    let mut from_parts = false;
+    for path in files_of(out)? {
+        let table = read_table(&path, &keys)?;
+        check_model(&table, &path, plan)?;
+        from_parts |= path != out && !table.rows.is_empty();
+        for row in table.rows {
+            rows.insert(row.job_key.clone(), row);
+        }
+    }
+    Ok((rows, from_parts))
 }
