@@ -703,3 +703,30 @@ pub fn existing(
     }
     Ok(found)
 }
+
+/// Every row an output holds for the model of `plan` (the table and its parts), by job key,
+/// whichever plan wrote it, and whether any came from a part. What a resumed search replays:
+/// unlike [`existing`], which keeps only the rows of the jobs asked for, it keeps them all.
+pub fn rows_on_disk(
+    out: &Path,
+    plan: &Plan,
+) -> Result<(HashMap<String, JobRow>, bool), StoreError> {
+    let keys = plan.param_keys();
+    let mut rows = HashMap::new();
+    let mut from_parts = false;
+    for path in output_files(out)? {
+        let table = read_table(&path, &keys)?;
+        if table.meta.model_fingerprint != plan.fingerprint {
+            return Err(StoreError::Foreign {
+                path,
+                found: table.meta.model_fingerprint.clone(),
+                expected: plan.fingerprint.clone(),
+            });
+        }
+        from_parts |= path != out && !table.rows.is_empty();
+        for row in table.rows {
+            rows.insert(row.job_key.clone(), row);
+        }
+    }
+    Ok((rows, from_parts))
+}
