@@ -6,16 +6,13 @@ use mountsweep::job::Simd;
 use mountsweep::job::{self, JobOptions, JobResult};
 use mountsweep::model::{Model, ModelSource};
 
+mod common;
+
 fn model(preset: &str, sets: &[&str]) -> Model {
-    let mut source = ModelSource::preset(preset).unwrap();
     // Long enough for a few spectral segments and for the divergences below to happen.
-    for set in ["solver.steps=20000", "spectral.nperseg=2048"]
-        .iter()
-        .chain(sets)
-    {
-        source.set_arg(set).unwrap();
-    }
-    source.build().unwrap()
+    let mut all = vec!["solver.steps=20000", "spectral.nperseg=2048"];
+    all.extend_from_slice(sets);
+    common::model(preset, &all)
 }
 
 /// The result as text with every number at full precision, the wall time left out.

@@ -1,22 +1,12 @@
 //! Shards, merge, SIGTERM and the Slurm script through the binary.
 
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use mountsweep::sweep::store;
-use polars::prelude::DataFrame;
-use polars_io::SerReader;
 
 mod common;
-use common::{mountsweep, text};
-
-fn read(path: &Path) -> DataFrame {
-    let file = std::fs::File::open(path).unwrap();
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .unwrap()
-}
+use common::{mountsweep, read, text};
 
 const SWEEP: &str = "name = \"g\"\nseed = 4\nreplicates = 3\n[set]\n\"solver.steps\" = 3000\n\
     \"spectral.nperseg\" = 1024\n[[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0, 2000.0, 6200.0]\n";

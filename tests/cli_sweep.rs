@@ -6,23 +6,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use polars::prelude::DataFrame;
-use polars_io::SerReader;
-
 mod common;
-use common::{mountsweep, text};
-
-fn read(path: &Path) -> DataFrame {
-    let file = std::fs::File::open(path).unwrap();
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .unwrap()
-}
-
-/// The table without `elapsed_s`, the one column allowed to differ between runs.
-fn without_time(df: &DataFrame) -> DataFrame {
-    df.drop("elapsed_s").unwrap()
-}
+use common::{mountsweep, read, split, text, without_time};
 
 const SHORT: &str = "[set]\n\"solver.steps\" = 3000\n\"spectral.nperseg\" = 1024\n";
 
@@ -209,28 +194,6 @@ fn plan_counts_designs_and_jobs_and_names_the_command_of_a_job() {
     );
     let bad = mountsweep(&["plan", &file, "--job", "24"], dir.path());
     assert_eq!(bad.status.code(), Some(2));
-}
-
-/// Splits a printed command line, honouring single quotes.
-fn split(command: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut word = String::new();
-    let mut quoted = false;
-    for c in command.chars() {
-        match c {
-            '\'' => quoted = !quoted,
-            ' ' if !quoted => {
-                if !word.is_empty() {
-                    out.push(std::mem::take(&mut word));
-                }
-            }
-            _ => word.push(c),
-        }
-    }
-    if !word.is_empty() {
-        out.push(word);
-    }
-    out
 }
 
 #[test]

@@ -13,12 +13,10 @@ use mountsweep::physics::synthesis::{self, PsdTable};
 use mountsweep::spectral::welch_record;
 use mountsweep::sweep::{Plan, SweepFile};
 
+mod common;
+
 fn model(sets: &[&str]) -> Model {
-    let mut source = ModelSource::preset("paper-classic").unwrap();
-    for s in sets {
-        source.set_arg(s).unwrap();
-    }
-    source.build().unwrap()
+    common::model("paper-classic", sets)
 }
 
 /// Mean power dissipated by mass M on vertical stiffness K and damping C under base

@@ -9,10 +9,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use polars::prelude::DataFrame;
-use polars_io::SerReader;
 
 mod common;
-use common::{mountsweep, text};
+use common::{mountsweep, read, text, without_time};
 
 /// Short jobs: 0.2 s of model time, no spectra.
 const SHORT: &str = "[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n";
@@ -29,18 +28,6 @@ fn sweep(dir: &Path, name: &str, body: &str) -> String {
 
 fn saltelli(n: u64) -> String {
     format!("[design]\nmethod = \"saltelli\"\nn = {n}\n")
-}
-
-fn read(path: &Path) -> DataFrame {
-    let file = std::fs::File::open(path).unwrap();
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .unwrap()
-}
-
-/// The table without `elapsed_s`, the one column allowed to differ between runs.
-fn without_time(df: &DataFrame) -> DataFrame {
-    df.drop("elapsed_s").unwrap()
 }
 
 fn strings<'a>(df: &'a DataFrame, col: &str) -> Vec<&'a str> {

@@ -10,11 +10,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use polars::prelude::DataFrame;
-use polars_io::SerReader;
 use serde_json::Value;
 
 mod common;
-use common::{mountsweep, text};
+use common::{mountsweep, read, split, text, without_time};
 
 /// Short jobs: 0.5 s of model time, no spectra.
 const SHORT: &str = "[set]\n\"solver.steps\" = 5000\n\"spectral.enabled\" = false\n";
@@ -40,18 +39,6 @@ fn search(dir: &Path, name: &str, set: &str, optimize: &str, rank: &str) -> Stri
         name,
         &format!("seed = 3\nreplicates = 2\n{set}[optimize]\n{optimize}{FACTORS}[rank]\n{rank}"),
     )
-}
-
-fn read(path: &Path) -> DataFrame {
-    let file = std::fs::File::open(path).unwrap();
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .unwrap()
-}
-
-/// The table without `elapsed_s`, the one column allowed to differ between runs.
-fn without_time(df: &DataFrame) -> DataFrame {
-    df.drop("elapsed_s").unwrap()
 }
 
 fn floats(df: &DataFrame, col: &str) -> Vec<f64> {
@@ -95,28 +82,6 @@ fn json_of(args: &[&str], dir: &Path) -> Value {
 fn f(v: &Value) -> f64 {
     v.as_f64()
         .unwrap_or_else(|| panic!("expected a number, got {v}"))
-}
-
-/// Splits a printed command line, honouring single quotes (as in tests/cli_sweep.rs).
-fn split(command: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut word = String::new();
-    let mut quoted = false;
-    for c in command.chars() {
-        match c {
-            '\'' => quoted = !quoted,
-            ' ' if !quoted => {
-                if !word.is_empty() {
-                    out.push(std::mem::take(&mut word));
-                }
-            }
-            _ => word.push(c),
-        }
-    }
-    if !word.is_empty() {
-        out.push(word);
-    }
-    out
 }
 
 /// Per design (its `design_id`, in table order): the replicate means of `columns` and the

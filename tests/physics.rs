@@ -5,13 +5,8 @@ use mountsweep::job::{self, JobOptions, JobResult, Status};
 use mountsweep::modal;
 use mountsweep::model::{Model, ModelSource};
 
-fn model(preset: &str, sets: &[&str]) -> Model {
-    let mut source = ModelSource::preset(preset).unwrap();
-    for s in sets {
-        source.set_arg(s).unwrap();
-    }
-    source.build().unwrap()
-}
+mod common;
+use common::model;
 
 fn run(m: &Model, seed: u64) -> JobResult {
     job::simulate(m, seed, JobOptions::default())

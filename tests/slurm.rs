@@ -9,7 +9,6 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use polars::prelude::DataFrame;
-use polars_io::SerReader;
 
 mod common;
 use common::{mountsweep, text};
@@ -101,13 +100,9 @@ impl Drop for Cluster {
     }
 }
 
+/// A table without `elapsed_s`.
 fn read(path: &Path) -> DataFrame {
-    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .unwrap()
-        .drop("elapsed_s")
-        .unwrap()
+    common::without_time(&common::read(path))
 }
 
 #[test]
