@@ -3,7 +3,7 @@
 
 use mountsweep::job::{self, JobOptions, JobResult, Status};
 use mountsweep::modal;
-use mountsweep::model::{Model, ModelSource};
+use mountsweep::model::Model;
 
 mod common;
 use common::model;
