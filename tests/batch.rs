@@ -4,7 +4,7 @@
 
 use mountsweep::job::Simd;
 use mountsweep::job::{self, JobOptions, JobResult};
-use mountsweep::model::{Model, ModelSource};
+use mountsweep::model::Model;
 
 mod common;
 
