@@ -15,6 +15,7 @@ use mountsweep::sweep::{JobSpec, Plan, RunOptions, Sense, SweepFile};
 use serde_json::{Map, Value, json};
 
 use super::Failure;
+use super::rank::stat_json;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -355,16 +356,6 @@ struct Report<'a> {
     unit: &'a str,
     reproduce: &'a str,
     study: &'a Study<'a>,
-}
-
-fn stat_json(s: &Stat) -> Value {
-    json!({
-        "mean": s.mean,
-        "std": s.std,
-        "ci95_low": s.ci95.map(|c| c.0),
-        "ci95_high": s.ci95.map(|c| c.1),
-        "n": s.n,
-    })
 }
 
 impl Report<'_> {

@@ -223,7 +223,8 @@ fn conditions(args: &Args, sweep: Option<&SweepFile>) -> anyhow::Result<Option<C
     }))
 }
 
-fn stat_json(s: &Stat) -> Value {
+/// A metric's statistics as `rank --json` writes them (also `optimize --json`'s).
+pub(super) fn stat_json(s: &Stat) -> Value {
     json!({
         "mean": s.mean,
         "std": s.std,
