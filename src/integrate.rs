@@ -1,7 +1,7 @@
 //! Fixed-step classical Runge–Kutta (MODEL.md §4) with the heat integrals as extra states
 //! (MODEL.md §5), divergence detection, and the observers that watch each step.
 //!
-//! The state is y = (q, q̇, A, A_d,ij, W_frame, W_loads, T₁…T₄), the temperatures when the
+//! The state is y = (q, q̇, A, A_d,ij, W₀ₖ, W_E, W_M, T₁…T₄), the temperatures when the
 //! model has heat capacities. The work integrals do not feed back into the motion, so carrying
 //! them through RK4 is the RK4 quadrature of their powers with the stage weights 1, 2, 2, 1:
 //! the heat is exact to the integrator's order. The method is one [`Tableau`], read by the
@@ -43,6 +43,11 @@ pub trait Observer<V = f64> {
     fn retire(&mut self, _lane: usize) {}
 }
 
+/// The inputs whose work the ledger keeps (MODEL.md §8), as the column and key names have them.
+pub const INPUTS: [&str; 8] = [
+    "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "engine", "torque",
+];
+
 /// The work integrals of a job, integrated with the motion (J).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct HeatLedger<V = f64> {
@@ -50,10 +55,12 @@ pub struct HeatLedger<V = f64> {
     pub work_j: V,
     /// ∫ (k₁v + k₂v|v|) v dt of mount i along axis j.
     pub dissipated_j: [[V; 3]; 4],
-    /// Work done by the frame on the mounts, ∫ −Σ fᵢ·(Jᵢq̇₀) dt.
-    pub frame_work_j: V,
-    /// Work done by the engine's inertial force and the drive torque, ∫ Q·q̇ dt.
-    pub load_work_j: V,
+    /// Work W₀ₖ = ∫ P₀ₖ dt each frame channel put in, x₀ … ψ₀ (MODEL.md §8).
+    pub frame_work_j: [V; 6],
+    /// Work of the engine's inertial force W_E = ∫ Q_engine·q̇ dt.
+    pub engine_work_j: V,
+    /// Work of the drive torque W_M = ∫ Q_torque·q̇ dt.
+    pub torque_work_j: V,
 }
 
 impl HeatLedger {
@@ -65,6 +72,22 @@ impl HeatLedger {
     /// A_d per mount, mounts 1–4.
     pub fn by_mount_j(&self) -> [f64; 4] {
         self.dissipated_j.map(|m| m[0] + m[1] + m[2])
+    }
+
+    /// Every input's work, in the order of [`INPUTS`]: the six frame channels, the engine,
+    /// the torque.
+    pub fn input_work_j(&self) -> [f64; 8] {
+        let f = &self.frame_work_j;
+        [
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            f[4],
+            f[5],
+            self.engine_work_j,
+            self.torque_work_j,
+        ]
     }
 
     /// A_d per axis x, y, z.
@@ -84,8 +107,11 @@ impl<V: Real> HeatLedger<V> {
                 self.dissipated_j[i][j] += r.dissipation_w[i][j] * w;
             }
         }
-        self.frame_work_j += r.frame_power_w * w;
-        self.load_work_j += r.load_power_w * w;
+        for k in 0..6 {
+            self.frame_work_j[k] += r.frame_power_w[k] * w;
+        }
+        self.engine_work_j += r.engine_power_w * w;
+        self.torque_work_j += r.torque_power_w * w;
     }
 
     /// Lane `i`'s ledger.
@@ -93,8 +119,9 @@ impl<V: Real> HeatLedger<V> {
         HeatLedger {
             work_j: self.work_j.lane(i),
             dissipated_j: self.dissipated_j.map(|m| m.map(|x| x.lane(i))),
-            frame_work_j: self.frame_work_j.lane(i),
-            load_work_j: self.load_work_j.lane(i),
+            frame_work_j: self.frame_work_j.map(|x| x.lane(i)),
+            engine_work_j: self.engine_work_j.lane(i),
+            torque_work_j: self.torque_work_j.lane(i),
         }
     }
 }

@@ -21,13 +21,13 @@ fn fingerprint(r: &JobResult) -> String {
     json["elapsed_s"] = serde_json::Value::Null;
     let mut text = json.to_string();
     text.push_str(&format!(
-        " heat={:x} work={:x} fmin={:x} fmax={:x} rms={:x} frame={:x}",
+        " heat={:x} work={:x} fmin={:x} fmax={:x} rms={:x} inputs={:x?}",
         r.ledger.heat_j().to_bits(),
         r.ledger.work_j.to_bits(),
         r.flux.min_w.to_bits(),
         r.flux.max_w.to_bits(),
         r.flux.rms_w().to_bits(),
-        r.ledger.frame_work_j.to_bits(),
+        r.ledger.input_work_j().map(f64::to_bits),
     ));
     text
 }

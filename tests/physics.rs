@@ -183,7 +183,8 @@ fn energy_balances_on_a_nonlinear_damped_fully_excited_run() {
     let stored = r.ledger.work_j - heat;
     assert!((stored - e.elastic_j).abs() < 1e-6 * heat);
     // The engine and torque do work: the check is not only about the frame.
-    assert!(r.ledger.load_work_j.abs() > 0.0);
+    assert!(r.ledger.engine_work_j.abs() > 0.0);
+    assert!(r.ledger.torque_work_j.abs() > 0.0);
 }
 
 #[test]
@@ -228,7 +229,7 @@ fn with_every_excitation_off_everything_is_exactly_zero() {
     let l = r.ledger;
     assert_eq!(l.work_j, 0.0);
     assert_eq!(l.heat_j(), 0.0);
-    assert_eq!(l.frame_work_j + l.load_work_j, 0.0);
+    assert_eq!(l.input_work_j(), [0.0; 8]);
     assert_eq!((r.flux.min_w, r.flux.max_w), (0.0, 0.0));
     assert_eq!((r.flux.mean_w(), r.flux.rms_w()), (0.0, 0.0));
     assert_eq!(r.motion.deformation_peak_m(), [0.0; 3]);

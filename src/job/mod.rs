@@ -20,7 +20,7 @@ use std::time::Instant;
 use observers::Observers;
 pub use result::{EnergyAudit, JobResult};
 
-pub use crate::integrate::{Divergence, HeatLedger, Status};
+pub use crate::integrate::{Divergence, HeatLedger, INPUTS, Status};
 use crate::integrate::{Outcome, Run};
 pub use crate::lanes::Simd;
 use crate::lanes::{Lanes, Real};

@@ -93,7 +93,7 @@ pub(super) fn finish(
     let energy = EnergyAudit {
         kinetic_j,
         elastic_j,
-        input_j: outcome.ledger.frame_work_j + outcome.ledger.load_work_j,
+        input_j: outcome.ledger.input_work_j().iter().sum(),
     };
 
     let t_total = model.steps as f64 * model.dt_s;

@@ -49,10 +49,13 @@ pub struct Rates<V = f64> {
     pub power_w: V,
     /// Dissipated power (k₁v + k₂v|v|)·v of mount i along axis j (W).
     pub dissipation_w: [[V; 3]; 4],
-    /// Power the frame puts in, −Σ fᵢ·(Jᵢ q̇₀) (W).
-    pub frame_power_w: V,
-    /// Power of the engine's inertial force and of the drive torque, Q·q̇ (W).
-    pub load_power_w: V,
+    /// Power each frame channel k puts in, P₀ₖ = (Q_mounts)ₖ q̇₀ₖ (W, MODEL.md §8), channels
+    /// x₀, y₀, z₀, φ₀, θ₀, ψ₀.
+    pub frame_power_w: [V; 6],
+    /// Power of the engine's inertial force, P_E = Q_engine·q̇ (W).
+    pub engine_power_w: V,
+    /// Power of the drive torque, P_M = Q_torque·q̇ (W).
+    pub torque_power_w: V,
 }
 
 impl Dynamics {
@@ -147,24 +150,23 @@ impl<V: Real> Dynamics<V> {
                 qf[k] -= g[k];
             }
         }
-        // The frame's power into the mounts, −Σᵢ fᵢ·(Jᵢq̇₀) = −(Σᵢ Jᵢᵀfᵢ)·q̇₀ = Q_mounts·q̇₀:
-        // six products instead of each mount's deformation rate from the frame alone.
-        let mut frame_power = zero;
+        // Each frame channel's power into the mounts (MODEL.md §8): the force the frame puts
+        // into the mounts along channel k times the frame's velocity there,
+        // −Σᵢ fᵢ·(Jᵢq̇₀) = Q_mounts·q̇₀ split by channel. A still channel gives exactly 0.
         for k in 0..6 {
-            frame_power += qf[k] * frame.qd0[k];
+            out.frame_power_w[k] = qf[k] * frame.qd0[k];
         }
-        let mut load_power = zero;
+        let mut engine_power = zero;
         if let Some(engine) = &self.engine {
             let direction = &engine.unit_generalised;
             for k in 0..6 {
                 qf[k] += loads.f_in_n * direction[k];
             }
             for k in 0..6 {
-                load_power += loads.f_in_n * direction[k] * qd[k];
+                engine_power += loads.f_in_n * direction[k] * qd[k];
             }
         }
         qf[3] += loads.torque_nm;
-        load_power += loads.torque_nm * qd[3];
 
         for k in 0..3 {
             out.qdd[k] = qf[k] * self.inv_mass;
@@ -174,7 +176,7 @@ impl<V: Real> Dynamics<V> {
             out.qdd[3 + r] = row[0] * qf[3] + row[1] * qf[4] + row[2] * qf[5];
         }
         out.power_w = power;
-        out.frame_power_w = frame_power;
-        out.load_power_w = load_power;
+        out.engine_power_w = engine_power;
+        out.torque_power_w = loads.torque_nm * qd[3];
     }
 }

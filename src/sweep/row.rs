@@ -206,6 +206,54 @@ pub const COLUMNS: &[ResultColumn] = &[
     column("force_rms_z_n", "N", "likewise along z", |r| {
         Some(r.motion.force_rms_n()[2])
     }),
+    column(
+        "work_in_x0_j",
+        "J",
+        "work the frame's x₀ channel put into the system, ∫ (Q_mounts)ₓ ẋ₀ dt (MODEL.md §8; can be negative)",
+        |r| Some(r.ledger.input_work_j()[0]),
+    ),
+    column(
+        "work_in_y0_j",
+        "J",
+        "likewise of the frame's y₀ channel",
+        |r| Some(r.ledger.input_work_j()[1]),
+    ),
+    column(
+        "work_in_z0_j",
+        "J",
+        "likewise of the frame's z₀ channel",
+        |r| Some(r.ledger.input_work_j()[2]),
+    ),
+    column(
+        "work_in_roll0_j",
+        "J",
+        "likewise of the frame's roll φ₀ channel",
+        |r| Some(r.ledger.input_work_j()[3]),
+    ),
+    column(
+        "work_in_pitch0_j",
+        "J",
+        "likewise of the frame's pitch θ₀ channel",
+        |r| Some(r.ledger.input_work_j()[4]),
+    ),
+    column(
+        "work_in_yaw0_j",
+        "J",
+        "likewise of the frame's yaw ψ₀ channel",
+        |r| Some(r.ledger.input_work_j()[5]),
+    ),
+    column(
+        "work_in_engine_j",
+        "J",
+        "work of the engine's second-order inertial force, ∫ Q_engine·q̇ dt",
+        |r| Some(r.ledger.input_work_j()[6]),
+    ),
+    column(
+        "work_in_torque_j",
+        "J",
+        "work of the drive torque, ∫ Q_torque·q̇ dt",
+        |r| Some(r.ledger.input_work_j()[7]),
+    ),
     modal(
         "f_z_hz",
         "natural frequency of the mode with the most of its kinetic energy in z",

@@ -1,0 +1,158 @@
+//! Where the energy enters (MODEL.md §8): the input works by channel against the energy
+//! balance and against runs with one input alone.
+
+use mountsweep::job::{self, JobOptions, JobResult, Status};
+use mountsweep::model::Model;
+
+mod common;
+use common::model;
+
+fn run(m: &Model, seed: u64) -> JobResult {
+    job::simulate(m, seed, JobOptions::default())
+}
+
+fn frame_signal() -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/frame-signal.csv");
+    format!(
+        "excitation.frame.file.path={:?}",
+        path.display().to_string()
+    )
+}
+
+/// The frame kinds, each as `--set` arguments.
+fn frame_kinds() -> Vec<(&'static str, Vec<String>)> {
+    vec![
+        (
+            "uniform",
+            vec!["excitation.frame.sample_interval=1e-3".into()],
+        ),
+        (
+            "sine",
+            vec![
+                "excitation.frame.kind=\"sine\"".into(),
+                "excitation.frame.amplitudes=[1e-3, 2e-3, 3e-3, 1e-3, 2e-3, 1e-3]".into(),
+                "excitation.frame.frequencies_hz=[7, 9.5, 11, 13, 17, 23]".into(),
+            ],
+        ),
+        ("none", vec!["excitation.frame.kind=\"none\"".into()]),
+        (
+            "psd",
+            vec![
+                "excitation.frame.kind=\"psd\"".into(),
+                "excitation.frame.psd.z0=[[0.5, 0.8], [100.0, 0.8]]".into(),
+                "excitation.frame.psd.roll0=[[1.0, 0.5], [50.0, 0.5]]".into(),
+            ],
+        ),
+        ("road", vec!["excitation.frame.kind=\"road\"".into()]),
+        (
+            "file",
+            vec![
+                "excitation.frame.kind=\"file\"".into(),
+                "excitation.frame.file.quantity=\"acceleration\"".into(),
+                frame_signal(),
+            ],
+        ),
+    ]
+}
+
+/// (Σ inputs' work − (kinetic + A(T))) / (kinetic + A(T)) of one 4 s run at step `dt`.
+fn balance(preset: &str, sets: &[String], dt: f64) -> f64 {
+    let steps = (4.0 / dt).round() as u64;
+    let mut all: Vec<String> = vec![
+        format!("solver.dt={dt:e}"),
+        format!("solver.steps={steps}"),
+        "spectral.enabled=false".into(),
+    ];
+    all.extend(sets.iter().cloned());
+    let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+    let r = run(&model(preset, &refs), 3);
+    assert_eq!(r.status, Status::Ok, "{preset} {sets:?}");
+    let inputs: f64 = r.ledger.input_work_j().iter().sum();
+    let held = r.energy.kinetic_j + r.ledger.work_j;
+    (inputs - held) / held.abs()
+}
+
+/// The balance holds in the equations of motion exactly; RK4 keeps the kinetic energy, a
+/// quadratic invariant, to its truncation error O(Δt⁴) only (up to 2e-6 relative at the
+/// default step for the hydraulic mounts under per-millisecond uniform samples). So the test
+/// runs each case at Δt and Δt/2: the residual must fall at fourth order, and its Richardson
+/// extrapolation to Δt → 0 must be below 1e-9 — a missing or double-counted input would leave
+/// a residual that does not converge.
+#[test]
+fn the_inputs_works_add_up_to_kinetic_energy_plus_the_mounts_work() {
+    for preset in ["paper-classic", "paper-hydraulic"] {
+        for (kind, sets) in frame_kinds() {
+            let coarse = balance(preset, &sets, 1e-4);
+            let fine = balance(preset, &sets, 5e-5);
+            let limit = (16.0 * fine - coarse) / 15.0;
+            eprintln!(
+                "{preset} {kind}: relative residual {coarse:.2e} at Δt = 1e-4 s, {fine:.2e} at \
+                 5e-5 s (ratio {:.1}), {limit:.1e} extrapolated",
+                coarse / fine
+            );
+            assert!(limit.abs() < 1e-9, "{preset} {kind}: {limit:e}");
+            assert!(
+                coarse.abs() < 1e-12 || (12.0..20.0).contains(&(coarse / fine)),
+                "{preset} {kind}: {coarse:e} → {fine:e} is not the integrator's error"
+            );
+        }
+    }
+}
+
+/// Linear mounts, no engine or torque, sines of amplitude `amps` (m, rad) at `freqs` (Hz).
+fn linear_sines(amps: [f64; 6], freqs: [f64; 6], steps: u64) -> Model {
+    let sets = [
+        "mounts.c2=0".to_string(),
+        "mounts.c3=0".into(),
+        "mounts.k2=0".into(),
+        "engine.enabled=false".into(),
+        "torque.enabled=false".into(),
+        "spectral.enabled=false".into(),
+        "excitation.frame.kind=\"sine\"".into(),
+        format!("excitation.frame.amplitudes={amps:?}"),
+        format!("excitation.frame.frequencies_hz={freqs:?}"),
+        format!("solver.steps={steps}"),
+    ];
+    let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+    model("paper-classic", &refs)
+}
+
+/// For independent inputs on linear mounts the cross terms average out, so each channel's
+/// input power in a run with two sines equals its power in a run with that channel alone
+/// (which is, on average, the heat it causes: the stored energy only oscillates). x₀ and θ₀ are coupled through the mounts' height (the x–pitch modes), so the
+/// channels do act on each other; the frequencies are incommensurate.
+#[test]
+fn on_linear_mounts_each_channels_power_is_the_heat_it_causes_alone() {
+    let (fx, fp) = (7.0, 7.0 * std::f64::consts::SQRT_2);
+    let (ax, ap) = (2e-4, 3e-3);
+    let (n1, n2) = (200_000u64, 1_000_000u64);
+    let window_s = (n2 - n1) as f64 * 1e-4;
+    let rate = |f: &dyn Fn(&JobResult) -> f64, amps: [f64; 6], freqs: [f64; 6]| {
+        let early = run(&linear_sines(amps, freqs, n1), 1);
+        let late = run(&linear_sines(amps, freqs, n2), 1);
+        (f(&late) - f(&early)) / window_s
+    };
+    let both_amps = [ax, 0.0, 0.0, 0.0, ap, 0.0];
+    let both_freqs = [fx, 0.0, 0.0, 0.0, fp, 0.0];
+    let channel = |k: usize| move |r: &JobResult| r.ledger.input_work_j()[k];
+
+    let x_in_both = rate(&channel(0), both_amps, both_freqs);
+    let pitch_in_both = rate(&channel(4), both_amps, both_freqs);
+    let x_alone = rate(&channel(0), [ax, 0.0, 0.0, 0.0, 0.0, 0.0], both_freqs);
+    let pitch_alone = rate(&channel(4), [0.0, 0.0, 0.0, 0.0, ap, 0.0], both_freqs);
+    for (name, joint, alone) in [
+        ("x0", x_in_both, x_alone),
+        ("pitch0", pitch_in_both, pitch_alone),
+    ] {
+        let rel = (joint - alone) / alone;
+        eprintln!("{name}: {joint:.6e} W with both, {alone:.6e} W alone ({rel:+.2e})");
+        assert!(rel.abs() < 1e-3, "{name}: {joint} W vs {alone} W alone");
+    }
+
+    // The still channels, the engine and the torque put in nothing, exactly.
+    let r = run(&linear_sines(both_amps, both_freqs, n1), 1);
+    let w = r.ledger.input_work_j();
+    for k in [1, 2, 3, 5, 6, 7] {
+        assert_eq!(w[k], 0.0, "input {k}");
+    }
+}
