@@ -16,7 +16,7 @@
 use crate::lanes::Real;
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, RandomStream};
-use crate::physics::thermal::Heating;
+use crate::physics::thermal::{Coupling, Heating};
 
 /// What an observer sees at the start tₙ of each step n = 0 … N−1: the state there and the
 /// first stage's evaluation of the right-hand side.
@@ -158,6 +158,9 @@ pub struct Outcome {
     pub frame: FrameState,
     /// Mount temperatures at the end (°C), with [`Run::heating`].
     pub temperatures_c: Option<[f64; 4]>,
+    /// With [`Run::coupling`]: whether mount i's stiffness (`[i][0]`) or damping (`[i][1]`)
+    /// factor was held at the floor at some stage.
+    pub floored: [[bool; 2]; 4],
 }
 
 /// Everything a run needs besides the observer: the dynamics, the frame, one random stream and
@@ -176,6 +179,9 @@ pub struct Run<V = f64> {
     pub steps: u64,
     /// Lumped mount temperatures integrated alongside, when the model has heat capacities.
     pub heating: Option<Heating<V>>,
+    /// Coefficients that follow the temperatures (MODEL.md §9), one per lane; needs
+    /// [`heating`](Self::heating).
+    pub coupling: Option<Vec<Coupling>>,
 }
 
 /// An explicit Runge–Kutta method as data: stage s is evaluated at tₙ + c_s·Δt from
@@ -217,6 +223,7 @@ fn end_of<V: Real>(
     qd: &[V; 6],
     frame: &FrameState<V>,
     temps: &Option<[V; 4]>,
+    floored: [[bool; 2]; 4],
 ) -> Outcome {
     Outcome {
         status,
@@ -226,6 +233,7 @@ fn end_of<V: Real>(
         qd: qd.map(|x| x.lane(i)),
         frame: frame.lane(i),
         temperatures_c: temps.map(|t| t.map(|x| x.lane(i))),
+        floored,
     }
 }
 
@@ -236,6 +244,12 @@ impl<V: Real> Run<V> {
     pub fn integrate<O: Observer<V>>(mut self, observer: &mut O) -> Vec<Outcome> {
         assert_eq!(self.rngs.len(), V::LANES, "one random stream per lane");
         assert_eq!(self.divergence_limits_m.len(), V::LANES);
+        assert!(
+            self.coupling
+                .as_ref()
+                .is_none_or(|c| c.len() == V::LANES && self.heating.is_some()),
+            "one coupling per lane, with heating"
+        );
         let dt = self.dt_s;
         let dyn_ = &self.dynamics;
         let zero = V::splat(0.0);
@@ -250,6 +264,9 @@ impl<V: Real> Run<V> {
         let mut stage_q = [zero; 6];
         let mut stage_qd = [zero; 6];
         let mut stage_t = [zero; 4];
+        // The stage's coefficient factors (stiffness, damping) of each mount, with coupling.
+        let mut factors = [[zero; 2]; 4];
+        let mut floored = vec![[[false; 2]; 4]; V::LANES];
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
         let mut f_start = engine_force(dyn_, 0.0);
@@ -304,7 +321,21 @@ impl<V: Real> Run<V> {
                     }
                 }
                 k_q[s] = stage_qd;
-                dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, &mut r[s]);
+                if let Some(couplings) = &self.coupling {
+                    // Per lane in plain f64, so that a lane's factors are the scalar path's
+                    // bit for bit whatever the lane width.
+                    for (l, coupling) in couplings.iter().enumerate() {
+                        for i in 0..4 {
+                            let f = coupling.factors(stage_t[i].lane(l));
+                            factors[i][0].set_lane(l, f.stiffness);
+                            factors[i][1].set_lane(l, f.damping);
+                            floored[l][i][0] |= f.stiffness_floored;
+                            floored[l][i][1] |= f.damping_floored;
+                        }
+                    }
+                }
+                let scale = self.coupling.as_ref().map(|_| &factors);
+                dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, scale, &mut r[s]);
                 if let Some(h) = &self.heating {
                     k_t[s] = h.rates(&stage_t, &r[s]);
                 }
@@ -328,8 +359,17 @@ impl<V: Real> Run<V> {
                                 t_fail_s: t_s,
                                 why: Divergence::Deformation { m },
                             };
-                            outcomes[i] =
-                                Some(end_of(i, status, n, &ledger, &q, &qd, &frame_state, &temps));
+                            outcomes[i] = Some(end_of(
+                                i,
+                                status,
+                                n,
+                                &ledger,
+                                &q,
+                                &qd,
+                                &frame_state,
+                                &temps,
+                                floored[i],
+                            ));
                             observer.retire(i);
                             running -= 1;
                         }
@@ -393,6 +433,7 @@ impl<V: Real> Run<V> {
                         &qd,
                         &frame_state,
                         &temps,
+                        floored[i],
                     ));
                     observer.retire(i);
                     running -= 1;
@@ -414,6 +455,7 @@ impl<V: Real> Run<V> {
                         &qd,
                         &frame_state,
                         &temps,
+                        floored[i],
                     )
                 })
             })

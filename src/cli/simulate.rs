@@ -291,6 +291,7 @@ fn summary(name: &str, r: &JobResult) -> String {
             sci(r.flux.rms_w())
         );
         let _ = writeln!(s, "  average power A/T = {} W", sci(l.work_j / t_total));
+        s.push_str(&input_table(r, t_total));
     }
     let _ = writeln!(s, "\nmode   f (Hz)   dominant   energy share");
     for k in 0..6 {
@@ -333,19 +334,37 @@ fn summary(name: &str, r: &JobResult) -> String {
             sci(f[1]),
             sci(f[2])
         );
-        if let Some(t) = r.temperature_rise_k {
+        if let Some(ambient) = r.ambient_c {
             let _ = writeln!(
                 s,
-                "  steady temperature rise (K), mounts 1-4: {:.3} {:.3} {:.3} {:.3}",
-                t[0], t[1], t[2], t[3]
+                "\ntemperatures (ambient {ambient} °C)   mount 1   mount 2   mount 3   mount 4"
             );
-        }
-        if let Some(t) = r.temperature_final_rise_k {
-            let _ = writeln!(
-                s,
-                "  temperature rise at the end (K), mounts 1-4: {:.3} {:.3} {:.3} {:.3}",
-                t[0], t[1], t[2], t[3]
-            );
+            let row = |s: &mut String, what: &str, v: [f64; 4]| {
+                let _ = writeln!(
+                    s,
+                    "  {what:<30}{:>9.2}{:>10.2}{:>10.2}{:>10.2}",
+                    v[0], v[1], v[2], v[3]
+                );
+            };
+            if let Some(t) = r.temperature_rise_k {
+                row(&mut s, "steady rise P_av/(αS) (K)", t);
+                row(&mut s, "steady temperature (°C)", t.map(|x| ambient + x));
+            }
+            if let Some(t) = r.temperature_final_rise_k {
+                row(&mut s, "rise at the end (K)", t);
+                row(&mut s, "temperature at the end (°C)", t.map(|x| ambient + x));
+            }
+            if let Some(h) = &r.hot {
+                row(&mut s, "stiffness factor at the end", h.stiffness_factor);
+                row(&mut s, "damping factor at the end", h.damping_factor);
+                let _ = writeln!(
+                    s,
+                    "  vertical mode: {:.3} Hz at the reference temperature, {:.3} Hz at the \
+                     final temperatures",
+                    r.modes.vertical_hz(),
+                    h.modes.vertical_hz()
+                );
+            }
         }
     }
     if let Some(c) = &r.coherence {
@@ -354,5 +373,37 @@ fn summary(name: &str, r: &JobResult) -> String {
     if !r.warnings.is_empty() {
         let _ = writeln!(s, "\n{} warning(s), printed on stderr", r.warnings.len());
     }
+    s
+}
+
+/// Where the energy entered (MODEL.md §8): each input's work, mean power and share of the
+/// total; inputs that put in nothing are left out.
+fn input_table(r: &JobResult, t_total: f64) -> String {
+    let works = r.ledger.input_work_j();
+    let total: f64 = works.iter().sum();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\nenergy in by input          work (J)   mean power (W)   share"
+    );
+    for (name, w) in mountsweep::job::INPUTS.iter().zip(works) {
+        if w == 0.0 {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "  {name:<22}{:>12}{:>17}{:>7.1} %",
+            sci(w),
+            sci(w / t_total),
+            100.0 * w / total
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  {:<22}{:>12}{:>17}   (= kinetic energy at T + work A(T))",
+        "total",
+        sci(total),
+        sci(total / t_total)
+    );
     s
 }

@@ -29,7 +29,7 @@ use crate::model::Model;
 pub use crate::observe::{Curves, FluxStats, MotionStats, TRACE_COLUMNS, Trace};
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
-use crate::physics::thermal::Heating;
+use crate::physics::thermal::{Coupling, Heating};
 use crate::spectral::HeatCoherence;
 
 /// What a job is asked to record besides its result.
@@ -76,8 +76,8 @@ impl Workspace {
 }
 
 /// What jobs must share to be advanced side by side: the step, the number of steps, the
-/// frame's shape, and whether the engine, the torque and the heat capacities are there — the
-/// branches of the step loop.
+/// frame's shape, and whether the engine, the torque, the heat capacities and the temperature
+/// coupling are there — the branches of the step loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shape {
     dt_bits: u64,
@@ -86,6 +86,7 @@ pub struct Shape {
     engine: bool,
     torque: bool,
     heating: bool,
+    coupling: bool,
 }
 
 impl Shape {
@@ -97,8 +98,14 @@ impl Shape {
             engine: model.engine.is_some(),
             torque: model.torque.is_some(),
             heating: Heating::of(model).is_some(),
+            coupling: coupling_of(model).is_some(),
         }
     }
+}
+
+/// The temperature coupling of `model`'s mounts (MODEL.md §9), when it has one.
+fn coupling_of(model: &Model) -> Option<Coupling> {
+    model.thermal.as_ref().and_then(|th| th.coupling)
 }
 
 /// Runs one job of `model` with the random stream seeded by `seed`, on the scalar path.
@@ -272,6 +279,11 @@ fn batch<V: Real>(
         dt_s: model0.dt_s,
         steps: model0.steps,
         heating: (!heating.is_empty()).then(|| Heating::side_by_side(&heating)),
+        coupling: coupling_of(model0).map(|_| {
+            (0..V::LANES)
+                .map(|i| coupling_of(lane_job(i).0).expect("a batch's jobs share their shape"))
+                .collect()
+        }),
     };
     let estimators = jobs.iter().map(|(m, _)| workspace.estimator(m)).collect();
     let mut observers = Observers::new(V::LANES, estimators, model0.steps, options, stream);

@@ -22,6 +22,19 @@ pub struct EnergyAudit {
     pub input_j: f64,
 }
 
+/// The mounts at the end of a coupled run (MODEL.md §9).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HotMounts {
+    /// Each mount's stiffness factor c(T)/c_ref at its final temperature.
+    pub stiffness_factor: [f64; 4],
+    /// Each mount's damping factor k(T)/k_ref at its final temperature.
+    pub damping_factor: [f64; 4],
+    /// The natural frequencies with the final stiffnesses (Hz, ascending).
+    pub modes: Modes,
+    /// Whether a mount's stiffness (`[i][0]`) or damping (`[i][1]`) was held at the floor.
+    pub floored: [[bool; 2]; 4],
+}
+
 /// The result of one job.
 #[derive(Debug, Clone)]
 pub struct JobResult {
@@ -41,6 +54,10 @@ pub struct JobResult {
     pub temperature_rise_k: Option<[f64; 4]>,
     /// Temperature rise per mount at the end of the run (K), with heat capacities.
     pub temperature_final_rise_k: Option<[f64; 4]>,
+    /// The ambient temperature (°C), with `[thermal]`: rises plus this are temperatures.
+    pub ambient_c: Option<f64>,
+    /// With `[thermal.coupling]`: the mounts' coefficients at their final temperatures.
+    pub hot: Option<HotMounts>,
     /// Partial coherence of the heat flux with the inputs, when spectral analysis is on and
     /// the job finished.
     pub coherence: Option<CoherenceSummary>,
@@ -97,6 +114,57 @@ pub(super) fn finish(
     };
 
     let t_total = model.steps as f64 * model.dt_s;
+    let hot = match (&outcome.temperatures_c, model.thermal.as_ref().and_then(|t| t.coupling)) {
+        (Some(temps), Some(coupling)) => {
+            let factors = temps.map(|t| coupling.factors(t));
+            let mut hot_model = model.clone();
+            for (mount, f) in hot_model.mounts.iter_mut().zip(&factors) {
+                for law in &mut mount.axes {
+                    law.c1 *= f.stiffness;
+                    law.c2 *= f.stiffness;
+                    law.c3 *= f.stiffness;
+                    law.k1 *= f.damping;
+                    law.k2 *= f.damping;
+                }
+            }
+            for (i, [s, d]) in outcome.floored.iter().enumerate() {
+                for (held, what) in [(s, "stiffness"), (d, "damping")] {
+                    if *held {
+                        warnings.push(format!(
+                            "mount {}: its {what} factor reached the floor {} \
+                             ([thermal.coupling] floor) and was held there: the mount ran \
+                             hotter than its {what} law describes",
+                            i + 1,
+                            coupling.floor
+                        ));
+                    }
+                }
+            }
+            Some(HotMounts {
+                stiffness_factor: factors.map(|f| f.stiffness),
+                damping_factor: factors.map(|f| f.damping),
+                modes: modal::modes(&hot_model),
+                floored: outcome.floored,
+            })
+        }
+        _ => None,
+    };
+    if let Some(th) = &model.thermal
+        && let Some(c) = th.heat_capacity_j_k
+    {
+        let tau_s = (0..4)
+            .map(|i| c[i] / (th.alpha_w_m2k[i] * th.area_m2[i]))
+            .fold(0.0f64, f64::max);
+        if t_total < 3.0 * tau_s {
+            warnings.push(format!(
+                "the run ({t_total:.4} s) is {:.3} thermal time constants long \
+                 (τ = C/(αS) = {tau_s:.4e} s): the final temperatures have reached about {:.1} % \
+                 of their steady rise; run at least 3τ for temperatures near steady state",
+                t_total / tau_s,
+                100.0 * (1.0 - (-t_total / tau_s).exp())
+            ));
+        }
+    }
     let temperature_rise_k = model.thermal.as_ref().map(|th| {
         let by_mount = outcome.ledger.by_mount_j();
         [0, 1, 2, 3].map(|i| by_mount[i] / t_total / (th.alpha_w_m2k[i] * th.area_m2[i]))
@@ -118,6 +186,8 @@ pub(super) fn finish(
             (Some(t), Some(th)) => Some(t.map(|t| t - th.ambient_c)),
             _ => None,
         },
+        ambient_c: model.thermal.as_ref().map(|th| th.ambient_c),
+        hot,
         coherence: seen.coherence,
         warnings,
         trace: seen.trace,
@@ -156,6 +226,15 @@ impl JobResult {
             Status::Diverged { t_fail_s, .. } => ("diverged", json!(t_fail_s)),
         };
         let l = &self.ledger;
+        let duration_s = self.steps as f64 * self.dt_s;
+        let input_total: f64 = l.input_work_j().iter().sum();
+        let by_input = |v: [f64; 8]| {
+            let mut m = serde_json::Map::new();
+            for (name, x) in crate::integrate::INPUTS.iter().zip(v) {
+                m.insert(name.to_string(), num(x));
+            }
+            Value::Object(m)
+        };
         let mut out = json!({
             "status": status,
             "t_fail_s": t_fail,
@@ -176,6 +255,9 @@ impl JobResult {
             "deformation_peak_m": by_axis(self.motion.deformation_peak_m()),
             "deformation_rms_m": by_axis(self.motion.deformation_rms_m()),
             "transmitted_force_rms_n": by_axis(self.motion.force_rms_n()),
+            "work_in_j": by_input(l.input_work_j()),
+            "power_in_w": by_input(l.input_work_j().map(|w| w / duration_s)),
+            "share_in": by_input(l.input_work_j().map(|w| w / input_total)),
             "coherence": self.coherence.as_ref().map_or(Value::Null, |c| c.json()),
             "warnings": self.warnings,
         });
@@ -184,6 +266,24 @@ impl JobResult {
         }
         if let Some(t) = self.temperature_final_rise_k {
             out["temperature_final_rise_k"] = json!(t.map(num));
+        }
+        if let Some(ambient) = self.ambient_c {
+            out["ambient_c"] = json!(ambient);
+            if let Some(t) = self.temperature_rise_k {
+                out["temperature_steady_c"] = json!(t.map(|x| num(ambient + x)));
+            }
+            if let Some(t) = self.temperature_final_rise_k {
+                out["temperature_final_c"] = json!(t.map(|x| num(ambient + x)));
+            }
+        }
+        if let Some(h) = &self.hot {
+            out["coupling"] = json!({
+                "stiffness_factor": h.stiffness_factor.map(num),
+                "damping_factor": h.damping_factor.map(num),
+                "natural_frequencies_hot_hz": h.modes.frequencies_hz,
+                "f_z_hot_hz": h.modes.vertical_hz(),
+                "floor_reached": h.floored.iter().any(|m| m[0] || m[1]),
+            });
         }
         out
     }

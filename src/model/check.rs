@@ -2,8 +2,8 @@
 //! Each problem is reported against its dotted key, all of them at once.
 
 use super::file::{
-    Coefficients, FrameKind, ModelFile, MountOverride, PerMount, PsdFile, RoadFile, SignalFile,
-    Speed,
+    Coefficients, CouplingFile, DampingLawName, FrameKind, ModelFile, MountOverride, PerMount,
+    PsdFile, RoadFile, SignalFile, Speed,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -15,6 +15,7 @@ use crate::physics::measured::{self, Quantity};
 use crate::physics::mounts::{KelvinLaw, Mount};
 use crate::physics::road::{self, QuarterCar, Road};
 use crate::physics::synthesis::{self, Grid, PsdTable};
+use crate::physics::thermal::{ABSOLUTE_ZERO_C, Coupling, DampingLaw};
 use crate::signals::Signals;
 
 /// A checked model: everything a job needs, in SI units, with per-mount, per-axis
@@ -55,6 +56,8 @@ pub struct Thermal {
     pub heat_capacity_j_k: Option<[f64; 4]>,
     /// Ambient and starting temperature (default: 20 °C).
     pub ambient_c: f64,
+    /// Coefficients that follow the temperatures (MODEL.md §9), with heat capacities.
+    pub coupling: Option<Coupling>,
 }
 
 /// Collects problems as (key, message) while the model is built.
@@ -246,14 +249,35 @@ impl ModelFile {
             None
         };
 
-        let thermal = self.thermal.as_ref().map(|th| Thermal {
-            alpha_w_m2k: per_mount(&mut c, "thermal.alpha", &th.alpha),
-            area_m2: per_mount(&mut c, "thermal.area", &th.area),
-            heat_capacity_j_k: th
+        let thermal = self.thermal.as_ref().map(|th| {
+            let ambient_c = c.number(
+                "thermal.ambient_c",
+                th.ambient_c.unwrap_or(20.0),
+                |t| t > ABSOLUTE_ZERO_C,
+                "a temperature above absolute zero (°C)",
+            );
+            let heat_capacity_j_k = th
                 .heat_capacity
                 .as_ref()
-                .map(|hc| per_mount(&mut c, "thermal.heat_capacity", hc)),
-            ambient_c: c.finite("thermal.ambient_c", th.ambient_c.unwrap_or(20.0)),
+                .map(|hc| per_mount(&mut c, "thermal.heat_capacity", hc));
+            let coupling = th.coupling.as_ref().map(|cf| {
+                if heat_capacity_j_k.is_none() {
+                    c.fail(
+                        "thermal.heat_capacity",
+                        "[thermal.coupling] makes the coefficients follow each mount's \
+                         temperature, which needs the lumped thermal model: give \
+                         thermal.heat_capacity (J/K), e.g. 600",
+                    );
+                }
+                check_coupling(&mut c, cf, ambient_c)
+            });
+            Thermal {
+                alpha_w_m2k: per_mount(&mut c, "thermal.alpha", &th.alpha),
+                area_m2: per_mount(&mut c, "thermal.area", &th.area),
+                heat_capacity_j_k,
+                ambient_c,
+                coupling,
+            }
         });
 
         if !c.problems.is_empty() {
@@ -905,4 +929,110 @@ fn positive_definite(m: &[[f64; 3]; 3]) -> bool {
         - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     d1 > 0.0 && d2 > 0.0 && d3 > 0.0
+}
+
+/// `[thermal.coupling]` checked (MODEL.md §9): every constant in range, constants given only
+/// for the law that uses them, and a WLF law defined at every temperature a run can reach —
+/// from the lower of the ambient and the reference up (a mount's temperature never falls
+/// below the ambient it starts at).
+fn check_coupling(c: &mut Checker, cf: &CouplingFile, ambient_c: f64) -> Coupling {
+    const KEY: &str = "thermal.coupling";
+    let key = |k: &str| format!("{KEY}.{k}");
+    let reference_c = c.number(
+        &key("reference_c"),
+        cf.reference_c.unwrap_or(ambient_c),
+        |t| t > ABSOLUTE_ZERO_C,
+        "a temperature above absolute zero (°C)",
+    );
+    let stiffness_per_k = c.finite(&key("stiffness_per_k"), cf.stiffness_per_k.unwrap_or(0.0));
+    let floor = c.number(
+        &key("floor"),
+        cf.floor.unwrap_or(0.05),
+        |f| f > 0.0 && f <= 1.0,
+        "a factor in (0, 1]",
+    );
+    let law = cf.damping_law.unwrap_or(DampingLawName::Linear);
+    let law_word = match law {
+        DampingLawName::Linear => "linear",
+        DampingLawName::Wlf => "wlf",
+        DampingLawName::Arrhenius => "arrhenius",
+    };
+    let foreign: [(&str, bool, DampingLawName); 5] = [
+        ("damping_per_k", cf.damping_per_k.is_some(), DampingLawName::Linear),
+        ("wlf_c1", cf.wlf_c1.is_some(), DampingLawName::Wlf),
+        ("wlf_c2_k", cf.wlf_c2_k.is_some(), DampingLawName::Wlf),
+        ("wlf_reference_c", cf.wlf_reference_c.is_some(), DampingLawName::Wlf),
+        (
+            "activation_energy_j_per_mol",
+            cf.activation_energy_j_per_mol.is_some(),
+            DampingLawName::Arrhenius,
+        ),
+    ];
+    for (name, given, owner) in foreign {
+        if given && owner != law {
+            c.fail(
+                &key(name),
+                format!(
+                    "belongs to another damping law than damping_law = \"{law_word}\"{}; set \
+                     the law it belongs to or leave it out",
+                    if cf.damping_law.is_none() { " (the default)" } else { "" }
+                ),
+            );
+        }
+    }
+    let damping = match law {
+        DampingLawName::Linear => DampingLaw::Linear {
+            per_k: c.finite(&key("damping_per_k"), cf.damping_per_k.unwrap_or(0.0)),
+        },
+        DampingLawName::Wlf => {
+            let c1 = c.positive(&key("wlf_c1"), cf.wlf_c1.unwrap_or(8.86));
+            let c2_k = c.positive(&key("wlf_c2_k"), cf.wlf_c2_k.unwrap_or(101.6));
+            let ts = c.finite(
+                &key("wlf_reference_c"),
+                cf.wlf_reference_c.unwrap_or(reference_c),
+            );
+            let lowest = ambient_c.min(reference_c);
+            if c2_k + lowest - ts <= 0.0 {
+                c.fail(
+                    &key("wlf_c2_k"),
+                    format!(
+                        "the WLF law needs C₂ + T − T_s > 0 at every temperature the run can \
+                         reach, from {lowest} °C (the lower of thermal.ambient_c and \
+                         reference_c) up; there C₂ + T − T_s = {c2_k} + {lowest} − {ts} = {} K: \
+                         raise wlf_c2_k or lower wlf_reference_c (above that temperature the \
+                         factor only falls, and the floor {floor} bounds it)",
+                        c2_k + lowest - ts
+                    ),
+                );
+            }
+            DampingLaw::Wlf {
+                c1,
+                c2_k,
+                reference_c: ts,
+            }
+        }
+        DampingLawName::Arrhenius => {
+            let Some(e) = cf.activation_energy_j_per_mol else {
+                c.fail(
+                    &key("activation_energy_j_per_mol"),
+                    "the Arrhenius law needs its activation energy E_a (J/mol), e.g. 60000",
+                );
+                return Coupling {
+                    stiffness_per_k,
+                    damping: DampingLaw::Linear { per_k: 0.0 },
+                    reference_c,
+                    floor,
+                };
+            };
+            DampingLaw::Arrhenius {
+                activation_energy_j_per_mol: c.positive(&key("activation_energy_j_per_mol"), e),
+            }
+        }
+    };
+    Coupling {
+        stiffness_per_k,
+        damping,
+        reference_c,
+        floor,
+    }
 }

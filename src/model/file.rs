@@ -455,6 +455,51 @@ pub struct ThermalFile {
     /// Ambient temperature (°C; default: 20).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ambient_c: Option<f64>,
+    /// Coefficients that follow each mount's temperature (MODEL.md §9); needs `heat_capacity`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<CouplingFile>,
+}
+
+/// `[thermal.coupling]`: how a mount's stiffness and damping follow its temperature.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingFile {
+    /// β of c₁, c₂, c₃: c(T) = c_ref·(1 + β(T − T_ref)) (1/K; default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness_per_k: Option<f64>,
+    /// How the damping k₁, k₂ follows the temperature (default `linear`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_law: Option<DampingLawName>,
+    /// β_k of the `linear` damping law (1/K; default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_per_k: Option<f64>,
+    /// C₁ of the WLF law (default 8.86).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wlf_c1: Option<f64>,
+    /// C₂ of the WLF law (K; default 101.6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wlf_c2_k: Option<f64>,
+    /// T_s of the WLF law (°C; default `reference_c`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wlf_reference_c: Option<f64>,
+    /// E_a of the Arrhenius law (J/mol).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub activation_energy_j_per_mol: Option<f64>,
+    /// T_ref, where the model's coefficients hold (°C; default `thermal.ambient_c`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_c: Option<f64>,
+    /// φ_min, the smallest factor a coefficient keeps (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floor: Option<f64>,
+}
+
+/// The damping laws of `[thermal.coupling] damping_law`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingLawName {
+    Linear,
+    Wlf,
+    Arrhenius,
 }
 
 /// A per-mount parameter given once for all mounts or as four values.

@@ -113,7 +113,9 @@ impl<V: Real> Dynamics<V> {
     }
 
     /// Evaluates the right-hand side at state (q, q̇) with the frame at `frame` and the loads
-    /// `loads`, writing into `out`.
+    /// `loads`, writing into `out`. With `factors`, mount i's elastic force is scaled by
+    /// `factors[i][0]` and its damping force by `factors[i][1]` (the temperature-dependent
+    /// coefficients of MODEL.md §9).
     #[inline(always)]
     pub fn rates(
         &self,
@@ -121,6 +123,7 @@ impl<V: Real> Dynamics<V> {
         qd: &[V; 6],
         frame: &FrameState<V>,
         loads: Loads<V>,
+        factors: Option<&[[V; 2]; 4]>,
         out: &mut Rates<V>,
     ) {
         let zero = V::splat(0.0);
@@ -138,8 +141,14 @@ impl<V: Real> Dynamics<V> {
             let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
-                let damping = law.damping(v[j]);
-                f[j] = law.elastic(d[j]) + damping;
+                let mut elastic = law.elastic(d[j]);
+                let mut damping = law.damping(v[j]);
+                if let Some(scale) = factors {
+                    // c(T)·(d, d², d³) and k(T)·(v, v|v|): each law scaled as a whole.
+                    elastic = elastic * scale[i][0];
+                    damping = damping * scale[i][1];
+                }
+                f[j] = elastic + damping;
                 out.dissipation_w[i][j] = damping * v[j];
                 power += f[j] * v[j];
             }

@@ -53,3 +53,99 @@ impl<V: Real> Heating<V> {
         out
     }
 }
+
+/// Absolute zero on the Celsius scale (°C).
+pub const ABSOLUTE_ZERO_C: f64 = -273.15;
+
+/// The molar gas constant R (J/(mol K)).
+pub const GAS_CONSTANT_J_MOL_K: f64 = 8.314_462_618;
+
+/// How a mount's damping follows its temperature: the shift factor a(T)/a(T_ref)
+/// (MODEL.md §9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DampingLaw {
+    /// a(T)/a(T_ref) = 1 + β_k (T − T_ref), β_k in 1/K.
+    Linear { per_k: f64 },
+    /// log₁₀ a(T) = −C₁ (T − T_s)/(C₂ + T − T_s), C₂ in K, T_s in °C.
+    Wlf {
+        c1: f64,
+        c2_k: f64,
+        reference_c: f64,
+    },
+    /// a(T) = exp(E_a/R · (1/T − 1/T_ref)), T in K.
+    Arrhenius { activation_energy_j_per_mol: f64 },
+}
+
+impl DampingLaw {
+    /// log₁₀ a(T) of the WLF law, or ln a(T) of the Arrhenius law, at `t_c` (°C): the part of
+    /// the shift factor that depends on T alone.
+    fn log_shift(&self, t_c: f64) -> f64 {
+        match *self {
+            DampingLaw::Linear { .. } => 0.0,
+            DampingLaw::Wlf {
+                c1,
+                c2_k,
+                reference_c,
+            } => -c1 * (t_c - reference_c) / (c2_k + t_c - reference_c),
+            DampingLaw::Arrhenius {
+                activation_energy_j_per_mol: e,
+            } => e / GAS_CONSTANT_J_MOL_K / (t_c - ABSOLUTE_ZERO_C),
+        }
+    }
+}
+
+/// Temperature-dependent mount coefficients (MODEL.md §9): every mount's c₁, c₂, c₃ and k₁, k₂
+/// are its model values times a factor of its own temperature, evaluated at every RK4 stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coupling {
+    /// β of the stiffness, c(T) = c_ref·(1 + β (T − T_ref)) (1/K).
+    pub stiffness_per_k: f64,
+    pub damping: DampingLaw,
+    /// T_ref, the temperature at which the model's coefficients hold (°C).
+    pub reference_c: f64,
+    /// φ_min, the smallest factor a coefficient keeps.
+    pub floor: f64,
+}
+
+/// The factors of one mount's coefficients at one temperature, and whether the floor held
+/// either of them up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Factors {
+    pub stiffness: f64,
+    pub damping: f64,
+    pub stiffness_floored: bool,
+    pub damping_floored: bool,
+}
+
+impl Coupling {
+    /// The raw (unfloored) damping shift a(T)/a(T_ref) at `t_c` (°C).
+    pub fn damping_shift(&self, t_c: f64) -> f64 {
+        match self.damping {
+            DampingLaw::Linear { per_k } => 1.0 + per_k * (t_c - self.reference_c),
+            DampingLaw::Wlf { .. } => {
+                10f64.powf(self.damping.log_shift(t_c) - self.damping.log_shift(self.reference_c))
+            }
+            DampingLaw::Arrhenius { .. } => {
+                (self.damping.log_shift(t_c) - self.damping.log_shift(self.reference_c)).exp()
+            }
+        }
+    }
+
+    /// The raw (unfloored) stiffness factor 1 + β (T − T_ref) at `t_c` (°C).
+    pub fn stiffness_shift(&self, t_c: f64) -> f64 {
+        1.0 + self.stiffness_per_k * (t_c - self.reference_c)
+    }
+
+    /// The factors at `t_c` (°C), each at least the floor.
+    #[inline(always)]
+    pub fn factors(&self, t_c: f64) -> Factors {
+        let s = self.stiffness_shift(t_c);
+        let d = self.damping_shift(t_c);
+        Factors {
+            stiffness: s.max(self.floor),
+            damping: d.max(self.floor),
+            stiffness_floored: !(s >= self.floor),
+            damping_floored: !(d >= self.floor),
+        }
+    }
+}

@@ -58,6 +58,14 @@ const fn modal(
     }
 }
 
+fn largest(v: [f64; 4]) -> f64 {
+    v.into_iter().fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn smallest(v: [f64; 4]) -> f64 {
+    v.into_iter().fold(f64::INFINITY, f64::min)
+}
+
 fn coherence(r: &JobResult, input: usize) -> Option<f64> {
     r.coherence.as_ref()?.partial[input].map(|p| p.rms)
 }
@@ -263,10 +271,7 @@ pub const COLUMNS: &[ResultColumn] = &[
         "temp_rise_max_k",
         "K",
         "largest steady temperature rise of a mount P_av,i/(αᵢSᵢ) (null without [thermal])",
-        |r| {
-            r.temperature_rise_k
-                .map(|t| t.iter().copied().fold(f64::NEG_INFINITY, f64::max))
-        },
+        |r| r.temperature_rise_k.map(largest),
     ),
     column(
         "temp_rise_mount1_k",
@@ -307,6 +312,36 @@ pub const COLUMNS: &[ResultColumn] = &[
     column("temp_final_mount4_k", "K", "likewise of mount 4", |r| {
         r.temperature_final_rise_k.map(|t| t[3])
     }),
+    column(
+        "temp_steady_max_c",
+        "°C",
+        "hottest mount's steady temperature, ambient + temp_rise_max_k (null without [thermal])",
+        |r| Some(r.ambient_c? + largest(r.temperature_rise_k?)),
+    ),
+    column(
+        "temp_final_max_c",
+        "°C",
+        "hottest mount's temperature at the end of the run, ambient + rise (with heat capacities)",
+        |r| Some(r.ambient_c? + largest(r.temperature_final_rise_k?)),
+    ),
+    column(
+        "f_z_hot_hz",
+        "Hz",
+        "f_z_hz with each mount's stiffness at its final temperature ([thermal.coupling] only)",
+        |r| Some(r.hot.as_ref()?.modes.vertical_hz()),
+    ),
+    column(
+        "stiffness_factor_min",
+        "",
+        "smallest stiffness factor c(T)/c_ref over the mounts at the end ([thermal.coupling] only)",
+        |r| Some(smallest(r.hot.as_ref()?.stiffness_factor)),
+    ),
+    column(
+        "damping_factor_min",
+        "",
+        "smallest damping factor k(T)/k_ref over the mounts at the end ([thermal.coupling] only)",
+        |r| Some(smallest(r.hot.as_ref()?.damping_factor)),
+    ),
 ];
 
 /// The result column called `name`.
