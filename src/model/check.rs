@@ -998,8 +998,8 @@ fn check_coupling(c: &mut Checker, cf: &CouplingFile, ambient_c: f64) -> Couplin
                     format!(
                         "the WLF law needs C₂ + T − T_s > 0 at every temperature the run can \
                          reach, from {lowest} °C (the lower of thermal.ambient_c and \
-                         reference_c) up; there C₂ + T − T_s = {c2_k} + {lowest} − {ts} = {} K: \
-                         raise wlf_c2_k or lower wlf_reference_c (above that temperature the \
+                         reference_c) up; there C₂ + T − T_s = {c2_k} + {lowest} − {ts} = {:.2} \
+                         K: raise wlf_c2_k or lower wlf_reference_c (above that temperature the \
                          factor only falls, and the floor {floor} bounds it)",
                         c2_k + lowest - ts
                     ),

@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""The README's excitation table, reproduced: each excitation kind's heat, split by the input
+that put the energy in (frame or road, engine, torque: MODEL.md §8's input works), with the
+spread over seeds.
+
+    python3 scripts/excitation-table.py [MOUNTSWEEP] [--seeds N]
+
+MOUNTSWEEP defaults to target/release/mountsweep. Standard library only. Prints a Markdown
+table on stdout.
+"""
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+THERMAL = ["thermal.alpha=20.0", "thermal.area=0.02", "thermal.heat_capacity=600.0"]
+PSD = [
+    'excitation.frame.kind="psd"',
+    "excitation.frame.psd.z0=[[2.0, 0.02], [10.0, 0.05], [60.0, 0.05], [100.0, 0.01]]",
+    "excitation.frame.psd.x0=[[2.0, 0.01], [60.0, 0.01]]",
+    "excitation.frame.psd.y0=[[2.0, 0.01], [60.0, 0.01]]",
+]
+ROAD = [
+    'excitation.frame.kind="road"',
+    'excitation.frame.road.class="C"',
+    "excitation.frame.road.speed_kmh=60.0",
+]
+FILE = [
+    'excitation.frame.kind="file"',
+    'excitation.frame.file.path="%s"' % os.path.join(ROOT, "sweeps", "frame-signal.csv"),
+    'excitation.frame.file.quantity="acceleration"',
+]
+ENGINE_OFF = ["engine.enabled=false", "torque.enabled=false"]
+
+# (label, --set arguments, steps)
+ROWS = [
+    ("`uniform`, Δtₑ = 0.1 ms (paper)", [], 524288),
+    ("`psd` (z₀ 0.02–0.05 (m/s²)²/Hz, x₀ y₀ 0.01, 2–100 Hz)", PSD, 262144),
+    ("`psd`, engine and torque off", PSD + ENGINE_OFF, 262144),
+    ("`road`, ISO 8608 class C, 60 km/h", ROAD, 262144),
+    ("`road`, engine and torque off", ROAD + ENGINE_OFF, 262144),
+    ("`file` (`sweeps/frame-signal.csv`, 8 s)", FILE, 80000),
+    ("frame still (`none`): engine and torque alone", ['excitation.frame.kind="none"'], 262144),
+]
+K1 = [620.0, 62000.0]
+INPUTS = ["x0", "y0", "z0", "roll0", "pitch0", "yaw0", "engine", "torque"]
+
+
+def simulate(binary, sets, seed):
+    args = [binary, "simulate", "--json", "--seed", str(seed)]
+    for s in sets:
+        args += ["--set", s]
+    out = subprocess.run(args, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def spread(values, digits=2):
+    mean = statistics.fmean(values)
+    sd = statistics.stdev(values) if len(values) > 1 else 0.0
+    return mean, sd
+
+
+def fmt(mean, sd, kind):
+    if kind == "sci":
+        return "%.3g ± %.2g" % (mean, sd)
+    if kind == "pct":
+        return "%.0f ± %.0f %%" % (100 * mean, 100 * sd)
+    return "%.3g ± %.2g" % (mean, sd)
+
+
+def main():
+    argv = sys.argv[1:]
+    seeds = 6
+    if "--seeds" in argv:
+        i = argv.index("--seeds")
+        seeds = int(argv[i + 1])
+        del argv[i : i + 2]
+    binary = argv[0] if argv else os.path.join(ROOT, "target", "release", "mountsweep")
+    print(
+        "| excitation | k₁ (N s/m) | heat (J) | mean power (W) | frame/road share | "
+        "engine share | torque share | steady rise, hottest mount (K) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for label, sets, steps in ROWS:
+        for k1 in K1:
+            full = sets + THERMAL + [
+                "mounts.k1=%r" % k1,
+                "mounts.k2=%r" % (1.0 if k1 < 1e4 else 100.0),
+                "solver.steps=%d" % steps,
+                "spectral.enabled=false",
+            ]
+            heat, power, frame, engine, torque, rise = [], [], [], [], [], []
+            for seed in range(seeds):
+                r = simulate(binary, full, seed)
+                assert r["status"] == "ok", (label, k1, seed)
+                works = r["work_in_j"]
+                total = sum(works[k] for k in INPUTS)
+                heat.append(r["heat_j"])
+                power.append(r["heat_j"] / (steps * r["dt_s"]))
+                frame.append(sum(works[k] for k in INPUTS[:6]) / total)
+                engine.append(works["engine"] / total)
+                torque.append(works["torque"] / total)
+                rise.append(max(r["temperature_rise_k"]))
+            print(
+                "| %s | %s | %s | %s | %s | %s | %s | %s |"
+                % (
+                    label,
+                    "{:,.0f}".format(k1).replace(",", " "),
+                    fmt(*spread(heat), "sci"),
+                    fmt(*spread(power), "sci"),
+                    fmt(*spread(frame), "pct"),
+                    fmt(*spread(engine), "pct"),
+                    fmt(*spread(torque), "pct"),
+                    fmt(*spread(rise), "sci"),
+                )
+            )
+    print()
+    print("%d seeds (0 … %d) a row; ± is one standard deviation over the seeds." % (seeds, seeds - 1))
+
+
+if __name__ == "__main__":
+    main()
