@@ -3,10 +3,12 @@
 that put the energy in (frame or road, engine, torque: MODEL.md §8's input works), with the
 spread over seeds.
 
-    python3 scripts/excitation-table.py [MOUNTSWEEP] [--seeds N]
+    python3 scripts/excitation-table.py [MOUNTSWEEP] [--seeds N] [--paper]
 
 MOUNTSWEEP defaults to target/release/mountsweep. Standard library only. Prints a Markdown
-table on stdout.
+table on stdout. With --paper, instead: the paper's two presets as they are (uniform frame
+excitation, engine, torque, spectral analysis on), each input's share of the work next to
+its partial coherence with the heat flux — the paper's question, answered both ways.
 """
 
 import json
@@ -73,6 +75,39 @@ def fmt(mean, sd, kind):
     return "%.3g ± %.2g" % (mean, sd)
 
 
+def paper(binary, seeds):
+    names = {"engine": "f_in"}
+    print("| input | classic: share of the work | classic: partial coherence RMS | "
+          "hydraulic: share of the work | hydraulic: partial coherence RMS |")
+    print("|---|---|---|---|---|")
+    runs = {}
+    for preset in ["paper-classic", "paper-hydraulic"]:
+        runs[preset] = []
+        for seed in range(seeds):
+            args = [binary, "simulate", "--json", "--preset", preset, "--seed", str(seed)]
+            out = subprocess.run(args, capture_output=True, text=True, check=True)
+            runs[preset].append(json.loads(out.stdout))
+    for k in INPUTS:
+        cells = []
+        for preset in ["paper-classic", "paper-hydraulic"]:
+            shares, cohs = [], []
+            for r in runs[preset]:
+                works = r["work_in_j"]
+                shares.append(works[k] / sum(works.values()))
+                cohs.append(r["coherence"]["partial"][names.get(k, k)]["rms"])
+            m, sd = spread(shares)
+            cells.append("%.4g ± %.2g %%" % (100 * m, 100 * sd))
+            m, sd = spread(cohs)
+            cells.append("%.4f ± %.4f" % (m, sd))
+        print("| %s | %s |" % (k, " | ".join(cells)))
+    averages = runs["paper-classic"][0]["coherence"]["averages"]
+    print()
+    print(
+        "%d seeds (0 … %d) a preset, paper length; ± is one standard deviation over the seeds; "
+        "the coherence estimator's bias is about 1/%d = %.4f." % (seeds, seeds - 1, averages, 1 / averages)
+    )
+
+
 def main():
     argv = sys.argv[1:]
     seeds = 6
@@ -80,7 +115,12 @@ def main():
         i = argv.index("--seeds")
         seeds = int(argv[i + 1])
         del argv[i : i + 2]
+    only_paper = "--paper" in argv
+    argv = [a for a in argv if a != "--paper"]
     binary = argv[0] if argv else os.path.join(ROOT, "target", "release", "mountsweep")
+    if only_paper:
+        paper(binary, seeds)
+        return
     print(
         "| excitation | k₁ (N s/m) | heat (J) | mean power (W) | frame/road share | "
         "engine share | torque share | steady rise, hottest mount (K) |"

@@ -239,7 +239,13 @@ fn bad_coupling_input_names_the_file_line_and_key() {
         let path = dir.path().join("bad.toml");
         std::fs::write(&path, text).unwrap();
         let out = common::mountsweep(
-            &["simulate", "--model", "bad.toml", "--set", "solver.steps=5000"],
+            &[
+                "simulate",
+                "--model",
+                "bad.toml",
+                "--set",
+                "solver.steps=5000",
+            ],
             dir.path(),
         );
         let stderr = common::text(&out.stderr);

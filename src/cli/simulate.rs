@@ -352,7 +352,11 @@ fn summary(name: &str, r: &JobResult) -> String {
             }
             if let Some(t) = r.temperature_final_rise_k {
                 row(&mut s, "rise at the end (K)", t);
-                row(&mut s, "temperature at the end (°C)", t.map(|x| ambient + x));
+                row(
+                    &mut s,
+                    "temperature at the end (°C)",
+                    t.map(|x| ambient + x),
+                );
             }
             if let Some(h) = &r.hot {
                 row(&mut s, "stiffness factor at the end", h.stiffness_factor);

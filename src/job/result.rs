@@ -114,7 +114,10 @@ pub(super) fn finish(
     };
 
     let t_total = model.steps as f64 * model.dt_s;
-    let hot = match (&outcome.temperatures_c, model.thermal.as_ref().and_then(|t| t.coupling)) {
+    let hot = match (
+        &outcome.temperatures_c,
+        model.thermal.as_ref().and_then(|t| t.coupling),
+    ) {
         (Some(temps), Some(coupling)) => {
             let factors = temps.map(|t| coupling.factors(t));
             let mut hot_model = model.clone();

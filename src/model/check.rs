@@ -958,10 +958,18 @@ fn check_coupling(c: &mut Checker, cf: &CouplingFile, ambient_c: f64) -> Couplin
         DampingLawName::Arrhenius => "arrhenius",
     };
     let foreign: [(&str, bool, DampingLawName); 5] = [
-        ("damping_per_k", cf.damping_per_k.is_some(), DampingLawName::Linear),
+        (
+            "damping_per_k",
+            cf.damping_per_k.is_some(),
+            DampingLawName::Linear,
+        ),
         ("wlf_c1", cf.wlf_c1.is_some(), DampingLawName::Wlf),
         ("wlf_c2_k", cf.wlf_c2_k.is_some(), DampingLawName::Wlf),
-        ("wlf_reference_c", cf.wlf_reference_c.is_some(), DampingLawName::Wlf),
+        (
+            "wlf_reference_c",
+            cf.wlf_reference_c.is_some(),
+            DampingLawName::Wlf,
+        ),
         (
             "activation_energy_j_per_mol",
             cf.activation_energy_j_per_mol.is_some(),
@@ -975,7 +983,11 @@ fn check_coupling(c: &mut Checker, cf: &CouplingFile, ambient_c: f64) -> Couplin
                 format!(
                     "belongs to another damping law than damping_law = \"{law_word}\"{}; set \
                      the law it belongs to or leave it out",
-                    if cf.damping_law.is_none() { " (the default)" } else { "" }
+                    if cf.damping_law.is_none() {
+                        " (the default)"
+                    } else {
+                        ""
+                    }
                 ),
             );
         }
