@@ -156,3 +156,40 @@ fn on_linear_mounts_each_channels_power_is_the_heat_it_causes_alone() {
         assert_eq!(w[k], 0.0, "input {k}");
     }
 }
+
+/// `rank` orders designs by an input's work like by any metric: the frame's z₀ work grows with
+/// the square of its amplitude (the mounts are nearly linear at these deformations), so the
+/// smaller amplitude ranks first and the ratio of the works is about 100.
+#[test]
+fn rank_orders_designs_by_an_inputs_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("w.toml"),
+        "name = \"w\"\nbase = \"paper-classic\"\nseed = 3\nreplicates = 2\n[set]\n\
+         \"solver.steps\" = 4000\n\"spectral.enabled\" = false\n\
+         \"excitation.frame.sample_interval\" = 1e-3\n\
+         [[axis]]\nkey = \"excitation.frame.amplitude\"\nvalues = [0.01, 0.001]\n",
+    )
+    .unwrap();
+    let out = common::mountsweep(&["run", "w.toml", "--quiet"], dir.path());
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    let out = common::mountsweep(
+        &[
+            "rank",
+            "results/w.parquet",
+            "--by",
+            "work_in_z0_j",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let designs = j["designs"].as_array().unwrap();
+    let amplitude = |d: &serde_json::Value| d["params"]["excitation.frame.amplitude"].as_f64();
+    assert_eq!(amplitude(&designs[0]), Some(0.001));
+    let work = |d: &serde_json::Value| d["work_in_z0_j"]["mean"].as_f64().unwrap();
+    let ratio = work(&designs[1]) / work(&designs[0]);
+    // Linear in the frame's amplitude squared, up to the cubic law's small share.
+    assert!((ratio / 100.0 - 1.0).abs() < 0.05, "ratio {ratio}");
+}

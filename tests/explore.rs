@@ -622,6 +622,26 @@ fn sobol_and_morris_indices_on_the_real_model() {
         assert!(v.iter().all(|x| x.is_finite()), "{key}: {m}");
     }
 
+    // The input works (MODEL.md §8) are metrics like any other.
+    let j = json_of(
+        &[
+            "sensitivity",
+            results,
+            "--sweep",
+            &file,
+            "--metric",
+            "work_in_engine_j",
+            "--json",
+        ],
+        dir.path(),
+    );
+    let m = &j["metrics"]["work_in_engine_j"];
+    for key in ["S1", "ST"] {
+        let v = numbers(&m[key]);
+        assert_eq!(v.len(), 2);
+        assert!(v.iter().all(|x| x.is_finite()), "{key}: {m}");
+    }
+
     let (out, _) = run_ok(
         &[
             "sensitivity",
