@@ -266,6 +266,8 @@ fn runs_are_identical_across_thread_counts_and_rows_match_simulate() {
         ("f1_hz", &j["natural_frequencies_hz"][0]),
         ("f6_hz", &j["natural_frequencies_hz"][5]),
         ("deform_peak_z_m", &j["deformation_peak_m"]["z"]),
+        ("deform_rms_x_m", &j["deformation_rms_m"]["x"]),
+        ("deform_rms_z_m", &j["deformation_rms_m"]["z"]),
         ("force_rms_x_n", &j["transmitted_force_rms_n"]["x"]),
     ];
     for (col, want) in pairs {

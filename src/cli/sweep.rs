@@ -395,6 +395,14 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             s.reused_from_other_plans
         );
     }
+    if s.older_rows > 0 {
+        note!(
+            "{} rows come from a table written before the columns {} existed: they keep no \
+             value there (the other columns are unchanged); run with --fresh to compute them",
+            s.older_rows,
+            s.absent_columns.join(", ")
+        );
+    }
     if s.ran > 0 && s.failed == s.ran {
         note!(
             "warning: every one of the {} jobs run failed; their `status` and `error` columns \

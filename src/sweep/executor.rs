@@ -82,6 +82,10 @@ pub struct RunSummary {
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
+    /// Rows kept from a table written before some result columns existed, and those columns
+    /// (left empty in these rows).
+    pub older_rows: usize,
+    pub absent_columns: Vec<&'static str>,
     /// Whether the run ended before every job ran (the parts are kept for a resume).
     pub stopped_early: bool,
     /// Whether `--max-fails` was reached.
@@ -526,6 +530,8 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         compute_s,
         engine_s,
         reused_from_other_plans: existing.reused_from_other_plans,
+        older_rows: existing.older_rows,
+        absent_columns: existing.absent_columns,
         stopped_early,
         too_many_failures,
         interrupted: interrupted(),

@@ -112,9 +112,17 @@ fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
         .collect())
 }
 
-/// Two rows of the same job agree when everything but the time they took is equal.
-fn same(a: &JobRow, b: &JobRow) -> bool {
-    let bits = |v: &[Option<f64>]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+/// Two rows of the same job agree when everything but the time they took is equal, in the
+/// result columns both of their files have (`absent`: those either lacks, by index into
+/// [`COLUMNS`](super::COLUMNS); a table of an earlier version has fewer).
+fn same(a: &JobRow, b: &JobRow, absent: &[usize]) -> bool {
+    let bits = |v: &[Option<f64>]| {
+        v.iter()
+            .enumerate()
+            .filter(|(m, _)| !absent.contains(m))
+            .map(|(_, x)| x.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
     a.design_id == b.design_id
         && a.replicate == b.replicate
         && a.seed == b.seed
@@ -162,7 +170,8 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
     let mut first: Option<(PathBuf, TableMeta)> = None;
     // A row is a place in the plan: one design can stand at several (Morris trajectories share
     // grid points), each with the same job.
-    let mut rows: BTreeMap<(String, u64), (JobRow, PathBuf)> = BTreeMap::new();
+    // Each row with its file and the result columns that file lacks.
+    let mut rows: BTreeMap<(String, u64), (JobRow, PathBuf, Vec<usize>)> = BTreeMap::new();
     let mut duplicates = 0;
     let mut shard_counts = BTreeSet::new();
     for path in files {
@@ -200,26 +209,32 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
         }
         for row in table.rows {
             let place = (row.job_key.clone(), row.plan_index);
-            match rows.get(&place) {
-                Some((other, from)) if same(other, &row) => {
-                    let _ = from;
+            match rows.get_mut(&place) {
+                Some((other, from, lacks)) => {
+                    let either: Vec<usize> = lacks.iter().chain(&table.absent).copied().collect();
+                    if !same(other, &row, &either) {
+                        return Err(MergeError::Conflict {
+                            key: row.job_key.clone(),
+                            a: from.clone(),
+                            b: path.clone(),
+                        });
+                    }
                     duplicates += 1;
-                }
-                Some((_, from)) => {
-                    return Err(MergeError::Conflict {
-                        key: row.job_key.clone(),
-                        a: from.clone(),
-                        b: path.clone(),
-                    });
+                    // The copy with more columns is kept.
+                    if table.absent.len() < lacks.len() {
+                        *other = row;
+                        *from = path.clone();
+                        *lacks = table.absent.clone();
+                    }
                 }
                 None => {
-                    rows.insert(place, (row, path.clone()));
+                    rows.insert(place, (row, path.clone(), table.absent.clone()));
                 }
             }
         }
     }
     let (_, meta) = first.expect("at least one file was read");
-    let mut merged: Vec<JobRow> = rows.into_values().map(|(r, _)| r).collect();
+    let mut merged: Vec<JobRow> = rows.into_values().map(|(r, _, _)| r).collect();
     merged.sort_by_key(|r| r.plan_index);
     let present: BTreeSet<u64> = merged.iter().map(|r| r.plan_index).collect();
     let jobs = meta.jobs;

@@ -195,6 +195,18 @@ pub const COLUMNS: &[ResultColumn] = &[
         |r| Some(r.motion.deformation_peak_m()[2]),
     ),
     column(
+        "deform_rms_x_m",
+        "m",
+        "RMS over the samples of the deformation along x, the largest over the four mounts",
+        |r| Some(r.motion.deformation_rms_m()[0]),
+    ),
+    column("deform_rms_y_m", "m", "likewise along y", |r| {
+        Some(r.motion.deformation_rms_m()[1])
+    }),
+    column("deform_rms_z_m", "m", "likewise along z", |r| {
+        Some(r.motion.deformation_rms_m()[2])
+    }),
+    column(
         "force_rms_x_n",
         "N",
         "RMS of the total force transmitted to the frame along x",

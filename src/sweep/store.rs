@@ -420,6 +420,9 @@ pub struct Table {
     /// Rows of a file that lacks a parameter column asked for (it belongs to another grid):
     /// counted, not read.
     pub unread: usize,
+    /// The result columns ([`COLUMNS`]) the file lacks, by index: it was written by a version
+    /// before they were added, and its rows hold no value for them.
+    pub absent: Vec<usize>,
 }
 
 /// A Parquet error, with what to do when the file is a part cut short.
@@ -505,6 +508,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             meta,
             rows: Vec::new(),
             unread: df.height(),
+            absent: Vec::new(),
         });
     }
     let job_key = strings("job_key")?;
@@ -545,9 +549,23 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         .iter()
         .map(|k| floats(k))
         .collect::<Result<_, _>>()?;
+    // A column added by a later version is absent from an older table: no value, not an error.
+    let absent: Vec<usize> = COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| df.column(c.name).is_err())
+        .map(|(m, _)| m)
+        .collect();
     let metrics: Vec<Vec<Option<f64>>> = COLUMNS
         .iter()
-        .map(|c| floats(c.name))
+        .enumerate()
+        .map(|(m, c)| {
+            if absent.contains(&m) {
+                Ok(vec![None; df.height()])
+            } else {
+                floats(c.name)
+            }
+        })
         .collect::<Result<_, _>>()?;
     let status: Vec<RowStatus> = status
         .iter()
@@ -579,6 +597,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         meta,
         rows,
         unread: 0,
+        absent,
     })
 }
 
@@ -593,6 +612,10 @@ pub struct Existing {
     pub reused_from_other_plans: usize,
     /// The consolidated table's metadata and row count, when there is one.
     pub table: Option<(TableMeta, usize)>,
+    /// Rows kept from files written before some result columns existed, and those columns:
+    /// the rows keep no value there (`--fresh` computes them).
+    pub older_rows: usize,
+    pub absent_columns: Vec<&'static str>,
 }
 
 /// The output table and its parts: the files [`existing`] reads and `--fresh` removes.
@@ -648,6 +671,8 @@ pub fn existing(
     let keys = plan.param_keys();
     let mut found = Existing::default();
     let (mut other_plan_rows, mut other_share_rows) = (0, 0);
+    // Rows last read from a file that lacks some result columns.
+    let mut older = std::collections::HashSet::new();
     for path in output_files(out)? {
         let table = read_table(&path, &keys)?;
         let meta = &table.meta;
@@ -666,6 +691,16 @@ pub fn existing(
         for mut row in table.rows {
             match wanted.get(&row.job_key) {
                 Some(&index) => {
+                    if table.absent.is_empty() {
+                        older.remove(&row.job_key);
+                    } else {
+                        older.insert(row.job_key.clone());
+                        for &m in &table.absent {
+                            if !found.absent_columns.contains(&COLUMNS[m].name) {
+                                found.absent_columns.push(COLUMNS[m].name);
+                            }
+                        }
+                    }
                     row.plan_index = index;
                     // A design at several places of the plan was read back at one of them.
                     if row.sample_index.is_some() {
@@ -685,6 +720,7 @@ pub fn existing(
             found.parts.push(path);
         }
     }
+    found.older_rows = older.len();
     if other_plan_rows + other_share_rows > 0 {
         let mut why = Vec::new();
         if other_plan_rows > 0 {
