@@ -172,3 +172,243 @@ fn a_table_written_before_the_new_columns_resumes_and_merges() {
     );
     assert!(text(&conflict.stderr).contains("has different results"));
 }
+
+/// A sweep whose `[set]` touches every kind of value a model file holds: numbers, a
+/// per-mount table, lists, a per-mount list, a run-up, a table of points.
+const SET: &str = "[set]
+\"solver.steps\" = 3000
+\"spectral.enabled\" = false
+\"mounts.1.z.k1\" = 700.0
+\"mounts.x.c1\" = 1.1e6
+\"engine.speed_rpm\" = [1200.0, 1500.0]
+\"excitation.frame.kind\" = \"psd\"
+\"excitation.frame.psd.z0\" = [[2.0, 0.05], [100.0, 0.02]]
+\"excitation.frame.psd.roll0\" = [[2.0, 0.1], [50.0, 0.1]]
+\"thermal.alpha\" = 20.0
+\"thermal.area\" = [0.02, 0.02, 0.03, 0.03]
+\"thermal.heat_capacity\" = 600.0
+\"thermal.ambient_c\" = 35.0
+";
+
+fn plan_of(dir: &Path, name: &str, text: &str) -> mountsweep::Plan {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    mountsweep::Plan::expand(mountsweep::SweepFile::load(&path).unwrap()).unwrap()
+}
+
+/// The model a plan keeps, written as a model file and used as the base of the same sweep,
+/// gives the same fingerprint and the same plan.
+fn round_trip(dir: &Path, base: &str, set: &str) {
+    let axis = "[[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0, 6200.0]\n";
+    let original = plan_of(
+        dir,
+        "original.toml",
+        &format!("name = \"r\"\nbase = \"{base}\"\n{set}{axis}"),
+    );
+    std::fs::write(dir.join("model.toml"), &original.model_toml).unwrap();
+    // With the [set] again (it changes nothing now) and without it.
+    for again in [set, ""] {
+        let copy = plan_of(
+            dir,
+            "copy.toml",
+            &format!("name = \"r\"\nbase = \"model.toml\"\n{again}{axis}"),
+        );
+        assert_eq!(copy.model_toml, original.model_toml, "{base}");
+        assert_eq!(copy.fingerprint, original.fingerprint, "{base}");
+        assert_eq!(copy.plan_hash, original.plan_hash, "{base}");
+    }
+}
+
+#[test]
+fn the_kept_model_reads_back_to_the_same_fingerprint_for_every_preset_and_set() {
+    let dir = tempfile::tempdir().unwrap();
+    for preset in mountsweep::model::PRESETS {
+        round_trip(dir.path(), preset, "");
+        round_trip(dir.path(), preset, SET);
+    }
+    // A road and a sine: the other tables of the frame.
+    round_trip(
+        dir.path(),
+        "paper-hydraulic",
+        "[set]\n\"solver.steps\" = 3000\n\"spectral.enabled\" = false\n\
+         \"excitation.frame.kind\" = \"road\"\n\
+         \"excitation.frame.road.class\" = \"D\"\n\"excitation.frame.road.speed_kmh\" = 80.0\n\
+         \"body.products\" = [1.0, -2.0, 0.5]\n\"torque.enabled\" = false\n",
+    );
+    round_trip(
+        dir.path(),
+        "paper-classic",
+        "[set]\n\"solver.steps\" = 3000\n\"spectral.nperseg\" = 1024\n\
+         \"excitation.frame.kind\" = \"sine\"\n\
+         \"excitation.frame.frequencies_hz\" = [0, 0, 8.5, 0, 0, 0]\n\
+         \"excitation.frame.amplitudes\" = [0, 0, 0.001, 0, 0, 0]\n\"mounts.3.k2\" = 3\n",
+    );
+}
+
+#[test]
+fn the_table_holds_its_model_and_sweep_file_and_show_prints_them_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text_of_sweep = format!(
+        "name = \"kept\"  # a comment, kept too\nseed = 9\nreplicates = 2\n{SET}\
+         [[axis]]\nkey = \"mounts.z.c1\"\nvalues = [1.0e6, 1.5e6]\n"
+    );
+    std::fs::write(d.join("kept.toml"), &text_of_sweep).unwrap();
+    ok(&mountsweep(&["run", "kept.toml", "--shard", "0/2"], d));
+    ok(&mountsweep(&["run", "kept.toml", "--shard", "1/2"], d));
+    ok(&mountsweep(
+        &[
+            "merge",
+            "results/kept.shards",
+            "--out",
+            "results/kept.parquet",
+        ],
+        d,
+    ));
+    let table = "results/kept.parquet";
+    let meta: std::collections::HashMap<String, String> =
+        metadata(&d.join(table)).into_iter().collect();
+    let plan = plan_of(d, "kept.toml", &text_of_sweep);
+    assert_eq!(meta["model_toml"], plan.model_toml);
+    assert_eq!(meta["sweep_toml"], text_of_sweep);
+    assert_eq!(meta["sweep_path"], "kept.toml");
+    assert_eq!(meta["model_fingerprint"], plan.fingerprint);
+
+    // Printed back exactly.
+    let sweep_back = mountsweep(&["show", table, "--sweep"], d);
+    ok(&sweep_back);
+    assert_eq!(text(&sweep_back.stdout), text_of_sweep);
+    let model_back = mountsweep(&["show", table, "--model"], d);
+    ok(&model_back);
+    assert_eq!(text(&model_back.stdout), plan.model_toml);
+    assert!(text(&model_back.stdout).contains("ambient_c = 35.0"));
+
+    // Without the files it came from: the printed sweep with the printed model as its base is
+    // the same plan of the same model, so running it onto the table runs nothing.
+    let elsewhere = tempfile::tempdir().unwrap();
+    let e = elsewhere.path();
+    std::fs::write(e.join("model.toml"), text(&model_back.stdout)).unwrap();
+    std::fs::write(
+        e.join("kept.toml"),
+        format!("base = \"model.toml\"\n{}", text(&sweep_back.stdout)),
+    )
+    .unwrap();
+    std::fs::create_dir_all(e.join("results")).unwrap();
+    std::fs::copy(d.join(table), e.join(table)).unwrap();
+    let rerun = mountsweep(&["run", "kept.toml"], e);
+    ok(&rerun);
+    assert!(
+        text(&rerun.stderr).contains("ran 0, skipped 4"),
+        "{}",
+        text(&rerun.stderr)
+    );
+    let simulate = mountsweep(
+        &[
+            "simulate",
+            "--model",
+            "model.toml",
+            "--set",
+            "mounts.z.c1=1.5e6",
+            "--seed",
+            &read(&e.join(table))
+                .column("seed")
+                .unwrap()
+                .u64()
+                .unwrap()
+                .get(3)
+                .unwrap()
+                .to_string(),
+            "--json",
+        ],
+        e,
+    );
+    ok(&simulate);
+    let j: serde_json::Value = serde_json::from_slice(&simulate.stdout).unwrap();
+    let heat = read(&e.join(table))
+        .column("heat_j")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(3);
+    assert_eq!(
+        j["heat_j"].as_f64(),
+        heat,
+        "row 3 reproduced from the kept model"
+    );
+
+    // The summary and the JSON.
+    let summary = mountsweep(&["show", table], d);
+    ok(&summary);
+    let s = text(&summary.stdout);
+    for want in [
+        "4 rows (4 ok, 0 diverged, 0 error) of a plan of 4 jobs, shard 0/1",
+        "schema 5",
+        &plan.fingerprint,
+        "parameters: mounts.z.c1",
+        "made by the sweep file kept.toml",
+    ] {
+        assert!(s.contains(want), "{want}: {s}");
+    }
+    let json = mountsweep(&["show", table, "--json"], d);
+    ok(&json);
+    let j: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(j["rows"], 4);
+    assert_eq!(j["status"]["ok"], 4);
+    assert_eq!(j["model_toml"].as_str(), Some(plan.model_toml.as_str()));
+    assert_eq!(j["sweep_toml"].as_str(), Some(text_of_sweep.as_str()));
+    assert_eq!(j["parameters"], serde_json::json!(["mounts.z.c1"]));
+    assert_eq!(j["absent_columns"], serde_json::json!([]));
+}
+
+#[test]
+fn an_older_table_says_it_holds_no_model_and_a_rerun_adds_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = sweep(d);
+    ok(&mountsweep(&["run", &file, "--out", "full.parquet"], d));
+    std::fs::create_dir_all(d.join("results")).unwrap();
+    as_older(
+        &d.join("full.parquet"),
+        &d.join("results/old.parquet"),
+        |_| true,
+    );
+    let table = "results/old.parquet";
+    for flag in ["--model", "--sweep"] {
+        let out = mountsweep(&["show", table, flag], d);
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        let err = text(&out.stderr);
+        assert!(err.contains("before tables kept"), "{err}");
+        assert!(
+            err.contains("mountsweep run SWEEP --out results/old.parquet"),
+            "{err}"
+        );
+    }
+    let summary = text(&mountsweep(&["show", table], d).stdout);
+    assert!(summary.contains("lacks (written before they existed): deform_rms_x_m"));
+    assert!(summary.contains("does not hold its model or sweep file"));
+
+    // Nothing to run, but the table is written again with what it was made from.
+    let rerun = mountsweep(&["run", &file], d);
+    ok(&rerun);
+    assert!(text(&rerun.stderr).contains("ran 0, skipped 6"));
+    let back = mountsweep(&["show", table, "--sweep"], d);
+    ok(&back);
+    assert_eq!(
+        text(&back.stdout),
+        std::fs::read_to_string(d.join(&file)).unwrap()
+    );
+
+    // Another program's file, a missing one: exit 2, naming it.
+    let mut df = read(&d.join("full.parquet"));
+    ParquetWriter::new(File::create(d.join("plain.parquet")).unwrap())
+        .finish(&mut df)
+        .unwrap();
+    for (path, want) in [
+        ("plain.parquet", "no mountsweep metadata"),
+        ("missing.parquet", "cannot read missing.parquet"),
+    ] {
+        let out = mountsweep(&["show", path], d);
+        assert_eq!(out.status.code(), Some(2), "{path}");
+        assert!(text(&out.stderr).contains(want), "{}", text(&out.stderr));
+    }
+}

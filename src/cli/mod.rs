@@ -30,6 +30,7 @@ mod cluster;
 mod optimize;
 mod rank;
 mod sensitivity;
+mod show;
 mod simulate;
 mod sweep;
 
@@ -68,6 +69,9 @@ enum Command {
     Merge(cluster::MergeArgs),
     /// Print a Slurm job-array script (and its merge job) for a sharded sweep.
     Slurm(cluster::SlurmArgs),
+    /// What a results table is: its plan, version and rows, and the model and sweep file it
+    /// was made from (--model, --sweep), kept in its metadata.
+    Show(show::Args),
 }
 
 /// Why a command failed, and so its exit status.
@@ -150,5 +154,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Optimize(args) => optimize::run(args),
         Command::Merge(args) => cluster::merge(args),
         Command::Slurm(args) => cluster::slurm(args),
+        Command::Show(args) => show::run(args),
     }
 }

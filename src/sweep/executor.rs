@@ -360,7 +360,12 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     let current = pending.is_empty()
         && existing.parts.is_empty()
         && existing.table.as_ref().is_some_and(|(m, rows)| {
-            m.plan_hash == meta.plan_hash && m.shard == meta.shard && *rows as u64 == share
+            m.plan_hash == meta.plan_hash
+                && m.shard == meta.shard
+                && *rows as u64 == share
+                // A table of an earlier version gains the model and the sweep file it was
+                // made from, where the folder can be written.
+                && (m.model_toml.is_some() || !lock.writable)
         });
     if !lock.writable && !current {
         return Err(unwritable(out).into());

@@ -92,6 +92,9 @@ pub struct SweepFile {
     pub optimize: Option<OptimizeTable>,
     /// `[rank]`: limits for `mountsweep rank --sweep`.
     pub rank: RankTable,
+    /// The file's text as it was read: kept in the results table's metadata, so a table says
+    /// which sweep made it without the file.
+    pub text: String,
     lines: BTreeMap<String, usize>,
 }
 
@@ -169,7 +172,8 @@ impl SweepFile {
             lines: keys::key_lines(text),
             problems: Vec::new(),
         };
-        let file = p.sweep(&table);
+        let mut file = p.sweep(&table);
+        file.text = text.to_string();
         if p.problems.is_empty() {
             Ok(file)
         } else {
@@ -381,6 +385,7 @@ impl Parser {
             design,
             optimize,
             rank,
+            text: String::new(),
             lines: self.lines.clone(),
         }
     }

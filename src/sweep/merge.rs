@@ -180,7 +180,7 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
             other => MergeError::Store(other),
         })?;
         let meta = table.meta.clone();
-        match &first {
+        match &mut first {
             None => first = Some((path.clone(), meta.clone())),
             Some((a, m)) => {
                 let mixed = |what, x: &str, y: &str| MergeError::Mixed {
@@ -199,6 +199,12 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
                 }
                 if m.plan_hash != meta.plan_hash {
                     return Err(mixed("plans", &m.plan_hash, &meta.plan_hash));
+                }
+                // The provenance of whichever file has it (tables of earlier versions lack it).
+                if m.model_toml.is_none() {
+                    m.model_toml = meta.model_toml.clone();
+                    m.sweep_toml = meta.sweep_toml.clone();
+                    m.sweep_path = meta.sweep_path.clone();
                 }
             }
         }

@@ -45,6 +45,10 @@ pub struct Plan {
     base: ModelSource,
     /// Hex BLAKE3 of the base model with `[set]`, the mountsweep version and the schema.
     pub fingerprint: String,
+    /// The base model with `[set]` as a model file (TOML): what the fingerprint hashes, and
+    /// what a results table keeps so that it can be reproduced without the files it came
+    /// from. Read back as a model file it gives the same fingerprint.
+    pub model_toml: String,
     /// Hex BLAKE3 of the fingerprint, the axes, the replicates and the seeds.
     pub plan_hash: String,
     /// Designs per axis, last axis fastest.
@@ -238,6 +242,7 @@ impl Plan {
             file,
             base,
             fingerprint,
+            model_toml: canonical,
             plan_hash,
             radix,
             designs,

@@ -5,8 +5,11 @@
 //! written to a temporary name and renamed, so a reader (or a crash) never sees half a file.
 //! The consolidated table is written the same way; once it is in place the parts it holds are
 //! removed. Every file carries the plan hash, the model fingerprint, the version and the shard
-//! as key-value metadata; a Parquet file without it is not ours, and is never read as empty,
-//! overwritten or removed.
+//! as key-value metadata, and its provenance: the resolved base model (base + `[set]`) as a
+//! model file and the sweep file's text, so a table can be understood and rerun without the
+//! files it came from. A Parquet file without the plan hash and fingerprint is not ours, and is
+//! never read as empty, overwritten or removed; one without the provenance is ours of an
+//! earlier version.
 //!
 //! One process at a time writes an output: [`lock_output`] takes an advisory lock on a
 //! `.name.parquet.lock` file beside it (released by the OS when the process dies) holding the
@@ -39,7 +42,27 @@ pub struct TableMeta {
     pub shard: String,
     /// Jobs in the whole plan (all shards), for merge's coverage report.
     pub jobs: u64,
+    /// The schema version the file was written with (0 when it does not say).
+    pub schema_version: u32,
+    /// Provenance: the resolved base model (base + `[set]`) as a model file, the sweep file's
+    /// text and its path as given. `None` in tables written before tables kept them.
+    pub model_toml: Option<String>,
+    pub sweep_toml: Option<String>,
+    pub sweep_path: Option<String>,
 }
+
+/// The key-value metadata keys of a results file, in the order they are written.
+pub const META_KEYS: [&str; 9] = [
+    "plan_hash",
+    "model_fingerprint",
+    "mountsweep_version",
+    "shard",
+    "jobs",
+    "schema_version",
+    "model_toml",
+    "sweep_toml",
+    "sweep_path",
+];
 
 impl TableMeta {
     pub fn of(plan: &Plan, shard: &str) -> Self {
@@ -49,18 +72,33 @@ impl TableMeta {
             version: crate::VERSION.to_string(),
             shard: shard.to_string(),
             jobs: plan.jobs(),
+            schema_version: SCHEMA_VERSION,
+            model_toml: Some(plan.model_toml.clone()),
+            sweep_toml: Some(plan.file.text.clone()),
+            sweep_path: Some(plan.file.path.display().to_string()),
         }
     }
 
     fn pairs(&self) -> Vec<(String, String)> {
-        vec![
+        let mut pairs = vec![
             ("plan_hash".into(), self.plan_hash.clone()),
             ("model_fingerprint".into(), self.model_fingerprint.clone()),
             ("mountsweep_version".into(), self.version.clone()),
             ("shard".into(), self.shard.clone()),
             ("jobs".into(), self.jobs.to_string()),
+            // A table is written in this version's columns, whatever the file it was read from.
             ("schema_version".into(), SCHEMA_VERSION.to_string()),
-        ]
+        ];
+        for (key, value) in [
+            ("model_toml", &self.model_toml),
+            ("sweep_toml", &self.sweep_toml),
+            ("sweep_path", &self.sweep_path),
+        ] {
+            if let Some(v) = value {
+                pairs.push((key.into(), v.clone()));
+            }
+        }
+        pairs
     }
 }
 
@@ -462,12 +500,17 @@ fn meta_of(path: &Path, reader: &mut ParquetReader<File>) -> Result<TableMeta, S
             .and_then(|p| p.value.clone())
             .unwrap_or_default()
     };
+    let optional = |k: &str| kv.iter().find(|p| p.key == k).and_then(|p| p.value.clone());
     let meta = TableMeta {
         plan_hash: get("plan_hash"),
         model_fingerprint: get("model_fingerprint"),
         version: get("mountsweep_version"),
         shard: get("shard"),
         jobs: get("jobs").parse().unwrap_or(0),
+        schema_version: get("schema_version").parse().unwrap_or(0),
+        model_toml: optional("model_toml"),
+        sweep_toml: optional("sweep_toml"),
+        sweep_path: optional("sweep_path"),
     };
     if meta.plan_hash.is_empty() || meta.model_fingerprint.is_empty() {
         return Err(StoreError::NotOurs {

@@ -1,0 +1,179 @@
+//! `mountsweep show`: what a results table is, from its own metadata — the model and the sweep
+//! file that made it, printed back so that the table can be understood and rerun without them.
+
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+use mountsweep::sweep::store::{self, StoreError};
+use mountsweep::sweep::{COLUMNS, IDENTITY, RowStatus, is_result};
+use polars_io::SerReader;
+use serde_json::json;
+
+use super::Failure;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A results table (or a shard table or part) written by `run`, `merge` or `optimize`.
+    #[arg(value_name = "TABLE.parquet")]
+    table: PathBuf,
+    /// Print only the resolved model (the base with the sweep's [set]) as a model file.
+    #[arg(long, conflicts_with_all = ["sweep", "json"])]
+    model: bool,
+    /// Print only the sweep file, as it was when the table was written.
+    #[arg(long, conflicts_with = "json")]
+    sweep: bool,
+    /// Print one JSON object on stdout: the metadata, both files and the row counts.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> Result<(), Failure> {
+    let path = &args.table;
+    let bad = |e: anyhow::Error| Failure::BadInput(e);
+    let meta = store::read_meta(path).map_err(|e| match e {
+        StoreError::Io { path, source } => bad(anyhow!("cannot read {}: {source}", path.display())),
+        other => bad(other.into()),
+    })?;
+    let older = |what: &str| {
+        bad(anyhow!(
+            "{}: the table was written by mountsweep {} before tables kept {what}; its model \
+             fingerprint is {} and its plan {}. Rerunning its sweep file onto it (`mountsweep \
+             run SWEEP --out {}`) adds them without running any job again",
+            path.display(),
+            if meta.version.is_empty() {
+                "(unknown)"
+            } else {
+                &meta.version
+            },
+            meta.model_fingerprint,
+            meta.plan_hash,
+            path.display()
+        ))
+    };
+    if args.model {
+        let text = meta
+            .model_toml
+            .as_deref()
+            .ok_or_else(|| older("their model"))?;
+        out!("{text}");
+        return Ok(());
+    }
+    if args.sweep {
+        let text = meta
+            .sweep_toml
+            .as_deref()
+            .ok_or_else(|| older("their sweep file"))?;
+        out!("{text}");
+        return Ok(());
+    }
+
+    let file = std::fs::File::open(path)
+        .map_err(|e| bad(anyhow!("cannot read {}: {e}", path.display())))?;
+    let df = polars_io::parquet::read::ParquetReader::new(file)
+        .finish()
+        .map_err(|e| {
+            bad(anyhow!(
+                "{}: not a readable Parquet file: {e}",
+                path.display()
+            ))
+        })?;
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let parameters: Vec<&String> = names
+        .iter()
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
+        .collect();
+    let absent: Vec<&str> = COLUMNS
+        .iter()
+        .map(|c| c.name)
+        .filter(|c| !names.iter().any(|n| n == c))
+        .collect();
+    let mut counts = [0usize; 3];
+    if let Ok(status) = df.column("status").and_then(|c| c.str().cloned()) {
+        for s in status.iter().flatten() {
+            match RowStatus::parse(s) {
+                Some(RowStatus::Ok) => counts[0] += 1,
+                Some(RowStatus::Diverged) => counts[1] += 1,
+                Some(RowStatus::Error) => counts[2] += 1,
+                None => {}
+            }
+        }
+    }
+
+    if args.json {
+        let j = json!({
+            "path": path.display().to_string(),
+            "rows": df.height(),
+            "status": {"ok": counts[0], "diverged": counts[1], "error": counts[2]},
+            "plan_hash": meta.plan_hash,
+            "model_fingerprint": meta.model_fingerprint,
+            "mountsweep_version": meta.version,
+            "schema_version": meta.schema_version,
+            "shard": meta.shard,
+            "jobs": meta.jobs,
+            "parameters": parameters,
+            "absent_columns": absent,
+            "sweep_path": meta.sweep_path,
+            "model_toml": meta.model_toml,
+            "sweep_toml": meta.sweep_toml,
+        });
+        outln!("{j}");
+        return Ok(());
+    }
+
+    outln!(
+        "{}: {} rows ({} ok, {} diverged, {} error) of a plan of {} jobs, shard {}",
+        path.display(),
+        df.height(),
+        counts[0],
+        counts[1],
+        counts[2],
+        meta.jobs,
+        meta.shard
+    );
+    outln!(
+        "written by mountsweep {}, schema {}; plan {}, model fingerprint {}",
+        meta.version,
+        meta.schema_version,
+        meta.plan_hash,
+        meta.model_fingerprint
+    );
+    outln!(
+        "parameters: {}",
+        if parameters.is_empty() {
+            "none (one design)".to_string()
+        } else {
+            parameters
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
+    if !absent.is_empty() {
+        outln!(
+            "columns of this version the table lacks (written before they existed): {}",
+            absent.join(", ")
+        );
+    }
+    match (&meta.sweep_path, &meta.model_toml) {
+        (Some(sweep), Some(_)) => {
+            outln!("made by the sweep file {sweep}; the table holds it and its resolved model:");
+            outln!(
+                "  mountsweep show {} --sweep   the sweep file as it was",
+                path.display()
+            );
+            outln!(
+                "  mountsweep show {} --model   the base model with the sweep's [set], as a model file",
+                path.display()
+            );
+        }
+        _ => outln!(
+            "the table does not hold its model or sweep file (written before tables kept them)"
+        ),
+    }
+    Ok(())
+}
