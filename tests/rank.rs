@@ -93,6 +93,7 @@ fn meta() -> TableMeta {
         version: "test".into(),
         shard: "0/1".into(),
         jobs: 15,
+        ..TableMeta::default()
     }
 }
 

@@ -298,6 +298,7 @@ fn meta() -> TableMeta {
         version: "test".into(),
         shard: "0/1".into(),
         jobs: 18,
+        ..TableMeta::default()
     }
 }
 

@@ -32,8 +32,9 @@ use super::plan::{Plan, SCHEMA_VERSION};
 use super::row::{COLUMNS, JobRow, RowStatus};
 use crate::trace::temporary_name;
 
-/// The metadata every results file carries.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// The metadata every results file carries ([`TableMeta::of`] a plan; `Default` for the
+/// provenance-less metadata of a hand-made table).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct TableMeta {
     pub plan_hash: String,
     pub model_fingerprint: String,
