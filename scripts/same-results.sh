@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Checks that two builds of mountsweep give the same numbers: runs the shipped sweeps with both
 # binaries and merges each pair of tables. `merge` drops rows that agree in every column but
-# `elapsed_s` (floats compared bit for bit) and refuses, exit 2, a job whose rows differ; so a
-# clean merge with every row an exact duplicate means the tables are identical.
+# `elapsed_s` (floats compared bit for bit; a column only the newer build writes is left out of
+# the comparison) and refuses, exit 2, a job whose rows differ; so a clean merge with every row
+# an exact duplicate means the tables are identical in every column both have.
 #
 #   scripts/same-results.sh [--sweeps DIR] OLD_BINARY NEW_BINARY [SWEEP ...]
 #
