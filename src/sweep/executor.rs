@@ -82,6 +82,10 @@ pub struct RunSummary {
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
+    /// Rows kept from a table written before some result columns existed, and those columns
+    /// (left empty in these rows).
+    pub older_rows: usize,
+    pub absent_columns: Vec<&'static str>,
     /// Whether the run ended before every job ran (the parts are kept for a resume).
     pub stopped_early: bool,
     /// Whether `--max-fails` was reached.
@@ -356,7 +360,12 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     let current = pending.is_empty()
         && existing.parts.is_empty()
         && existing.table.as_ref().is_some_and(|(m, rows)| {
-            m.plan_hash == meta.plan_hash && m.shard == meta.shard && *rows as u64 == share
+            m.plan_hash == meta.plan_hash
+                && m.shard == meta.shard
+                && *rows as u64 == share
+                // A table of an earlier version gains the model and the sweep file it was
+                // made from, where the folder can be written.
+                && (m.model_toml.is_some() || !lock.writable)
         });
     if !lock.writable && !current {
         return Err(unwritable(out).into());
@@ -526,6 +535,8 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         compute_s,
         engine_s,
         reused_from_other_plans: existing.reused_from_other_plans,
+        older_rows: existing.older_rows,
+        absent_columns: existing.absent_columns,
         stopped_early,
         too_many_failures,
         interrupted: interrupted(),

@@ -5,8 +5,11 @@
 //! written to a temporary name and renamed, so a reader (or a crash) never sees half a file.
 //! The consolidated table is written the same way; once it is in place the parts it holds are
 //! removed. Every file carries the plan hash, the model fingerprint, the version and the shard
-//! as key-value metadata; a Parquet file without it is not ours, and is never read as empty,
-//! overwritten or removed.
+//! as key-value metadata, and its provenance: the resolved base model (base + `[set]`) as a
+//! model file and the sweep file's text, so a table can be understood and rerun without the
+//! files it came from. A Parquet file without the plan hash and fingerprint is not ours, and is
+//! never read as empty, overwritten or removed; one without the provenance is ours of an
+//! earlier version.
 //!
 //! One process at a time writes an output: [`lock_output`] takes an advisory lock on a
 //! `.name.parquet.lock` file beside it (released by the OS when the process dies) holding the
@@ -29,8 +32,9 @@ use super::plan::{Plan, SCHEMA_VERSION};
 use super::row::{COLUMNS, JobRow, RowStatus};
 use crate::trace::temporary_name;
 
-/// The metadata every results file carries.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// The metadata every results file carries ([`TableMeta::of`] a plan; `Default` for the
+/// provenance-less metadata of a hand-made table).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct TableMeta {
     pub plan_hash: String,
     pub model_fingerprint: String,
@@ -39,7 +43,27 @@ pub struct TableMeta {
     pub shard: String,
     /// Jobs in the whole plan (all shards), for merge's coverage report.
     pub jobs: u64,
+    /// The schema version the file was written with (0 when it does not say).
+    pub schema_version: u32,
+    /// Provenance: the resolved base model (base + `[set]`) as a model file, the sweep file's
+    /// text and its path as given. `None` in tables written before tables kept them.
+    pub model_toml: Option<String>,
+    pub sweep_toml: Option<String>,
+    pub sweep_path: Option<String>,
 }
+
+/// The key-value metadata keys of a results file, in the order they are written.
+pub const META_KEYS: [&str; 9] = [
+    "plan_hash",
+    "model_fingerprint",
+    "mountsweep_version",
+    "shard",
+    "jobs",
+    "schema_version",
+    "model_toml",
+    "sweep_toml",
+    "sweep_path",
+];
 
 impl TableMeta {
     pub fn of(plan: &Plan, shard: &str) -> Self {
@@ -49,18 +73,33 @@ impl TableMeta {
             version: crate::VERSION.to_string(),
             shard: shard.to_string(),
             jobs: plan.jobs(),
+            schema_version: SCHEMA_VERSION,
+            model_toml: Some(plan.model_toml.clone()),
+            sweep_toml: Some(plan.file.text.clone()),
+            sweep_path: Some(plan.file.path.display().to_string()),
         }
     }
 
     fn pairs(&self) -> Vec<(String, String)> {
-        vec![
+        let mut pairs = vec![
             ("plan_hash".into(), self.plan_hash.clone()),
             ("model_fingerprint".into(), self.model_fingerprint.clone()),
             ("mountsweep_version".into(), self.version.clone()),
             ("shard".into(), self.shard.clone()),
             ("jobs".into(), self.jobs.to_string()),
+            // A table is written in this version's columns, whatever the file it was read from.
             ("schema_version".into(), SCHEMA_VERSION.to_string()),
-        ]
+        ];
+        for (key, value) in [
+            ("model_toml", &self.model_toml),
+            ("sweep_toml", &self.sweep_toml),
+            ("sweep_path", &self.sweep_path),
+        ] {
+            if let Some(v) = value {
+                pairs.push((key.into(), v.clone()));
+            }
+        }
+        pairs
     }
 }
 
@@ -420,6 +459,9 @@ pub struct Table {
     /// Rows of a file that lacks a parameter column asked for (it belongs to another grid):
     /// counted, not read.
     pub unread: usize,
+    /// The result columns ([`COLUMNS`]) the file lacks, by index: it was written by a version
+    /// before they were added, and its rows hold no value for them.
+    pub absent: Vec<usize>,
 }
 
 /// A Parquet error, with what to do when the file is a part cut short.
@@ -459,12 +501,17 @@ fn meta_of(path: &Path, reader: &mut ParquetReader<File>) -> Result<TableMeta, S
             .and_then(|p| p.value.clone())
             .unwrap_or_default()
     };
+    let optional = |k: &str| kv.iter().find(|p| p.key == k).and_then(|p| p.value.clone());
     let meta = TableMeta {
         plan_hash: get("plan_hash"),
         model_fingerprint: get("model_fingerprint"),
         version: get("mountsweep_version"),
         shard: get("shard"),
         jobs: get("jobs").parse().unwrap_or(0),
+        schema_version: get("schema_version").parse().unwrap_or(0),
+        model_toml: optional("model_toml"),
+        sweep_toml: optional("sweep_toml"),
+        sweep_path: optional("sweep_path"),
     };
     if meta.plan_hash.is_empty() || meta.model_fingerprint.is_empty() {
         return Err(StoreError::NotOurs {
@@ -505,6 +552,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
             meta,
             rows: Vec::new(),
             unread: df.height(),
+            absent: Vec::new(),
         });
     }
     let job_key = strings("job_key")?;
@@ -545,9 +593,23 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         .iter()
         .map(|k| floats(k))
         .collect::<Result<_, _>>()?;
+    // A column added by a later version is absent from an older table: no value, not an error.
+    let absent: Vec<usize> = COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| df.column(c.name).is_err())
+        .map(|(m, _)| m)
+        .collect();
     let metrics: Vec<Vec<Option<f64>>> = COLUMNS
         .iter()
-        .map(|c| floats(c.name))
+        .enumerate()
+        .map(|(m, c)| {
+            if absent.contains(&m) {
+                Ok(vec![None; df.height()])
+            } else {
+                floats(c.name)
+            }
+        })
         .collect::<Result<_, _>>()?;
     let status: Vec<RowStatus> = status
         .iter()
@@ -579,6 +641,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         meta,
         rows,
         unread: 0,
+        absent,
     })
 }
 
@@ -593,6 +656,10 @@ pub struct Existing {
     pub reused_from_other_plans: usize,
     /// The consolidated table's metadata and row count, when there is one.
     pub table: Option<(TableMeta, usize)>,
+    /// Rows kept from files written before some result columns existed, and those columns:
+    /// the rows keep no value there (`--fresh` computes them).
+    pub older_rows: usize,
+    pub absent_columns: Vec<&'static str>,
 }
 
 /// The output table and its parts: the files [`existing`] reads and `--fresh` removes.
@@ -648,6 +715,8 @@ pub fn existing(
     let keys = plan.param_keys();
     let mut found = Existing::default();
     let (mut other_plan_rows, mut other_share_rows) = (0, 0);
+    // Rows last read from a file that lacks some result columns.
+    let mut older = std::collections::HashSet::new();
     for path in output_files(out)? {
         let table = read_table(&path, &keys)?;
         let meta = &table.meta;
@@ -666,6 +735,16 @@ pub fn existing(
         for mut row in table.rows {
             match wanted.get(&row.job_key) {
                 Some(&index) => {
+                    if table.absent.is_empty() {
+                        older.remove(&row.job_key);
+                    } else {
+                        older.insert(row.job_key.clone());
+                        for &m in &table.absent {
+                            if !found.absent_columns.contains(&COLUMNS[m].name) {
+                                found.absent_columns.push(COLUMNS[m].name);
+                            }
+                        }
+                    }
                     row.plan_index = index;
                     // A design at several places of the plan was read back at one of them.
                     if row.sample_index.is_some() {
@@ -685,6 +764,7 @@ pub fn existing(
             found.parts.push(path);
         }
     }
+    found.older_rows = older.len();
     if other_plan_rows + other_share_rows > 0 {
         let mut why = Vec::new();
         if other_plan_rows > 0 {
