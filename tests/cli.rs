@@ -194,7 +194,7 @@ fn model_file_errors_name_the_file_and_the_line() {
     );
 }
 
-const CONTRACT_KEYS: [&str; 21] = [
+const CONTRACT_KEYS: [&str; 24] = [
     "status",
     "t_fail_s",
     "seed",
@@ -214,6 +214,9 @@ const CONTRACT_KEYS: [&str; 21] = [
     "deformation_peak_m",
     "deformation_rms_m",
     "transmitted_force_rms_n",
+    "work_in_j",
+    "power_in_w",
+    "share_in",
     "coherence",
     "warnings",
 ];
