@@ -193,3 +193,63 @@ fn rank_orders_designs_by_an_inputs_work() {
     // Linear in the frame's amplitude squared, up to the cubic law's small share.
     assert!((ratio / 100.0 - 1.0).abs() < 0.05, "ratio {ratio}");
 }
+
+/// Each `work_in_*_j` column holds its own input's work: a sine on z₀ alone, through the
+/// binary, puts everything in `work_in_z0_j` (equal to `simulate --json`'s) and exactly 0 in
+/// the other frame columns.
+#[test]
+fn each_work_column_holds_its_own_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = [
+        "excitation.frame.kind=\"sine\"",
+        "excitation.frame.amplitudes=[0, 0, 0.001, 0, 0, 0]",
+        "excitation.frame.frequencies_hz=[0, 0, 9, 0, 0, 0]",
+        "solver.steps=20000",
+        "spectral.enabled=false",
+    ];
+    let mut sweep =
+        String::from("name = \"z\"\nbase = \"paper-classic\"\nseed = 4\nreplicates = 1\n[set]\n");
+    for s in sets {
+        let (k, v) = s.split_once('=').unwrap();
+        sweep.push_str(&format!("\"{k}\" = {v}\n"));
+    }
+    sweep.push_str("[[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0]\n");
+    std::fs::write(dir.path().join("z.toml"), sweep).unwrap();
+    let out = common::mountsweep(&["run", "z.toml", "--quiet"], dir.path());
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    let table = common::read(&dir.path().join("results/z.parquet"));
+    let cell = |name: &str| table.column(name).unwrap().f64().unwrap().get(0).unwrap();
+
+    let mut args = vec!["simulate", "--json", "--seed"];
+    let seed = table
+        .column("seed")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .get(0)
+        .unwrap()
+        .to_string();
+    args.push(&seed);
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    args.extend(["--set", "mounts.k1=620"]);
+    let out = common::mountsweep(&args, dir.path());
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+
+    assert!(cell("work_in_z0_j") > 0.0);
+    for input in [
+        "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "engine", "torque",
+    ] {
+        let column = cell(&format!("work_in_{input}_j"));
+        assert_eq!(
+            column.to_bits(),
+            j["work_in_j"][input].as_f64().unwrap().to_bits(),
+            "{input}"
+        );
+        if input != "z0" && input != "engine" && input != "torque" {
+            assert_eq!(column, 0.0, "{input}");
+        }
+    }
+}

@@ -204,7 +204,7 @@ fn bad_coupling_input_names_the_file_line_and_key() {
         (
             "WLF undefined at the ambient",
             format!("{thermal}damping_law = \"wlf\"\nwlf_reference_c = 150.0\n"),
-            "bad.toml:5: `thermal.coupling.wlf_c2_k`: the WLF law needs C₂ + T − T_s > 0",
+            "bad.toml:7: `thermal.coupling.wlf_reference_c`: the WLF law needs C₂ + T − T_s > 0",
         ),
         (
             "WLF constant out of range",
@@ -226,8 +226,8 @@ fn bad_coupling_input_names_the_file_line_and_key() {
             "coupling without heat capacity",
             "[thermal]\nalpha = 20.0\narea = 0.02\n[thermal.coupling]\nstiffness_per_k = -0.004\n"
                 .into(),
-            "bad.toml:1: `thermal.heat_capacity`: [thermal.coupling] makes the coefficients \
-             follow each mount's temperature, which needs the lumped thermal model",
+            "bad.toml:5: `thermal.coupling.stiffness_per_k`: [thermal.coupling] makes the \
+             coefficients follow each mount's temperature, which needs the lumped thermal model",
         ),
         (
             "coupling without a thermal table",
@@ -254,4 +254,155 @@ fn bad_coupling_input_names_the_file_line_and_key() {
         assert!(out.stdout.is_empty(), "{what}");
         assert!(!stderr.contains("panicked"), "{what}: {stderr}");
     }
+}
+
+/// One mount's coefficient factors at the end, and the bounce frequency there, against the
+/// laws written out here: linear with its own reference, WLF with its default T_s, Arrhenius
+/// in kelvin. The bounce of the symmetric layout is √(Σc₁/M)/2π, so with every mount at one
+/// temperature f_z_hot = f_z·√(stiffness factor).
+#[test]
+fn final_factors_and_the_hot_bounce_follow_the_laws_at_the_final_temperature() {
+    let cases: [(&str, Vec<&str>, Box<dyn Fn(f64) -> (f64, f64)>); 3] = [
+        (
+            "linear, reference 30 °C",
+            vec![
+                "stiffness_per_k=-0.004",
+                "damping_per_k=-0.01",
+                "reference_c=30",
+            ],
+            Box::new(|t| (1.0 - 0.004 * (t - 30.0), 1.0 - 0.01 * (t - 30.0))),
+        ),
+        (
+            "wlf, T_s = T_ref",
+            vec![
+                "stiffness_per_k=-0.002",
+                "damping_law=\"wlf\"",
+                "floor=0.0001",
+            ],
+            Box::new(|t| {
+                let log_a = |t: f64| -8.86 * (t - AMBIENT) / (101.6 + t - AMBIENT);
+                (1.0 - 0.002 * (t - AMBIENT), 10f64.powf(log_a(t)))
+            }),
+        ),
+        (
+            "arrhenius",
+            vec![
+                "damping_law=\"arrhenius\"",
+                "activation_energy_j_per_mol=60000",
+                "floor=0.0001",
+            ],
+            Box::new(|t| {
+                let k = |c: f64| c + 273.15;
+                (
+                    1.0,
+                    (60000.0 / 8.314_462_618 * (1.0 / k(t) - 1.0 / k(AMBIENT))).exp(),
+                )
+            }),
+        ),
+    ];
+    for (law, coupling, factors) in cases {
+        let r = job::simulate(&coupled(&coupling, 200_000), 1, JobOptions::default());
+        assert_eq!(r.status, Status::Ok, "{law}");
+        let hot = r.hot.as_ref().unwrap();
+        for (i, rise) in r.temperature_final_rise_k.unwrap().iter().enumerate() {
+            let (s, d) = factors(AMBIENT + rise);
+            eprintln!(
+                "{law}, mount {}: T = {:.3} °C, factors {s:.6} {d:.6}",
+                i + 1,
+                AMBIENT + rise
+            );
+            assert!(
+                (hot.stiffness_factor[i] - s).abs() < 1e-12,
+                "{law}: stiffness"
+            );
+            assert!(
+                (hot.damping_factor[i] - d).abs() < 1e-12 * d.max(1.0),
+                "{law}: damping"
+            );
+        }
+        let s = hot.stiffness_factor[0];
+        let want = r.modes.vertical_hz() * s.sqrt();
+        assert!(
+            (hot.modes.vertical_hz() - want).abs() < 1e-9 * want,
+            "{law}: f_z hot"
+        );
+        assert!(r.warnings.iter().all(|w| !w.contains("floor")), "{law}");
+    }
+}
+
+/// A floor reached is said, naming the mount and the coefficient; a floor of 1 (cold
+/// coefficients held on purpose) is not.
+#[test]
+fn a_floor_reached_is_a_warning() {
+    let r = job::simulate(
+        &coupled(&["stiffness_per_k=-0.05", "floor=0.5"], 200_000),
+        1,
+        JobOptions::default(),
+    );
+    let hot = r.hot.as_ref().unwrap();
+    assert!(hot.stiffness_factor.iter().all(|&f| f == 0.5), "{hot:?}");
+    for m in 1..=4 {
+        assert!(
+            r.warnings.iter().any(|w| w.starts_with(&format!(
+                "mount {m}: its stiffness factor reached the floor 0.5"
+            ))),
+            "{:?}",
+            r.warnings
+        );
+    }
+    let cold = job::simulate(
+        &coupled(&["stiffness_per_k=-0.05", "floor=1"], 200_000),
+        1,
+        JobOptions::default(),
+    );
+    assert!(cold.hot.unwrap().stiffness_factor.iter().all(|&f| f == 1.0));
+    assert!(
+        cold.warnings.iter().all(|w| !w.contains("floor")),
+        "{:?}",
+        cold.warnings
+    );
+}
+
+/// The same checks reached from a sweep's `[set]` and a `--set` name those, not the preset or
+/// the model file; a heat capacity too small for the step is refused.
+#[test]
+fn coupling_problems_from_a_sweep_or_a_set_name_where_they_were_given() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "name = \"s\"\nbase = \"paper-classic\"\nseed = 1\nreplicates = 1\n[set]\n\
+         \"thermal.alpha\" = 20.0\n\"thermal.area\" = 0.02\n\"thermal.heat_capacity\" = 5.0\n\
+         \"thermal.coupling.damping_law\" = \"wlf\"\n\
+         \"thermal.coupling.wlf_reference_c\" = 200.0\n",
+    )
+    .unwrap();
+    let out = common::mountsweep(&["plan", "s.toml"], dir.path());
+    let stderr = common::text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("s.toml:10: `thermal.coupling.wlf_reference_c`: the WLF law needs"),
+        "{stderr}"
+    );
+
+    let out = common::mountsweep(
+        &[
+            "simulate",
+            "--set",
+            "thermal.alpha=20",
+            "--set",
+            "thermal.area=0.02",
+            "--set",
+            "thermal.heat_capacity=1e-6",
+        ],
+        dir.path(),
+    );
+    let stderr = common::text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "--set thermal.heat_capacity=1e-6: `thermal.heat_capacity`: the thermal time \
+             constant C/(αS) = 2.500e-6 s is shorter than ten steps"
+        ),
+        "{stderr}"
+    );
 }

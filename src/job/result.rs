@@ -130,7 +130,9 @@ pub(super) fn finish(
                     law.k2 *= f.damping;
                 }
             }
-            for (i, [s, d]) in outcome.floored.iter().enumerate() {
+            // A floor of 1 holds the cold coefficients on purpose: nothing to warn about.
+            let warn = coupling.floor < 1.0;
+            for (i, [s, d]) in outcome.floored.iter().enumerate().filter(|_| warn) {
                 for (held, what) in [(s, "stiffness"), (d, "damping")] {
                     if *held {
                         warnings.push(format!(
@@ -283,9 +285,13 @@ impl JobResult {
             out["coupling"] = json!({
                 "stiffness_factor": h.stiffness_factor.map(num),
                 "damping_factor": h.damping_factor.map(num),
-                "natural_frequencies_hot_hz": h.modes.frequencies_hz,
-                "f_z_hot_hz": h.modes.vertical_hz(),
-                "floor_reached": h.floored.iter().any(|m| m[0] || m[1]),
+                "natural_frequencies_hot_hz": h.modes.frequencies_hz.map(num),
+                "f_z_hot_hz": num(h.modes.vertical_hz()),
+                "floor_reached": if ok {
+                    json!(h.floored.iter().any(|m| m[0] || m[1]))
+                } else {
+                    Value::Null
+                },
             });
         }
         out

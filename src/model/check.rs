@@ -260,10 +260,38 @@ impl ModelFile {
                 .heat_capacity
                 .as_ref()
                 .map(|hc| per_mount(&mut c, "thermal.heat_capacity", hc));
-            let coupling = th.coupling.as_ref().map(|cf| {
-                if heat_capacity_j_k.is_none() {
+            let alpha_w_m2k = per_mount(&mut c, "thermal.alpha", &th.alpha);
+            let area_m2 = per_mount(&mut c, "thermal.area", &th.area);
+            if let Some(capacity) = heat_capacity_j_k {
+                // RK4 integrates dT/dt = −(T − T_amb)/τ stably only for Δt/τ below ≈ 2.78;
+                // well before that its temperatures stop meaning anything.
+                let tau_s = (0..4)
+                    .map(|i| capacity[i] / (alpha_w_m2k[i] * area_m2[i]))
+                    .fold(f64::INFINITY, f64::min);
+                if tau_s.is_finite() && dt_s > 0.0 && tau_s < 10.0 * dt_s {
                     c.fail(
                         "thermal.heat_capacity",
+                        format!(
+                            "the thermal time constant C/(αS) = {tau_s:.3e} s is shorter than ten \
+                             steps of solver.dt = {dt_s:e} s, too short for the integrator to \
+                             follow; raise heat_capacity (a mount's rubber holds tens to \
+                             hundreds of J/K)"
+                        ),
+                    );
+                }
+            }
+            let coupling = th.coupling.as_ref().map(|cf| {
+                if heat_capacity_j_k.is_none() {
+                    // Named at a coupling key the user gave, so the message points at the
+                    // table (file and line, `--set` or axis) that asked for coupling.
+                    let asked = cf
+                        .given()
+                        .first()
+                        .map_or("thermal.coupling".to_string(), |k| {
+                            format!("thermal.coupling.{k}")
+                        });
+                    c.fail(
+                        &asked,
                         "[thermal.coupling] makes the coefficients follow each mount's \
                          temperature, which needs the lumped thermal model: give \
                          thermal.heat_capacity (J/K), e.g. 600",
@@ -272,8 +300,8 @@ impl ModelFile {
                 check_coupling(&mut c, cf, ambient_c)
             });
             Thermal {
-                alpha_w_m2k: per_mount(&mut c, "thermal.alpha", &th.alpha),
-                area_m2: per_mount(&mut c, "thermal.area", &th.area),
+                alpha_w_m2k,
+                area_m2,
                 heat_capacity_j_k,
                 ambient_c,
                 coupling,
@@ -1005,8 +1033,18 @@ fn check_coupling(c: &mut Checker, cf: &CouplingFile, ambient_c: f64) -> Couplin
             );
             let lowest = ambient_c.min(reference_c);
             if c2_k + lowest - ts <= 0.0 {
+                // Blamed on the temperature the user set that makes it fail, else on C₂.
+                let culprit = if cf.wlf_reference_c.is_some() {
+                    key("wlf_reference_c")
+                } else if cf.reference_c.is_some() {
+                    key("reference_c")
+                } else if cf.wlf_c2_k.is_some() {
+                    key("wlf_c2_k")
+                } else {
+                    "thermal.ambient_c".to_string()
+                };
                 c.fail(
-                    &key("wlf_c2_k"),
+                    &culprit,
                     format!(
                         "the WLF law needs C₂ + T − T_s > 0 at every temperature the run can \
                          reach, from {lowest} °C (the lower of thermal.ambient_c and \

@@ -493,6 +493,29 @@ pub struct CouplingFile {
     pub floor: Option<f64>,
 }
 
+impl CouplingFile {
+    /// The keys given, in the table's order.
+    pub fn given(&self) -> Vec<&'static str> {
+        [
+            ("stiffness_per_k", self.stiffness_per_k.is_some()),
+            ("damping_law", self.damping_law.is_some()),
+            ("damping_per_k", self.damping_per_k.is_some()),
+            ("wlf_c1", self.wlf_c1.is_some()),
+            ("wlf_c2_k", self.wlf_c2_k.is_some()),
+            ("wlf_reference_c", self.wlf_reference_c.is_some()),
+            (
+                "activation_energy_j_per_mol",
+                self.activation_energy_j_per_mol.is_some(),
+            ),
+            ("reference_c", self.reference_c.is_some()),
+            ("floor", self.floor.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, given)| given.then_some(k))
+        .collect()
+    }
+}
+
 /// The damping laws of `[thermal.coupling] damping_law`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

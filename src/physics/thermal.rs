@@ -100,6 +100,7 @@ impl DampingLaw {
 pub struct Coupling {
     /// β of the stiffness, c(T) = c_ref·(1 + β (T − T_ref)) (1/K).
     pub stiffness_per_k: f64,
+    /// The law of the damping's shift factor a(T)/a(T_ref), with its constants.
     pub damping: DampingLaw,
     /// T_ref, the temperature at which the model's coefficients hold (°C).
     pub reference_c: f64,
@@ -111,9 +112,13 @@ pub struct Coupling {
 /// either of them up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Factors {
+    /// c(T)/c_ref, at least the floor.
     pub stiffness: f64,
+    /// k(T)/k_ref, at least the floor.
     pub damping: f64,
+    /// Whether the stiffness law fell below the floor here (or was not a number).
     pub stiffness_floored: bool,
+    /// Whether the damping law fell below the floor here (or was not a number).
     pub damping_floored: bool,
 }
 
