@@ -57,6 +57,7 @@ fn rank_100k_rows_of_10k_designs(bencher: divan::Bencher) {
         fz_band_hz: Some((9.0, 11.0)),
         max_deform_xy_m: Some(0.005),
         max_temp_rise_k: None,
+        ..Limits::default()
     };
     bencher
         .with_inputs(|| df.clone())

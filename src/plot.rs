@@ -449,7 +449,12 @@ pub fn job_pictures(
 /// `rank --plot`: mean heat with its 95 % CI against each swept parameter, one line per
 /// setting of the others when there are at most eight (else the best design's setting), and
 /// the Pareto scatter of heat against transmitted force.
-pub fn rank_pictures(dir: &Path, r: &crate::rank::Ranking) -> Result<Vec<PathBuf>, PlotError> {
+pub fn rank_pictures(
+    dir: &Path,
+    _name: &str,
+    r: &crate::rank::Ranking,
+    _limits: &crate::rank::Limits,
+) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
     let metric = r.by.as_str();
     for (p, key) in r.param_keys.iter().enumerate() {

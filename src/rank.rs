@@ -20,7 +20,7 @@ pub use scenarios::{
 pub const DERIVED: [&str; 3] = ["deform_peak_xy_m", "deform_peak_max_m", "force_rms_n"];
 
 /// Opt-in design limits.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Limits {
     /// Band for the natural frequency of the mode dominant in z (Hz).
     pub fz_band_hz: Option<(f64, f64)>,
@@ -28,6 +28,68 @@ pub struct Limits {
     pub max_deform_xy_m: Option<f64>,
     /// Largest mean steady temperature rise of a mount (K).
     pub max_temp_rise_k: Option<f64>,
+    /// Bounds on the replicate mean of any result column (`[rank.limits]`, `--limit`).
+    pub columns: Vec<ColumnLimit>,
+}
+
+/// A bound on the replicate mean of one result column or derived quantity, in its unit: the
+/// mean must be at least `min` and at most `max`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnLimit {
+    pub column: String,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+/// The columns a [`ColumnLimit`] may name: every result column that measures a design, and
+/// the [`DERIVED`] quantities.
+pub fn limit_columns() -> Vec<&'static str> {
+    COLUMNS
+        .iter()
+        .filter(|c| c.metric)
+        .map(|c| c.name)
+        .chain(DERIVED)
+        .collect()
+}
+
+/// Why `column` cannot carry a limit, with the nearest one that can; None when it can.
+pub fn limit_column_problem(column: &str) -> Option<String> {
+    let names = limit_columns();
+    if names.contains(&column) {
+        return None;
+    }
+    if crate::sweep::is_result(column) {
+        return Some(format!(
+            "`{column}` describes how a job ended, not the design: it cannot be limited"
+        ));
+    }
+    let near = names
+        .iter()
+        .max_by(|a, b| {
+            strsim::jaro_winkler(column, a).total_cmp(&strsim::jaro_winkler(column, b))
+        })
+        .expect("there are result columns");
+    Some(format!(
+        "`{column}` is not a result column; did you mean `{near}`? (a limit bounds the \
+         replicate mean of a result column or of {})",
+        DERIVED.join(", ")
+    ))
+}
+
+/// Merges `over` into `base`: for each column, a bound `over` gives replaces `base`'s on the
+/// same side (the command line's `--limit` over the sweep file's `[rank.limits]`).
+pub fn merge_column_limits(base: &[ColumnLimit], over: &[ColumnLimit]) -> Vec<ColumnLimit> {
+    let mut out: Vec<ColumnLimit> = base.to_vec();
+    for o in over {
+        match out.iter_mut().find(|l| l.column == o.column) {
+            Some(l) => {
+                l.min = o.min.or(l.min);
+                l.max = o.max.or(l.max);
+            }
+            None => out.push(o.clone()),
+        }
+    }
+    out
 }
 
 /// Mean, sample standard deviation, 95 % confidence interval of the mean (Student t), and the
@@ -66,10 +128,16 @@ pub struct Violation {
     /// The design's value and the bound it passes.
     pub value: f64,
     pub bound: f64,
+    /// Said instead of the numbers when they are counts rather than values: how replicates
+    /// failed ("2 of 2 replicates diverged, at 0.8 s and 0.81 s").
+    pub detail: Option<String>,
 }
 
 impl Violation {
     pub fn describe(&self) -> String {
+        if let Some(d) = &self.detail {
+            return d.clone();
+        }
         if self.value.is_nan() && self.bound.is_nan() {
             return self.limit.clone();
         }
@@ -108,6 +176,8 @@ pub struct DesignRank {
     /// Replicates in the table, and those that failed (diverged or error).
     pub replicates: usize,
     pub failed: usize,
+    /// How each failed replicate failed, by replicate.
+    pub failures: Vec<FailedReplicate>,
     pub feasible: bool,
     pub violations: Vec<Violation>,
     pub pareto: bool,
@@ -121,6 +191,221 @@ pub struct DesignRank {
     pub scenarios: Vec<ScenarioRank>,
     /// With scenarios: the index in `scenarios` of the one with the largest mean `by`.
     pub worst_scenario: Option<usize>,
+}
+
+/// A replicate that did not finish: diverged (at `t_fail_s` when the table records it) or an
+/// error (with its message).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailedReplicate {
+    pub replicate: u32,
+    /// `diverged` or `error`, as the table's `status`.
+    pub status: String,
+    pub t_fail_s: Option<f64>,
+    pub error: Option<String>,
+}
+
+/// "2 of 2 replicates diverged, at 0.8 s and 0.81 s; 1 failed with an error: …": how the
+/// replicates of a design (in `place`, " in SCENARIO" or "") failed, in words.
+pub fn describe_failures(failures: &[FailedReplicate], replicates: usize, place: &str) -> String {
+    let diverged: Vec<&FailedReplicate> =
+        failures.iter().filter(|f| f.status == "diverged").collect();
+    let errors: Vec<&FailedReplicate> =
+        failures.iter().filter(|f| f.status != "diverged").collect();
+    let mut parts = Vec::new();
+    if !diverged.is_empty() {
+        let mut times: Vec<f64> = diverged.iter().filter_map(|f| f.t_fail_s).collect();
+        times.sort_by(f64::total_cmp);
+        let at = match times.as_slice() {
+            [] => String::new(),
+            [t] => format!(" at {} s", sig(*t, 3)),
+            many if many.len() == diverged.len() && many.len() <= 4 => {
+                let shown: Vec<String> = many.iter().map(|t| sig(*t, 3)).collect();
+                let (last, rest) = shown.split_last().expect("two or more");
+                format!(", at {} and {last} s", rest.join(", "))
+            }
+            many => format!(
+                ", between {} and {} s",
+                sig(many[0], 3),
+                sig(many[many.len() - 1], 3)
+            ),
+        };
+        parts.push(format!(
+            "{} of {replicates} replicate{} diverged{place}{at}",
+            diverged.len(),
+            if replicates == 1 { "" } else { "s" }
+        ));
+    }
+    if !errors.is_empty() {
+        let first = errors
+            .iter()
+            .find_map(|f| f.error.as_deref())
+            .unwrap_or("no message");
+        let first = first.lines().next().unwrap_or(first);
+        parts.push(format!(
+            "{} of {replicates} replicate{} failed{place} with an error: {first}",
+            errors.len(),
+            if replicates == 1 { "" } else { "s" }
+        ));
+    }
+    parts.join("; ")
+}
+
+/// `v` rounded to `digits` significant digits, printed plainly: (0.81234, 3) → "0.812",
+/// (1960.612, 4) → "1961".
+pub fn sig(v: f64, digits: usize) -> String {
+    let r = format!("{:.*e}", digits.saturating_sub(1), v)
+        .parse::<f64>()
+        .unwrap_or(v);
+    r.to_string()
+}
+
+/// A swept key's range as the sweep made it, for [`edge_warnings`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweptRange {
+    pub key: String,
+    pub lo: f64,
+    pub hi: f64,
+    /// A factor's range (sampled or searched designs): continuous, on a log scale or not.
+    /// Otherwise the values of an axis (or those a table holds).
+    pub factor: Option<bool>,
+    /// How many distinct values an axis has.
+    pub values: usize,
+    /// Whether the range is only what the table holds (no sweep file said).
+    pub from_table: bool,
+}
+
+/// How close to the end of a factor's range (a share of its width, on its scale) a design
+/// counts as at the end.
+pub const EDGE_SHARE: f64 = 0.02;
+
+impl SweptRange {
+    /// The ranges of a sweep's axes (each key of each axis) and factors.
+    pub fn of_sweep(axes: &[crate::sweep::Axis], factors: &[crate::sweep::Factor]) -> Vec<Self> {
+        let mut out = Vec::new();
+        for axis in axes {
+            for (k, key) in axis.keys.iter().enumerate() {
+                let values: Vec<f64> = axis.values.iter().map(|p| p[k]).collect();
+                out.push(Self::of_values(key, &values));
+            }
+        }
+        for f in factors {
+            for key in &f.keys {
+                out.push(SweptRange {
+                    key: key.clone(),
+                    lo: f.lo.min(f.hi),
+                    hi: f.lo.max(f.hi),
+                    factor: Some(f.log),
+                    values: 0,
+                    from_table: false,
+                });
+            }
+        }
+        out
+    }
+
+    /// The range of the values a ranking's designs have of each of its keys (without the
+    /// sweep file: what the table holds).
+    pub fn of_ranking(r: &Ranking) -> Vec<Self> {
+        r.param_keys
+            .iter()
+            .filter_map(|key| {
+                let values: Vec<f64> = r
+                    .designs
+                    .iter()
+                    .filter_map(|d| d.params.iter().find(|(k, _)| k == key).map(|p| p.1))
+                    .collect();
+                (!values.is_empty()).then(|| SweptRange {
+                    from_table: true,
+                    ..Self::of_values(key, &values)
+                })
+            })
+            .collect()
+    }
+
+    fn of_values(key: &str, values: &[f64]) -> Self {
+        let mut distinct: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        SweptRange {
+            key: key.to_string(),
+            lo: values.iter().copied().fold(f64::INFINITY, f64::min),
+            hi: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            factor: None,
+            values: distinct.len(),
+            from_table: false,
+        }
+    }
+
+    /// `Some("lower")` or `Some("upper")` when `v` is at that end of the range.
+    fn side(&self, v: f64) -> Option<&'static str> {
+        if !(self.hi > self.lo) || !v.is_finite() {
+            return None;
+        }
+        match self.factor {
+            None => {
+                // The ends of a two-value axis are all it has: no news.
+                if self.values < 3 {
+                    None
+                } else if v <= self.lo {
+                    Some("lower")
+                } else if v >= self.hi {
+                    Some("upper")
+                } else {
+                    None
+                }
+            }
+            Some(log) => {
+                let u = if log && self.lo > 0.0 && v > 0.0 {
+                    (v / self.lo).ln() / (self.hi / self.lo).ln()
+                } else {
+                    (v - self.lo) / (self.hi - self.lo)
+                };
+                if u <= EDGE_SHARE {
+                    Some("lower")
+                } else if u >= 1.0 - EDGE_SHARE {
+                    Some("upper")
+                } else {
+                    None
+                }
+            }
+        }
+    }
+}
+
+/// A warning for each design key whose value in the best feasible design lies at an end of
+/// its swept range (`ranges`): the optimum may lie beyond it. None when nothing is feasible.
+pub fn edge_warnings(r: &Ranking, ranges: &[SweptRange]) -> Vec<String> {
+    let Some(best) = r.designs.iter().find(|d| d.feasible) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (key, v) in &best.params {
+        let Some(range) = ranges.iter().find(|g| &g.key == key) else {
+            continue;
+        };
+        let Some(side) = range.side(*v) else { continue };
+        let how = match range.factor {
+            None => format!("at the {side} end"),
+            Some(_) => format!(
+                "within {} % of the {side} end",
+                sig(100.0 * EDGE_SHARE, 2)
+            ),
+        };
+        let of = if range.from_table {
+            "of the values the table holds"
+        } else {
+            "of its swept range"
+        };
+        out.push(format!(
+            "the best feasible design (rank {}) has {key} = {} {how} {of} ({} … {}): a better \
+             design may lie beyond it; widen the range to see",
+            best.rank,
+            sig(*v, 4),
+            sig(range.lo, 4),
+            sig(range.hi, 4)
+        ));
+    }
+    out
 }
 
 /// A ranking of a table's designs.
@@ -263,7 +548,7 @@ fn columns(table: &DataFrame, by: &str) -> Result<(Vec<String>, Vec<String>), Ra
         .collect();
     let metrics: Vec<String> = COLUMNS
         .iter()
-        .filter(|c| names.iter().any(|n| n == c.name))
+        .filter(|c| c.metric && names.iter().any(|n| n == c.name))
         .map(|c| c.name.to_string())
         .chain(DERIVED.iter().map(|d| d.to_string()))
         .collect();
@@ -359,6 +644,7 @@ fn summarise(
         aggs.push(c().max().alias(format!("{m}__max")));
         aggs.push(c().count().alias(format!("{m}__n")));
     }
+    let mut failures = failures_by_design(&jobs)?;
     let ok = jobs.filter(col("status").eq(lit("ok")));
     let stats = ok
         .clone()
@@ -422,12 +708,14 @@ fn summarise(
                 design_stats.insert(m.clone(), Stat::new(n, mean, std[row], max));
             }
         }
+        let failures = failures.remove(&id).unwrap_or_default();
         out.push(DesignRank {
             rank: 0,
             design_id: id,
             params,
             replicates,
             failed,
+            failures,
             feasible: false,
             violations: Vec::new(),
             pareto: false,
@@ -439,6 +727,55 @@ fn summarise(
         });
     }
     Ok((out, per_replicate))
+}
+
+/// The replicates of each design that did not finish, with how: `t_fail_s` and `error` where
+/// the table has them (tables before `t_fail_s` have only the status).
+fn failures_by_design(
+    jobs: &LazyFrame,
+) -> Result<BTreeMap<String, Vec<FailedReplicate>>, RankError> {
+    let schema = jobs.clone().collect_schema()?;
+    let mut wanted = vec![col("design_id"), col("replicate"), col("status")];
+    for c in ["t_fail_s", "error"] {
+        if schema.contains(c) {
+            wanted.push(col(c));
+        }
+    }
+    let failed = jobs
+        .clone()
+        .filter(col("status").neq(lit("ok")))
+        .select(wanted)
+        .sort(["design_id", "replicate"], SortMultipleOptions::default())
+        .collect()?;
+    let mut out: BTreeMap<String, Vec<FailedReplicate>> = BTreeMap::new();
+    if failed.height() == 0 {
+        return Ok(out);
+    }
+    let ids = failed.column("design_id")?.str()?.clone();
+    let status = failed.column("status")?.str()?.clone();
+    let replicate = floats(&failed, "replicate")?;
+    let t_fail = match failed.column("t_fail_s") {
+        Ok(_) => floats(&failed, "t_fail_s")?,
+        Err(_) => vec![None; failed.height()],
+    };
+    let error: Vec<Option<String>> = match failed.column("error") {
+        Ok(c) => c
+            .str()?
+            .iter()
+            .map(|e| e.map(str::to_string))
+            .collect(),
+        Err(_) => vec![None; failed.height()],
+    };
+    for i in 0..failed.height() {
+        let Some(id) = ids.get(i) else { continue };
+        out.entry(id.to_string()).or_default().push(FailedReplicate {
+            replicate: replicate[i].unwrap_or(0.0) as u32,
+            status: status.get(i).unwrap_or("error").to_string(),
+            t_fail_s: t_fail[i],
+            error: error[i].clone(),
+        });
+    }
+    Ok(out)
 }
 
 /// A column of `df` as floats.
@@ -461,6 +798,7 @@ fn violations_with_failures(d: &DesignRank, by: &str, limits: &Limits) -> Vec<Vi
                 limit: format!("replicates without a finite {m} (of {})", d.replicates),
                 value: *k as f64,
                 bound: 0.0,
+                detail: None,
             });
         }
     }
@@ -471,6 +809,7 @@ fn violations_with_failures(d: &DesignRank, by: &str, limits: &Limits) -> Vec<Vi
                 limit: format!("replicates that failed (of {})", d.replicates),
                 value: d.failed as f64,
                 bound: 0.0,
+                detail: Some(describe_failures(&d.failures, d.replicates, "")),
             },
         );
     }
@@ -485,9 +824,10 @@ fn judged(metric: &str, by: &str, limits: &Limits) -> bool {
         || (limits.fz_band_hz.is_some() && metric == "f_z_hz")
         || (limits.max_deform_xy_m.is_some() && metric == "deform_peak_xy_m")
         || (limits.max_temp_rise_k.is_some() && metric == "temp_rise_max_k")
+        || limits.columns.iter().any(|l| l.column == metric)
 }
 
-fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation> {
+pub(crate) fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation> {
     let mut v = Vec::new();
     if let (Some((lo, hi)), Some(s)) = (limits.fz_band_hz, stats.get("f_z_hz")) {
         if s.mean < lo {
@@ -495,12 +835,14 @@ fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation>
                 limit: "vertical natural frequency below the band (Hz)".into(),
                 value: s.mean,
                 bound: lo,
+                detail: None,
             });
         } else if s.mean > hi {
             v.push(Violation {
                 limit: "vertical natural frequency above the band (Hz)".into(),
                 value: s.mean,
                 bound: hi,
+                detail: None,
             });
         }
     }
@@ -511,6 +853,7 @@ fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation>
             limit: "horizontal peak deformation (m)".into(),
             value: s.mean,
             bound: max,
+            detail: None,
         });
     }
     if let Some(max) = limits.max_temp_rise_k {
@@ -519,13 +862,55 @@ fn violations(stats: &BTreeMap<String, Stat>, limits: &Limits) -> Vec<Violation>
                 limit: "mount temperature rise (K)".into(),
                 value: s.mean,
                 bound: max,
+                detail: None,
             }),
             Some(_) => {}
             None => v.push(Violation {
                 limit: "mount temperature rise (K): no [thermal] in the model".into(),
                 value: f64::NAN,
                 bound: max,
+                detail: None,
             }),
+        }
+    }
+    for l in &limits.columns {
+        let u = unit(&l.column);
+        let unit = if u.is_empty() {
+            String::new()
+        } else {
+            format!(" ({u})")
+        };
+        match stats.get(&l.column) {
+            Some(s) => {
+                if let Some(max) = l.max.filter(|max| s.mean > *max) {
+                    v.push(Violation {
+                        limit: format!("{} above its limit{unit}", l.column),
+                        value: s.mean,
+                        bound: max,
+                        detail: None,
+                    });
+                }
+                if let Some(min) = l.min.filter(|min| s.mean < *min) {
+                    v.push(Violation {
+                        limit: format!("{} below its limit{unit}", l.column),
+                        value: s.mean,
+                        bound: min,
+                        detail: None,
+                    });
+                }
+            }
+            None => {
+                let limit = format!(
+                    "{}: no finite value in the table to judge its limit by",
+                    l.column
+                );
+                v.push(Violation {
+                    detail: Some(limit.clone()),
+                    limit,
+                    value: f64::NAN,
+                    bound: l.max.or(l.min).unwrap_or(f64::NAN),
+                })
+            }
         }
     }
     v

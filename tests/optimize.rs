@@ -98,7 +98,13 @@ fn designs(df: &DataFrame) -> Vec<Design> {
     let ids = strings(df, "design_id");
     let iteration = u64s(df, "iteration");
     let (c1, k1) = (floats(df, "mounts.c1"), floats(df, "mounts.k1"));
-    let cols = ["heat_j", "f_z_hz", "deform_peak_x_m", "deform_peak_y_m"];
+    let cols = [
+        "heat_j",
+        "f_z_hz",
+        "deform_peak_x_m",
+        "deform_peak_y_m",
+        "force_rms_z_n",
+    ];
     let values: Vec<Vec<f64>> = cols.iter().map(|c| floats(df, c)).collect();
     let xy: Vec<f64> = (0..df.height())
         .map(|i| values[2][i].max(values[3][i]))
@@ -665,4 +671,33 @@ fn bad_optimize_files_exit_2_naming_file_line_and_key_and_run_nothing() {
     assert!(err.contains("mountsweep optimize runit.toml"), "{err}");
     // Nothing was run: no results folder.
     assert!(!dir.path().join("results").exists());
+}
+
+#[test]
+fn a_limit_on_any_column_in_rank_limits_holds_in_the_search() {
+    let dir = tempfile::tempdir().unwrap();
+    // Without it the least heat has about 1.0e5 N of vertical force (the least damping); at
+    // least 2e5 N pushes the search to more damping.
+    let file = search(
+        dir.path(),
+        "force",
+        SHORT,
+        "budget = 24\ninitial = 8\nvalidate = 0\n",
+        "[rank.limits]\nforce_rms_z_n = { min = 2.0e5 }\n",
+    );
+    let j = json_of(&["optimize", &file, "--json", "--quiet"], dir.path());
+    let force = f(&j["best"]["metrics"]["force_rms_z_n"]);
+    assert!(force >= 2.0e5, "best: {force} N");
+    let ds = designs(&read(&dir.path().join("results/force.parquet")));
+    assert!(
+        ds.iter().any(|d| d.means["force_rms_z_n"] < 2.0e5),
+        "some evaluated design breaks the limit, so the limit decided something"
+    );
+    // rank judges the table alike: its first design is the search's best.
+    let r = json_of(
+        &["rank", "results/force.parquet", "--sweep", &file, "--json"],
+        dir.path(),
+    );
+    assert_eq!(r["designs"][0]["feasible"], true);
+    assert_eq!(r["designs"][0]["params"], j["best"]["params"]);
 }

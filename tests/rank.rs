@@ -162,6 +162,7 @@ fn limits_make_designs_infeasible_and_say_by_how_much() {
         fz_band_hz: Some((9.0, 11.0)),
         max_deform_xy_m: Some(0.0015),
         max_temp_rise_k: None,
+        ..Limits::default()
     });
     let d = r.designs.iter().find(|d| d.design_id == "d").unwrap();
     assert!(!d.feasible);
@@ -318,4 +319,174 @@ fn limits_come_from_the_sweep_files_rank_table_and_flags_win() {
         err.contains("bad.toml:2") && err.contains("rank.fz_band_hz"),
         "{err}"
     );
+}
+
+/// `rank ARGS` on the hand-worked table in `dir`: its JSON and its stderr.
+fn rank_json(dir: &std::path::Path, args: &[&str]) -> (serde_json::Value, String) {
+    let mut all = vec!["rank", "t.parquet", "--json"];
+    all.extend_from_slice(args);
+    let out = mountsweep(&all, dir);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    (serde_json::from_slice(&out.stdout).unwrap(), err)
+}
+
+fn feasible_ids(j: &serde_json::Value) -> Vec<String> {
+    j["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["feasible"] == true)
+        .map(|d| d["design_id"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn limits_on_any_column_from_the_sweep_file_and_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    write_hand_table(dir.path());
+    // Force RMS: a 5, b 6, d 6, e 5 N; a limit of 5.5 N leaves a and e.
+    let (j, _) = rank_json(dir.path(), &["--limit", "force_rms_n<=5.5"]);
+    assert_eq!(feasible_ids(&j), ["a", "e"]);
+    let b = j["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["design_id"] == "b")
+        .unwrap();
+    let v = &b["violations"][0];
+    assert_eq!(v["limit"], "force_rms_n above its limit (N)");
+    assert_eq!((v["value"].as_f64(), v["bound"].as_f64()), (Some(6.0), Some(5.5)));
+    // A lower bound: b's mean heat 11.667 J is below 11.8 J.
+    let (j, _) = rank_json(dir.path(), &["--limit", "heat_j>=11.8"]);
+    assert_eq!(feasible_ids(&j), ["a", "e", "d"]);
+
+    // The same from [rank.limits]; a flag replaces the same side of the file's limit only.
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "[rank.limits]\nforce_rms_n = 5.5\nheat_j = { min = 11.8, max = 13.0 }\n",
+    )
+    .unwrap();
+    let (j, _) = rank_json(dir.path(), &["--sweep", "s.toml"]);
+    assert_eq!(feasible_ids(&j), ["a", "e"]);
+    let (j, _) = rank_json(
+        dir.path(),
+        &["--sweep", "s.toml", "--limit", "force_rms_n<=6.5"],
+    );
+    // b is below the file's 11.8 J, d above its 13 J.
+    assert_eq!(feasible_ids(&j), ["a", "e"]);
+    let (j, _) = rank_json(
+        dir.path(),
+        &[
+            "--sweep",
+            "s.toml",
+            "--limit",
+            "force_rms_n<=6.5",
+            "--limit",
+            "heat_j>=11",
+        ],
+    );
+    assert_eq!(feasible_ids(&j), ["b", "a", "e"]);
+
+    // The table shows each limited column's mean.
+    let out = mountsweep(&["rank", "t.parquet", "--limit", "heat_x_j<=2"], dir.path());
+    let s = text(&out.stdout);
+    assert!(s.contains("heat_x_j") && s.contains("1.0000e0"), "{s}");
+}
+
+#[test]
+fn bad_limits_exit_2_naming_the_file_line_and_key_or_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    write_hand_table(dir.path());
+    let files = [
+        ("force_rms_q_n = 3.0", "did you mean `force_rms_n`?"),
+        ("heat_j = \"much\"", "expected the largest mean"),
+        ("heat_j = { min = 5.0, max = 2.0 }", "expected min < max"),
+        ("heat_j = { mn = 5.0 }", "did you mean `rank.limits.heat_j.min`?"),
+        ("t_fail_s = 1.0", "cannot be limited"),
+    ];
+    for (line, needle) in files {
+        std::fs::write(
+            dir.path().join("bad.toml"),
+            format!("# limits\n[rank.limits]\n{line}\n"),
+        )
+        .unwrap();
+        let out = mountsweep(
+            &["rank", "t.parquet", "--sweep", "bad.toml", "--csv", "x.csv"],
+            dir.path(),
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{line}: {err}");
+        let column = line.split(' ').next().unwrap();
+        assert!(err.contains("bad.toml:3:"), "{line}: {err}");
+        assert!(err.contains(&format!("`rank.limits.{column}")), "{line}: {err}");
+        assert!(err.contains(needle), "{line}: {err}");
+        assert!(out.stdout.is_empty());
+        assert!(!dir.path().join("x.csv").exists(), "nothing is written");
+    }
+    let flags = [
+        ("force_rms_q_n<=3", "did you mean `force_rms_n`?"),
+        ("heat_j=3", "expected COLUMN<=VALUE or COLUMN>=VALUE"),
+        ("heat_j<=lots", "`lots` is not a finite number"),
+        ("t_fail_s>=1", "cannot be limited"),
+    ];
+    for (flag, needle) in flags {
+        let out = mountsweep(
+            &["rank", "t.parquet", "--limit", flag, "--csv", "x.csv"],
+            dir.path(),
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {err}");
+        assert!(err.contains(&format!("--limit {flag}:")), "{flag}: {err}");
+        assert!(err.contains(needle), "{flag}: {err}");
+        assert!(out.stdout.is_empty());
+        assert!(!dir.path().join("x.csv").exists(), "nothing is written");
+    }
+}
+
+#[test]
+fn the_best_design_at_the_end_of_a_swept_range_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    write_hand_table(dir.path());
+    // The best, b, has k1 = 2 of 1 … 5: inside.
+    let (j, err) = rank_json(dir.path(), &[]);
+    assert_eq!(j["warnings"], serde_json::json!([]));
+    assert!(!err.contains("warning"), "{err}");
+    // With force at most 5.5 N the best is a, at k1 = 1: the lower end.
+    let (j, err) = rank_json(dir.path(), &["--limit", "force_rms_n<=5.5"]);
+    let w = j["warnings"][0].as_str().unwrap();
+    assert!(
+        w.contains("mounts.k1 = 1 at the lower end") && w.contains("(1 … 5)"),
+        "{w}"
+    );
+    assert!(err.contains(&format!("warning: {w}")), "{err}");
+    // A sweep file's axis is the range: 1 … 10 puts k1 = 1 at its lower end, 0.5 … 10 not.
+    for (values, warned) in [("[1.0, 2.0, 10.0]", true), ("[0.5, 1.0, 10.0]", false)] {
+        std::fs::write(
+            dir.path().join("s.toml"),
+            format!("[[axis]]\nkey = \"mounts.k1\"\nvalues = {values}\n"),
+        )
+        .unwrap();
+        let (j, _) = rank_json(
+            dir.path(),
+            &["--sweep", "s.toml", "--limit", "force_rms_n<=5.5"],
+        );
+        let w = j["warnings"].as_array().unwrap();
+        assert_eq!(!w.is_empty(), warned, "{values}: {w:?}");
+        if warned {
+            assert!(w[0].as_str().unwrap().contains("of its swept range (1 … 10)"));
+        }
+    }
+    // A factor's range: within 2 % of an end counts.
+    std::fs::write(
+        dir.path().join("f.toml"),
+        "[design]\nmethod = \"lhs\"\nn = 4\n[[factor]]\nkey = \"mounts.k1\"\nrange = [0.95, 50.0]\n",
+    )
+    .unwrap();
+    let (j, _) = rank_json(
+        dir.path(),
+        &["--sweep", "f.toml", "--limit", "force_rms_n<=5.5"],
+    );
+    let w = j["warnings"][0].as_str().unwrap();
+    assert!(w.contains("within 2 % of the lower end"), "{w}");
 }

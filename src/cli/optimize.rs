@@ -61,6 +61,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         fz_band_hz: r.fz_band_hz,
         max_deform_xy_m: r.max_deform_xy_mm.map(|mm| mm / 1000.0),
         max_temp_rise_k: r.max_temp_rise_k,
+        columns: r.limits.clone(),
     };
     let out = args
         .out
@@ -91,7 +92,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         interrupt: Some(interrupt),
         pause_before_table: None,
     };
-    let mut study = Study::new(&plan, options.clone(), limits);
+    let mut study = Study::new(&plan, options.clone(), limits.clone());
     // Before anything is written or removed: a band no design meets is bad input.
     screen_the_band(&plan, &study, &limits)?;
     if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -229,6 +230,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         unit,
         reproduce: &reproduce,
         study: &study,
+        limited: limits.columns.iter().map(|l| l.column.clone()).collect(),
     };
     if args.json {
         outln!("{}", report.json());
@@ -356,6 +358,8 @@ struct Report<'a> {
     unit: &'a str,
     reproduce: &'a str,
     study: &'a Study<'a>,
+    /// The columns `[rank.limits]` bounds, whose means the report shows.
+    limited: Vec<String>,
 }
 
 impl Report<'_> {
@@ -488,6 +492,7 @@ impl Report<'_> {
                 "temp_rise_max_k",
             ]
             .contains(&name.as_str())
+                || self.limited.iter().any(|c| c == name)
             {
                 let _ = writeln!(s, "  {name}: {v:.4}");
             }

@@ -4,7 +4,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::anyhow;
-use mountsweep::rank::{self, Aggregate, Conditions, DesignRank, Limits, Ranking, Stat, unit};
+use mountsweep::rank::{
+    self, Aggregate, ColumnLimit, Conditions, DesignRank, Limits, Ranking, Stat, SweptRange, unit,
+};
 use mountsweep::sweep::SweepFile;
 use polars_io::SerReader;
 use serde_json::{Map, Value, json};
@@ -42,6 +44,11 @@ pub struct Args {
     /// Design limit: largest mean steady temperature rise of a mount (K; needs [thermal]).
     #[arg(long, value_name = "K")]
     max_temp_rise: Option<f64>,
+    /// Design limit on the replicate mean of any result column, in its unit: e.g.
+    /// force_rms_z_n<=5000 or f1_hz>=5 (repeatable; replaces the same side of the column's
+    /// limit in [rank.limits]).
+    #[arg(long = "limit", value_name = "COLUMN<=VALUE")]
+    limits: Vec<String>,
     /// A swept key that is an operating condition, not a design choice (repeatable; replaces
     /// the sweep file's [rank] scenarios).
     #[arg(long = "scenario", value_name = "KEY")]
@@ -50,6 +57,35 @@ pub struct Args {
     /// the sweep file's [rank] aggregate, else mean; weighted takes [rank] weights).
     #[arg(long, value_enum)]
     aggregate: Option<Aggregate>,
+}
+
+/// `COLUMN<=VALUE` or `COLUMN>=VALUE`: a bound on a column's replicate mean.
+fn column_limit(arg: &str) -> anyhow::Result<ColumnLimit> {
+    let (column, value, upper) = match (arg.split_once("<="), arg.split_once(">=")) {
+        (Some((c, v)), None) => (c, v, true),
+        (None, Some((c, v))) => (c, v, false),
+        _ => {
+            return Err(anyhow!(
+                "--limit {arg}: expected COLUMN<=VALUE or COLUMN>=VALUE, e.g. \
+                 --limit force_rms_z_n<=5000"
+            ));
+        }
+    };
+    let column = column.trim();
+    if let Some(problem) = rank::limit_column_problem(column) {
+        return Err(anyhow!("--limit {arg}: {problem}"));
+    }
+    let value: f64 = value
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| anyhow!("--limit {arg}: `{}` is not a finite number", value.trim()))?;
+    Ok(ColumnLimit {
+        column: column.to_string(),
+        min: (!upper).then_some(value),
+        max: upper.then_some(value),
+    })
 }
 
 fn band(s: &str) -> Result<(f64, f64), String> {
@@ -80,6 +116,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
             return Err(bad(anyhow!("{flag}: expected a number > 0, got {v}")));
         }
     }
+    let flag_limits: Vec<ColumnLimit> = args
+        .limits
+        .iter()
+        .map(|a| column_limit(a))
+        .collect::<anyhow::Result<_>>()
+        .map_err(bad)?;
     let path = &args.results;
     let file = std::fs::File::open(path)
         .map_err(|e| bad(anyhow!("cannot read {}: {e}", path.display())))?;
@@ -97,6 +139,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
         None => None,
     };
     let conditions = conditions(&args, sweep.as_ref()).map_err(bad)?;
+    let ranges = sweep
+        .as_ref()
+        .map(|s| SweptRange::of_sweep(&s.axes, &s.factors));
+    let name = sweep.as_ref().map_or_else(
+        || {
+            path.file_stem()
+                .map_or("results".to_string(), |s| s.to_string_lossy().into_owned())
+        },
+        |s| s.name.clone(),
+    );
     let from_sweep = sweep.map(|s| s.rank).unwrap_or_default();
     let limits = Limits {
         fz_band_hz: args.fz_band.or(from_sweep.fz_band_hz),
@@ -105,6 +157,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .or(from_sweep.max_deform_xy_mm)
             .map(|mm| mm / 1000.0),
         max_temp_rise_k: args.max_temp_rise.or(from_sweep.max_temp_rise_k),
+        columns: rank::merge_column_limits(&from_sweep.limits, &flag_limits),
     };
     let by = args
         .by
@@ -113,6 +166,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .unwrap_or_else(|| "heat_j".to_string());
     let ranking = rank::rank_over(table, &by, &limits, conditions.as_ref())
         .map_err(|e| bad(anyhow!("{}: {e}", path.display())))?;
+    // The sweep file's ranges; keys it does not sweep (or no file) by what the table holds.
+    let mut ranges = ranges.unwrap_or_default();
+    for r in SweptRange::of_ranking(&ranking) {
+        if !ranges.iter().any(|g| g.key == r.key) {
+            ranges.push(r);
+        }
+    }
+    let warnings = rank::edge_warnings(&ranking, &ranges);
+    for w in &warnings {
+        note!("warning: {w}");
+    }
     if let Some(csv_path) = &args.csv {
         write_csv(csv_path, &ranking)
             .map_err(|e| Failure::Failed(anyhow!("cannot write {}: {e}", csv_path.display())))?;
@@ -120,13 +184,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
         super::plot_folder(dir)?;
-        pictures = mountsweep::plot::rank_pictures(dir, &ranking)
+        pictures = mountsweep::plot::rank_pictures(dir, &name, &ranking, &limits)
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
-        outln!("{}", json_of(&ranking));
+        let mut j = json_of(&ranking);
+        j["warnings"] = json!(warnings);
+        outln!("{j}");
     } else {
-        out!("{}", table_of(&ranking, path, jobs, args.top));
+        out!("{}", table_of(&ranking, &limits, path, jobs, args.top));
         for p in &pictures {
             outln!("picture: {}", p.display());
         }
@@ -307,7 +373,13 @@ fn params_json(params: &[(String, f64)]) -> Value {
 fn violations_json(v: &[rank::Violation]) -> Value {
     json!(
         v.iter()
-            .map(|v| json!({"limit": v.limit, "value": v.value, "bound": v.bound}))
+            .map(|v| {
+                let mut o = json!({"limit": v.limit, "value": v.value, "bound": v.bound});
+                if let Some(d) = &v.detail {
+                    o["detail"] = json!(d);
+                }
+                o
+            })
             .collect::<Vec<_>>()
     )
 }
@@ -327,7 +399,13 @@ fn scenario_json(s: &rank::ScenarioRank) -> Value {
     Value::Object(o)
 }
 
-fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> String {
+fn table_of(
+    r: &Ranking,
+    limits: &Limits,
+    path: &std::path::Path,
+    jobs: usize,
+    top: usize,
+) -> String {
     let mut s = String::new();
     let feasible = r.designs.iter().filter(|d| d.feasible).count();
     let _ = writeln!(
@@ -385,7 +463,7 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
             .unwrap_or(0)
             .max("worst scenario".len())
     });
-    let widths: Vec<usize> = r.param_keys.iter().map(|k| k.len().max(10)).collect();
+    let widths: Vec<usize> = r.param_keys.iter().map(|k| k.len().max(12)).collect();
     let mut header = format!("{:>4}", "rank");
     for (k, w) in r.param_keys.iter().zip(&widths) {
         let _ = write!(header, " {k:>w$}");
@@ -396,6 +474,17 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
         " {by_head:>24} {:>11} {:>9} {:>10} {:>10} {:>6}",
         "worst", "f_z (Hz)", "xy (mm)", "force (N)", "reps"
     );
+    // The columns limited beyond the three shown, each with its mean.
+    let shown = ["f_z_hz", "deform_peak_xy_m", "force_rms_n", r.by.as_str()];
+    let limited: Vec<&str> = limits
+        .columns
+        .iter()
+        .map(|l| l.column.as_str())
+        .filter(|c| !shown.contains(c))
+        .collect();
+    for c in &limited {
+        let _ = write!(header, " {:>w$}", c, w = c.len().max(10));
+    }
     if let Some(w) = worst_width {
         let _ = write!(header, "  {:<w$}", "worst scenario");
     }
@@ -404,10 +493,10 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
     let cell = |d: &DesignRank, m: &str| d.stats.get(m).map(|x| x.mean);
     for d in r.designs.iter().take(top) {
         let mut line = format!("{:>4}", d.rank);
-        for (_, v) in &d.params {
+        for ((_, v), w) in d.params.iter().zip(&widths) {
             let _ = write!(
                 line,
-                " {:>12}",
+                " {:>w$}",
                 format!("{v:.6}")
                     .trim_end_matches('0')
                     .trim_end_matches('.')
@@ -439,6 +528,10 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
             " {by:>24} {worst:>11} {fz:>9} {xy:>10} {force:>10} {:>6}",
             format!("{}/{}", d.replicates - d.failed, d.replicates),
         );
+        for c in &limited {
+            let v = cell(d, c).map_or("—".into(), |v| format!("{v:.4e}"));
+            let _ = write!(line, " {v:>w$}", w = c.len().max(10));
+        }
         if let Some(w) = worst_width {
             let name = d
                 .worst_scenario
@@ -448,7 +541,14 @@ fn table_of(r: &Ranking, path: &std::path::Path, jobs: usize, top: usize) -> Str
         let _ = writeln!(line, "  {}", flags.join(" "));
         s.push_str(&line);
         for v in &d.violations {
-            let _ = writeln!(s, "      breaks {}", v.describe());
+            match &v.detail {
+                Some(d) => {
+                    let _ = writeln!(s, "      {d}");
+                }
+                None => {
+                    let _ = writeln!(s, "      breaks {}", v.describe());
+                }
+            }
         }
     }
     if r.designs.len() > top {

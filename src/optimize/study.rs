@@ -20,7 +20,8 @@ use crate::sweep::{JobRow, JobSpec, Plan, Sense, store};
 pub struct Assessed {
     /// Statistics of the objective column over the replicates that finished.
     pub objective: Option<Stat>,
-    /// Replicate means of every result column, and of rank's `deform_peak_xy_m`.
+    /// Replicate means of every result column, and of rank's derived quantities
+    /// (`deform_peak_xy_m`, `deform_peak_max_m`, `force_rms_n`).
     pub means: Vec<(String, f64)>,
     /// Replicates that failed.
     pub failed: usize,
@@ -232,7 +233,7 @@ impl<'a> Study<'a> {
         let failed = specs.len() - rows.iter().filter(|r| !r.failed()).count();
         let ok: Vec<&&JobRow> = rows.iter().filter(|r| !r.failed()).collect();
         let mut means = Vec::new();
-        for (m, c) in crate::sweep::COLUMNS.iter().enumerate() {
+        for (m, c) in crate::sweep::COLUMNS.iter().enumerate().filter(|(_, c)| c.metric) {
             let v: Vec<f64> = ok.iter().filter_map(|r| r.metrics[m]).collect();
             if !v.is_empty() && v.len() == ok.len() {
                 means.push((c.name.to_string(), v.iter().sum::<f64>() / v.len() as f64));
@@ -247,16 +248,39 @@ impl<'a> Study<'a> {
                 .position(|c| c.name == name)
                 .expect("a results column")
         };
-        let (x, y) = (column("deform_peak_x_m"), column("deform_peak_y_m"));
-        let xy: Vec<f64> = ok
-            .iter()
-            .filter_map(|r| Some(r.metrics[x]?.max(r.metrics[y]?)))
-            .collect();
-        if !xy.is_empty() && xy.len() == ok.len() {
-            means.push((
-                "deform_peak_xy_m".to_string(),
-                xy.iter().sum::<f64>() / xy.len() as f64,
-            ));
+        let (x, y, z) = (
+            column("deform_peak_x_m"),
+            column("deform_peak_y_m"),
+            column("deform_peak_z_m"),
+        );
+        let (fx, fy, fz) = (
+            column("force_rms_x_n"),
+            column("force_rms_y_n"),
+            column("force_rms_z_n"),
+        );
+        // rank's other derived quantities, per replicate, so a limit on them is judged alike.
+        let derived: [(&str, fn(&[Option<f64>], [usize; 3]) -> Option<f64>, [usize; 3]); 3] = [
+            (
+                "deform_peak_xy_m",
+                |m, [x, y, _]| Some(m[x]?.max(m[y]?)),
+                [x, y, z],
+            ),
+            (
+                "deform_peak_max_m",
+                |m, [x, y, z]| Some(m[x]?.max(m[y]?).max(m[z]?)),
+                [x, y, z],
+            ),
+            (
+                "force_rms_n",
+                |m, [x, y, z]| Some((m[x]?.powi(2) + m[y]?.powi(2) + m[z]?.powi(2)).sqrt()),
+                [fx, fy, fz],
+            ),
+        ];
+        for (name, of, at) in derived {
+            let v: Vec<f64> = ok.iter().filter_map(|r| of(&r.metrics, at)).collect();
+            if !v.is_empty() && v.len() == ok.len() {
+                means.push((name.to_string(), v.iter().sum::<f64>() / v.len() as f64));
+            }
         }
         let m = crate::sweep::COLUMNS
             .iter()
@@ -279,6 +303,12 @@ impl<'a> Study<'a> {
     fn limit_count(&self) -> usize {
         self.limits.max_deform_xy_m.is_some() as usize
             + self.limits.max_temp_rise_k.is_some() as usize
+            + self
+                .limits
+                .columns
+                .iter()
+                .map(|l| l.min.is_some() as usize + l.max.is_some() as usize)
+                .sum::<usize>()
     }
 
     /// The limits on replicate means, as g ≤ 0 relative to each limit.
@@ -290,6 +320,24 @@ impl<'a> Study<'a> {
         }
         if let Some(max) = self.limits.max_temp_rise_k {
             g.push(mean("temp_rise_max_k").map_or(f64::NAN, |t| t / max - 1.0));
+        }
+        // `[rank.limits]`: the excess over each bound relative to the bound (or absolute for a
+        // bound of 0), as the limits above.
+        let relative = |excess: f64, bound: f64| {
+            if bound == 0.0 {
+                excess
+            } else {
+                excess / bound.abs()
+            }
+        };
+        for l in &self.limits.columns {
+            let m = mean(&l.column);
+            if let Some(max) = l.max {
+                g.push(m.map_or(f64::NAN, |v| relative(v - max, max)));
+            }
+            if let Some(min) = l.min {
+                g.push(m.map_or(f64::NAN, |v| relative(min - v, min)));
+            }
         }
         g
     }

@@ -9,7 +9,10 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use super::{DesignRank, Limits, RankError, Stat, Violation, summarise, violations};
+use super::{
+    DesignRank, FailedReplicate, Limits, RankError, Stat, Violation, describe_failures, summarise,
+    violations,
+};
 use crate::sweep::Axis;
 
 /// How a design's metric is taken over its scenarios, replicate by replicate.
@@ -80,6 +83,8 @@ pub struct ScenarioRank {
     pub design_id: String,
     pub replicates: usize,
     pub failed: usize,
+    /// How each failed replicate failed.
+    pub failures: Vec<FailedReplicate>,
     /// Whether every limit holds here and every replicate finished.
     pub feasible: bool,
     /// The limits broken in this scenario (the design's own list names the scenario).
@@ -357,6 +362,7 @@ pub(super) fn over_scenarios(
             design_id: p.design_id,
             replicates: p.replicates,
             failed: p.failed,
+            failures: p.failures,
             feasible: broken.is_empty() && p.failed == 0 && p.stats.contains_key(by),
             violations: broken,
             stats: p.stats,
@@ -372,6 +378,7 @@ pub(super) fn over_scenarios(
                     limit: format!("no jobs in {}: the scenario is missing", label(params)),
                     value: f64::NAN,
                     bound: f64::NAN,
+                    detail: None,
                 });
             }
         }
@@ -382,6 +389,11 @@ pub(super) fn over_scenarios(
                     limit: format!("replicates that failed in {name} (of {})", s.replicates),
                     value: s.failed as f64,
                     bound: 0.0,
+                    detail: Some(describe_failures(
+                        &s.failures,
+                        s.replicates,
+                        &format!(" in {name}"),
+                    )),
                 });
             }
             if s.replicates < d.replicates {
@@ -389,6 +401,7 @@ pub(super) fn over_scenarios(
                     limit: format!("replicates missing in {name} (of {})", d.replicates),
                     value: (d.replicates - s.replicates) as f64,
                     bound: 0.0,
+                    detail: None,
                 });
             }
             v.extend(s.violations.iter().map(|x| Violation {
@@ -396,6 +409,7 @@ pub(super) fn over_scenarios(
                 ..x.clone()
             }));
         }
+        d.failures = d.scenarios.iter().flat_map(|s| s.failures.clone()).collect();
         d.feasible = v.is_empty() && d.stats.contains_key(by);
         d.violations = v;
         d.worst_scenario = d

@@ -131,6 +131,8 @@ pub struct RankTable {
     pub max_deform_xy_mm: Option<f64>,
     /// Largest mean steady temperature rise of a mount (K).
     pub max_temp_rise_k: Option<f64>,
+    /// `[rank.limits]`: bounds on the replicate mean of any result column.
+    pub limits: Vec<crate::rank::ColumnLimit>,
     /// Metric to rank by.
     pub by: Option<String>,
     /// Swept keys that are operating conditions, not design choices (empty: none).
@@ -435,10 +437,11 @@ impl Parser {
     }
 
     fn rank_table(&mut self, t: &Table, axes: &[Axis]) -> RankTable {
-        const KEYS: [&str; 7] = [
+        const KEYS: [&str; 8] = [
             "fz_band_hz",
             "max_deform_xy_mm",
             "max_temp_rise_k",
+            "limits",
             "by",
             "scenarios",
             "aggregate",
@@ -464,6 +467,17 @@ impl Parser {
                     Some(x) if k == "max_deform_xy_mm" => out.max_deform_xy_mm = Some(x),
                     Some(x) => out.max_temp_rise_k = Some(x),
                     None => self.fail(&at, &at, format!("expected a number > 0, got {v}")),
+                },
+                "limits" => match v {
+                    Value::Table(l) => out.limits = self.column_limits(l),
+                    _ => self.fail(
+                        &at,
+                        &at,
+                        format!(
+                            "expected a table of result columns, e.g. [rank.limits] \
+                             force_rms_z_n = 5000.0, got {v}"
+                        ),
+                    ),
                 },
                 "by" => match v {
                     Value::String(s) => out.by = Some(s.clone()),
@@ -524,6 +538,88 @@ impl Parser {
                 "rank.aggregate",
                 "\"weighted\" needs `rank.weights`, one per scenario in plan order",
             );
+        }
+        out
+    }
+
+    /// `[rank.limits]`: `COLUMN = MAX` (the replicate mean at most MAX, in the column's unit)
+    /// or `COLUMN = { min = …, max = … }` (either or both), for any result column or derived
+    /// quantity.
+    fn column_limits(&mut self, t: &Table) -> Vec<crate::rank::ColumnLimit> {
+        let mut out = Vec::new();
+        for (column, v) in t {
+            let at = format!("rank.limits.{column}");
+            if let Some(problem) = crate::rank::limit_column_problem(column) {
+                self.fail(&at, &at, problem);
+                continue;
+            }
+            let unit = crate::rank::unit(column);
+            let form = format!(
+                "expected the largest mean ({column} = 5.0, in {}) or {{ min = …, max = … }}",
+                if unit.is_empty() { "its unit" } else { unit }
+            );
+            let (min, max) = match v {
+                Value::Table(b) => {
+                    let mut bounds = [None, None];
+                    for (k, x) in b {
+                        let side = match k.as_str() {
+                            "min" => 0,
+                            "max" => 1,
+                            _ => {
+                                self.fail(
+                                    &format!("{at}.{k}"),
+                                    &format!("{at}.{k}"),
+                                    format!(
+                                        "unknown key; did you mean `{at}.{}`? A limit has min, \
+                                         max or both",
+                                        ["min", "max"]
+                                            .into_iter()
+                                            .min_by_key(|m| strsim::levenshtein(k, m))
+                                            .expect("two names")
+                                    ),
+                                );
+                                continue;
+                            }
+                        };
+                        match number(x).filter(|x| x.is_finite()) {
+                            Some(x) => bounds[side] = Some(x),
+                            None => self.fail(
+                                &format!("{at}.{k}"),
+                                &format!("{at}.{k}"),
+                                format!("expected a finite number, got {x}"),
+                            ),
+                        }
+                    }
+                    if b.is_empty() {
+                        self.fail(&at, &at, format!("{form}, got an empty table"));
+                    }
+                    (bounds[0], bounds[1])
+                }
+                other => match number(other).filter(|x| x.is_finite()) {
+                    Some(x) => (None, Some(x)),
+                    None => {
+                        self.fail(&at, &at, format!("{form}, got {other}"));
+                        continue;
+                    }
+                },
+            };
+            if let (Some(lo), Some(hi)) = (min, max)
+                && lo >= hi
+            {
+                self.fail(
+                    &at,
+                    &at,
+                    format!("expected min < max, got min = {lo} and max = {hi}"),
+                );
+                continue;
+            }
+            if min.is_some() || max.is_some() {
+                out.push(crate::rank::ColumnLimit {
+                    column: column.clone(),
+                    min,
+                    max,
+                });
+            }
         }
         out
     }

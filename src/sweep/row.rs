@@ -15,6 +15,9 @@ pub struct ResultColumn {
     pub doc: &'static str,
     /// Whether the value holds for a diverged job too (the modes do not depend on the run).
     pub always: bool,
+    /// Whether it measures the design (what `rank`, its limits and the searches judge by);
+    /// `t_fail_s`, when a job diverged, does not.
+    pub metric: bool,
     read: fn(&JobResult) -> Option<f64>,
 }
 
@@ -40,6 +43,7 @@ const fn column(
         unit,
         doc,
         always: false,
+        metric: true,
         read,
     }
 }
@@ -54,6 +58,7 @@ const fn modal(
         unit: "Hz",
         doc,
         always: true,
+        metric: true,
         read,
     }
 }
@@ -64,7 +69,8 @@ fn coherence(r: &JobResult, input: usize) -> Option<f64> {
 
 /// The result columns after the parameters, in table order: CONTRACT.md's, then `f_z_hz`
 /// (the paper's 9–11 Hz vertical resonance) and `temp_rise_max_k` for the design limits of
-/// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end.
+/// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end, then
+/// `t_fail_s`, when a diverged job stopped (so `rank` can say when).
 pub const COLUMNS: &[ResultColumn] = &[
     column(
         "work_total_j",
@@ -259,6 +265,17 @@ pub const COLUMNS: &[ResultColumn] = &[
     column("temp_final_mount4_k", "K", "likewise of mount 4", |r| {
         r.temperature_final_rise_k.map(|t| t[3])
     }),
+    ResultColumn {
+        name: "t_fail_s",
+        unit: "s",
+        doc: "the simulated time at which a diverged job stopped (null for ok and error rows)",
+        always: true,
+        metric: false,
+        read: |r| match r.status {
+            Status::Diverged { t_fail_s, .. } => Some(t_fail_s),
+            Status::Ok => None,
+        },
+    },
 ];
 
 /// The result column called `name`.

@@ -547,7 +547,12 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
         .collect::<Result<_, _>>()?;
     let metrics: Vec<Vec<Option<f64>>> = COLUMNS
         .iter()
-        .map(|c| floats(c.name))
+        .map(|c| match c.name {
+            // Tables before schema 6 have no `t_fail_s`; they are another fingerprint, and
+            // read so that they are refused as such rather than as no table at all.
+            "t_fail_s" if df.column(c.name).is_err() => Ok(vec![None; df.height()]),
+            _ => floats(c.name),
+        })
         .collect::<Result<_, _>>()?;
     let status: Vec<RowStatus> = status
         .iter()
