@@ -65,9 +65,7 @@ pub fn limit_column_problem(column: &str) -> Option<String> {
     }
     let near = names
         .iter()
-        .max_by(|a, b| {
-            strsim::jaro_winkler(column, a).total_cmp(&strsim::jaro_winkler(column, b))
-        })
+        .max_by(|a, b| strsim::jaro_winkler(column, a).total_cmp(&strsim::jaro_winkler(column, b)))
         .expect("there are result columns");
     Some(format!(
         "`{column}` is not a result column; did you mean `{near}`? (a limit bounds the \
@@ -386,10 +384,7 @@ pub fn edge_warnings(r: &Ranking, ranges: &[SweptRange]) -> Vec<String> {
         let Some(side) = range.side(*v) else { continue };
         let how = match range.factor {
             None => format!("at the {side} end"),
-            Some(_) => format!(
-                "within {} % of the {side} end",
-                sig(100.0 * EDGE_SHARE, 2)
-            ),
+            Some(_) => format!("within {} % of the {side} end", sig(100.0 * EDGE_SHARE, 2)),
         };
         let of = if range.from_table {
             "of the values the table holds"
@@ -759,21 +754,19 @@ fn failures_by_design(
         Err(_) => vec![None; failed.height()],
     };
     let error: Vec<Option<String>> = match failed.column("error") {
-        Ok(c) => c
-            .str()?
-            .iter()
-            .map(|e| e.map(str::to_string))
-            .collect(),
+        Ok(c) => c.str()?.iter().map(|e| e.map(str::to_string)).collect(),
         Err(_) => vec![None; failed.height()],
     };
     for i in 0..failed.height() {
         let Some(id) = ids.get(i) else { continue };
-        out.entry(id.to_string()).or_default().push(FailedReplicate {
-            replicate: replicate[i].unwrap_or(0.0) as u32,
-            status: status.get(i).unwrap_or("error").to_string(),
-            t_fail_s: t_fail[i],
-            error: error[i].clone(),
-        });
+        out.entry(id.to_string())
+            .or_default()
+            .push(FailedReplicate {
+                replicate: replicate[i].unwrap_or(0.0) as u32,
+                status: status.get(i).unwrap_or("error").to_string(),
+                t_fail_s: t_fail[i],
+                error: error[i].clone(),
+            });
     }
     Ok(out)
 }

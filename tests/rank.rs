@@ -356,7 +356,10 @@ fn limits_on_any_column_from_the_sweep_file_and_the_flag() {
         .unwrap();
     let v = &b["violations"][0];
     assert_eq!(v["limit"], "force_rms_n above its limit (N)");
-    assert_eq!((v["value"].as_f64(), v["bound"].as_f64()), (Some(6.0), Some(5.5)));
+    assert_eq!(
+        (v["value"].as_f64(), v["bound"].as_f64()),
+        (Some(6.0), Some(5.5))
+    );
     // A lower bound: b's mean heat 11.667 J is below 11.8 J.
     let (j, _) = rank_json(dir.path(), &["--limit", "heat_j>=11.8"]);
     assert_eq!(feasible_ids(&j), ["a", "e", "d"]);
@@ -402,7 +405,10 @@ fn bad_limits_exit_2_naming_the_file_line_and_key_or_the_flag() {
         ("force_rms_q_n = 3.0", "did you mean `force_rms_n`?"),
         ("heat_j = \"much\"", "expected the largest mean"),
         ("heat_j = { min = 5.0, max = 2.0 }", "expected min < max"),
-        ("heat_j = { mn = 5.0 }", "did you mean `rank.limits.heat_j.min`?"),
+        (
+            "heat_j = { mn = 5.0 }",
+            "did you mean `rank.limits.heat_j.min`?",
+        ),
         ("t_fail_s = 1.0", "cannot be limited"),
     ];
     for (line, needle) in files {
@@ -419,7 +425,10 @@ fn bad_limits_exit_2_naming_the_file_line_and_key_or_the_flag() {
         assert_eq!(out.status.code(), Some(2), "{line}: {err}");
         let column = line.split(' ').next().unwrap();
         assert!(err.contains("bad.toml:3:"), "{line}: {err}");
-        assert!(err.contains(&format!("`rank.limits.{column}")), "{line}: {err}");
+        assert!(
+            err.contains(&format!("`rank.limits.{column}")),
+            "{line}: {err}"
+        );
         assert!(err.contains(needle), "{line}: {err}");
         assert!(out.stdout.is_empty());
         assert!(!dir.path().join("x.csv").exists(), "nothing is written");
@@ -474,7 +483,11 @@ fn the_best_design_at_the_end_of_a_swept_range_is_warned_about() {
         let w = j["warnings"].as_array().unwrap();
         assert_eq!(!w.is_empty(), warned, "{values}: {w:?}");
         if warned {
-            assert!(w[0].as_str().unwrap().contains("of its swept range (1 … 10)"));
+            assert!(
+                w[0].as_str()
+                    .unwrap()
+                    .contains("of its swept range (1 … 10)")
+            );
         }
     }
     // A factor's range: within 2 % of an end counts.

@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let bad = |e: anyhow::Error| Failure::BadInput(e);
     let file = SweepFile::load(&args.sweep).map_err(|e| bad(e.into()))?;
     let plan = Plan::expand(file).map_err(|e| bad(e.into()))?;
+    super::sweep::warn_implausible(&plan);
     let Some(setup) = plan.file.optimize.clone() else {
         return Err(bad(anyhow!(
             "{}: no [optimize] table; add one (objective, budget, initial, validate) with the \

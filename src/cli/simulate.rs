@@ -246,7 +246,9 @@ fn summary(name: &str, r: &JobResult) -> String {
     let t_total = r.steps as f64 * r.dt_s;
     let status = match r.status {
         Status::Ok => "ok".to_string(),
-        Status::Diverged { t_fail_s, .. } => format!("DIVERGED at t = {t_fail_s} s"),
+        Status::Diverged { t_fail_s, .. } => {
+            format!("DIVERGED at t = {} s", (t_fail_s * 1e7).round() / 1e7)
+        }
     };
     let _ = writeln!(
         s,

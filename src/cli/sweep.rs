@@ -80,9 +80,19 @@ pub fn shards_dir(name: &str) -> PathBuf {
     PathBuf::from("results").join(format!("{name}.shards"))
 }
 
+/// The plan of a sweep file, its implausible values warned about on stderr.
 fn load(path: &Path) -> Result<Plan, Failure> {
     let file = SweepFile::load(path).map_err(|e| Failure::BadInput(e.into()))?;
-    Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))
+    let plan = Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))?;
+    warn_implausible(&plan);
+    Ok(plan)
+}
+
+/// Prints the plan's warnings (values far outside a truck's) on stderr.
+pub fn warn_implausible(plan: &Plan) {
+    for w in &plan.warnings {
+        note!("warning: {w}");
+    }
 }
 
 /// Seconds of one job of the plan as `run` spends them: batches of its first design side by
@@ -183,6 +193,7 @@ pub fn plan(args: PlanArgs) -> Result<(), Failure> {
                 "estimated_cpu_s": cpu,
                 "estimated_job_s": per_job,
                 "threads": threads,
+                "warnings": plan.warnings,
             })
         );
         return Ok(());

@@ -63,6 +63,8 @@ pub(super) fn finish(
 ) -> JobResult {
     let mut warnings = model.warnings.clone();
     if let Status::Diverged { t_fail_s, why } = outcome.status {
+        // A step's time carries the sum's rounding (0.31120000000000003): shown to 0.1 µs.
+        let t_fail_s = (t_fail_s * 1e7).round() / 1e7;
         warnings.push(match why {
             Divergence::NonFinite => {
                 format!("diverged at t = {t_fail_s} s: the state is not finite")

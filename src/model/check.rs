@@ -42,7 +42,87 @@ pub struct Model {
     pub thermal: Option<Thermal>,
     /// Things the user should know about this model that do not stop it running.
     pub warnings: Vec<String>,
+    /// Values far outside what a truck's powertrain mounts can be, as (key, message): likely
+    /// unit slips, warned about but run as given ([`PLAUSIBLE`]).
+    pub implausible: Vec<(String, String)>,
 }
+
+/// The plausible range of each checked quantity (key suffix, low, high, unit, the likely
+/// slip), for a truck's powertrain on its mounts; a value outside is a warning, not an
+/// error. `None` is no bound on that side. The README's list is this table.
+pub const PLAUSIBLE: &[(&str, Option<f64>, Option<f64>, &str, &str)] = &[
+    (
+        "c1",
+        Some(1e4),
+        Some(1e8),
+        "N/m",
+        "a stiffness in kN/m or N/mm?",
+    ),
+    ("k1", None, Some(1e6), "N s/m", "a damping in N s/mm?"),
+    (
+        "mounts.positions",
+        Some(-5.0),
+        Some(5.0),
+        "m",
+        "positions in mm?",
+    ),
+    (
+        "body.mass",
+        Some(100.0),
+        Some(10_000.0),
+        "kg",
+        "a mass in tonnes or grams?",
+    ),
+    (
+        "engine.speed_rpm",
+        Some(400.0),
+        Some(4000.0),
+        "rpm",
+        "a speed in rad/s or Hz?",
+    ),
+    (
+        "engine.crank_radius",
+        None,
+        Some(0.5),
+        "m",
+        "a radius in mm?",
+    ),
+    (
+        "excitation.frame.amplitude",
+        None,
+        Some(0.1),
+        "m or rad",
+        "an amplitude in mm?",
+    ),
+    (
+        "excitation.frame.road.speed_kmh",
+        None,
+        Some(150.0),
+        "km/h",
+        "a speed in other units than km/h?",
+    ),
+    (
+        "thermal.area",
+        None,
+        Some(1.0),
+        "m²",
+        "an area in cm² or mm²?",
+    ),
+    (
+        "thermal.alpha",
+        Some(1.0),
+        Some(1000.0),
+        "W/(m² K)",
+        "a coefficient in W/(cm² K)?",
+    ),
+    (
+        "thermal.ambient_c",
+        Some(-50.0),
+        Some(80.0),
+        "°C",
+        "a temperature in K or °F?",
+    ),
+];
 
 /// Convection of each mount (MODEL.md §5).
 #[derive(Debug, Clone, PartialEq)]
@@ -57,13 +137,41 @@ pub struct Thermal {
     pub ambient_c: f64,
 }
 
-/// Collects problems as (key, message) while the model is built.
+/// Collects problems as (key, message) while the model is built, and the implausible values.
 #[derive(Default)]
 struct Checker {
     problems: Vec<(String, String)>,
+    implausible: Vec<(String, String)>,
 }
 
 impl Checker {
+    /// Warns when `x` (of `key`) is outside the [`PLAUSIBLE`] range of `quantity`.
+    fn plausible(&mut self, quantity: &str, key: &str, x: f64) {
+        let Some(&(_, lo, hi, unit, slip)) = PLAUSIBLE.iter().find(|p| p.0 == quantity) else {
+            unreachable!("{quantity} is in PLAUSIBLE");
+        };
+        let below = lo.filter(|lo| x < *lo);
+        let above = hi.filter(|hi| x > *hi);
+        let Some((side, bound)) = below.map(|b| ("below", b)).or(above.map(|b| ("above", b)))
+        else {
+            return;
+        };
+        let range = match (lo, hi) {
+            (Some(lo), Some(hi)) => format!(" (plausible: {} … {} {unit})", plain(lo), plain(hi)),
+            _ => String::new(),
+        };
+        let message = format!(
+            "{} {unit} is {side} {} {unit}{range}, far from what a truck's powertrain on its \
+             mounts can be: {slip} (a warning; the job runs as given)",
+            plain(x),
+            plain(bound)
+        );
+        let w = (key.to_string(), message);
+        if !self.implausible.contains(&w) {
+            self.implausible.push(w);
+        }
+    }
+
     fn fail(&mut self, key: &str, message: impl Into<String>) {
         let problem = (key.to_string(), message.into());
         // The same bad value inherited by many mount axes is one problem.
@@ -128,6 +236,7 @@ impl ModelFile {
         let mut warnings = Vec::new();
 
         let mass_kg = c.positive("body.mass", self.body.mass);
+        c.plausible("body.mass", "body.mass", mass_kg);
         let principal: [f64; 3] = c.vector(
             "body.inertia",
             &self.body.inertia,
@@ -166,8 +275,16 @@ impl ModelFile {
                     (a, b)
                 }
             };
+            if e.enabled {
+                for n in [from, to].into_iter().filter(|n| *n > 0.0) {
+                    c.plausible("engine.speed_rpm", "engine.speed_rpm", n);
+                }
+            }
             let mass = c.non_negative("engine.reciprocating_mass", e.reciprocating_mass);
             let radius = c.non_negative("engine.crank_radius", e.crank_radius);
+            if e.enabled {
+                c.plausible("engine.crank_radius", "engine.crank_radius", radius);
+            }
             let ratio = c.non_negative("engine.rod_ratio", e.rod_ratio);
             let point = c.vector("engine.force_point", &e.force_point, |_| true, "a number");
             let angle = c.finite("engine.mounting_angle_deg", e.mounting_angle_deg);
@@ -255,6 +372,13 @@ impl ModelFile {
                 .map(|hc| per_mount(&mut c, "thermal.heat_capacity", hc)),
             ambient_c: c.finite("thermal.ambient_c", th.ambient_c.unwrap_or(20.0)),
         });
+        if let Some(th) = &thermal {
+            for i in 0..4 {
+                c.plausible("thermal.alpha", "thermal.alpha", th.alpha_w_m2k[i]);
+                c.plausible("thermal.area", "thermal.area", th.area_m2[i]);
+            }
+            c.plausible("thermal.ambient_c", "thermal.ambient_c", th.ambient_c);
+        }
 
         if !c.problems.is_empty() {
             return Err(c.problems);
@@ -272,6 +396,7 @@ impl ModelFile {
             nperseg,
             thermal,
             warnings,
+            implausible: c.implausible,
         })
     }
 
@@ -314,6 +439,7 @@ impl ModelFile {
                             format!("mount {}: expected a finite number, got {x}", i + 1),
                         );
                     }
+                    c.plausible(key, key, x);
                     mounts[i].position_m[k] = x;
                 }
             }
@@ -341,12 +467,14 @@ impl ModelFile {
                 let law = &mut mounts[i].axes[j];
                 let (v, key) = pick("c1", m.c1);
                 law.c1 = c.non_negative(&key, v);
+                c.plausible("c1", &key, v);
                 let (v, key) = pick("c2", m.c2);
                 law.c2 = c.finite(&key, v);
                 let (v, key) = pick("c3", m.c3);
                 law.c3 = c.non_negative(&key, v);
                 let (v, key) = pick("k1", m.k1);
                 law.k1 = c.non_negative(&key, v);
+                c.plausible("k1", &key, v);
                 let (v, key) = pick("k2", m.k2);
                 law.k2 = c.non_negative(&key, v);
             }
@@ -381,6 +509,19 @@ impl ModelFile {
                 ));
             }
         };
+        match f.kind {
+            FrameKind::Uniform | FrameKind::Sine => {
+                let key = if f.amplitudes.is_some() {
+                    "excitation.frame.amplitudes"
+                } else {
+                    "excitation.frame.amplitude"
+                };
+                for a in amplitudes {
+                    c.plausible("excitation.frame.amplitude", key, a);
+                }
+            }
+            _ => {}
+        }
         match f.kind {
             FrameKind::Uniform => {
                 ignored("frequencies_hz", f.frequencies_hz.is_some());
@@ -814,6 +955,7 @@ fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -
         }
     };
     let speed_m_s = c.positive(&key("speed_kmh"), r.speed_kmh) / 3.6;
+    c.plausible(&key("speed_kmh"), &key("speed_kmh"), r.speed_kmh);
     let wheelbase_m = c.positive(&key("wheelbase_m"), r.wheelbase_m);
     let powertrain_behind_front_m = c.number(
         &key("powertrain_position_m"),
@@ -891,6 +1033,15 @@ fn per_mount(c: &mut Checker, key: &str, v: &PerMount) -> [f64; 4] {
     match v {
         PerMount::All(x) => [c.positive(key, *x); 4],
         PerMount::Each(v) => c.vector(key, v, |x| x > 0.0, "a number > 0"),
+    }
+}
+
+/// A number as a person writes it: plain between 0.001 and 100 000, else 1.2e6.
+fn plain(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -198,6 +198,22 @@ impl ModelSource {
         if let Some((_, place)) = self.overrides.iter().rev().find(|(k, _)| covers(k)) {
             return place.clone();
         }
+        if let Origin::File { path, lines } = &self.origin
+            && let Some(line) = keys::line_of_key(lines, key)
+        {
+            return Place::File {
+                path: path.clone(),
+                line: Some(line),
+            };
+        }
+        // A table the file does not hold, made by overrides of keys inside it (a [thermal]
+        // from `[set] "thermal.alpha"`): where the first of them was given.
+        let inside = format!("{key}.");
+        if !key.is_empty()
+            && let Some((_, place)) = self.overrides.iter().find(|(k, _)| k.starts_with(&inside))
+        {
+            return place.clone();
+        }
         match &self.origin {
             Origin::Preset(name) => Place::Preset(name.clone()),
             Origin::File { path, lines } => Place::File {
@@ -230,6 +246,28 @@ impl ModelSource {
         serde_path_to_error::deserialize::<_, ModelFile>(value).map_err(|e| {
             let key = dotted(&e.path().to_string());
             let message = e.inner().message().trim().to_string();
+            if let Some(field) = missing_field(&message) {
+                // Named by the key left out, at the place that made the table without it.
+                let full = if key.is_empty() {
+                    field.to_string()
+                } else {
+                    format!("{key}.{field}")
+                };
+                let unit = keys::unit(&full);
+                let unit = if unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({unit})")
+                };
+                return ModelError::Invalid(vec![Problem {
+                    place: self.place_of(&key),
+                    message: format!(
+                        "missing: a `[{key}]` table needs `{field}`{unit} too; give `{full}` a \
+                         value"
+                    ),
+                    key: full,
+                }]);
+            }
             ModelError::Invalid(vec![Problem {
                 place: self.place_of(&key),
                 key,
@@ -247,7 +285,7 @@ impl ModelSource {
     /// `signals`.
     pub fn build_with(&self, signals: &SignalCache) -> Result<Model, ModelError> {
         let file = self.model_file()?;
-        file.check_with(signals).map_err(|problems| {
+        let mut model = file.check_with(signals).map_err(|problems| {
             ModelError::Invalid(
                 problems
                     .into_iter()
@@ -258,7 +296,31 @@ impl ModelSource {
                     })
                     .collect(),
             )
-        })
+        })?;
+        // Implausible values warn where they came from, after the model's own warnings.
+        for (key, message) in &model.implausible {
+            let w = Problem {
+                place: self.place_of(key),
+                key: key.clone(),
+                message: message.clone(),
+            };
+            model.warnings.push(w.to_string());
+        }
+        Ok(model)
+    }
+
+    /// The implausible values of `model` (built from this source), each as its [`Problem`]:
+    /// where it came from, its key and why it is unlikely.
+    pub fn implausible(&self, model: &Model) -> Vec<Problem> {
+        model
+            .implausible
+            .iter()
+            .map(|(key, message)| Problem {
+                place: self.place_of(key),
+                key: key.clone(),
+                message: message.clone(),
+            })
+            .collect()
     }
 }
 
@@ -268,6 +330,15 @@ fn is_inside_leaf(key: &str) -> bool {
     keys::valid_keys()
         .iter()
         .any(|k| key.starts_with(&format!("{k}.")))
+}
+
+/// The field of serde's "missing field `area`".
+fn missing_field(message: &str) -> Option<&str> {
+    message
+        .strip_prefix("missing field `")?
+        .split('`')
+        .next()
+        .filter(|f| !f.is_empty())
 }
 
 /// serde's type names in words a model-file author uses.

@@ -233,7 +233,11 @@ impl<'a> Study<'a> {
         let failed = specs.len() - rows.iter().filter(|r| !r.failed()).count();
         let ok: Vec<&&JobRow> = rows.iter().filter(|r| !r.failed()).collect();
         let mut means = Vec::new();
-        for (m, c) in crate::sweep::COLUMNS.iter().enumerate().filter(|(_, c)| c.metric) {
+        for (m, c) in crate::sweep::COLUMNS
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.metric)
+        {
             let v: Vec<f64> = ok.iter().filter_map(|r| r.metrics[m]).collect();
             if !v.is_empty() && v.len() == ok.len() {
                 means.push((c.name.to_string(), v.iter().sum::<f64>() / v.len() as f64));
@@ -259,7 +263,11 @@ impl<'a> Study<'a> {
             column("force_rms_z_n"),
         );
         // rank's other derived quantities, per replicate, so a limit on them is judged alike.
-        let derived: [(&str, fn(&[Option<f64>], [usize; 3]) -> Option<f64>, [usize; 3]); 3] = [
+        let derived: [(
+            &str,
+            fn(&[Option<f64>], [usize; 3]) -> Option<f64>,
+            [usize; 3],
+        ); 3] = [
             (
                 "deform_peak_xy_m",
                 |m, [x, y, _]| Some(m[x]?.max(m[y]?)),

@@ -409,7 +409,11 @@ pub(super) fn over_scenarios(
                 ..x.clone()
             }));
         }
-        d.failures = d.scenarios.iter().flat_map(|s| s.failures.clone()).collect();
+        d.failures = d
+            .scenarios
+            .iter()
+            .flat_map(|s| s.failures.clone())
+            .collect();
         d.feasible = v.is_empty() && d.stats.contains_key(by);
         d.violations = v;
         d.worst_scenario = d

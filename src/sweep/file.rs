@@ -219,10 +219,12 @@ impl Parser {
     }
 
     fn sweep(&mut self, t: &Table) -> SweepFile {
-        for k in t.keys() {
+        for (k, v) in t {
             if !TOP_KEYS.contains(&k.as_str()) {
-                let near = nearest(k, &TOP_KEYS);
-                self.fail(k, k, format!("unknown key; did you mean `{near}`?"));
+                let message = model_key_at_top(k, v).unwrap_or_else(|| {
+                    format!("unknown key; did you mean `{}`?", nearest(k, &TOP_KEYS))
+                });
+                self.fail(k, k, message);
             }
         }
         let stem = self
@@ -311,7 +313,9 @@ impl Parser {
         match t.get("set") {
             None => {}
             Some(Value::Table(s)) => {
-                for (k, v) in s {
+                for (k, v) in flatten(s) {
+                    let k = &k;
+                    let v = &v;
                     let at = format!("set.{k}");
                     if !keys::is_valid_key(k) {
                         self.fail(&at, k, keys::unknown_key_problem(k));
@@ -1019,6 +1023,65 @@ impl Parser {
             }
         }
     }
+}
+
+/// `[set]` as dotted keys: a table that is no model key is the tables on the way to one
+/// (`[set.thermal] alpha = …` and `thermal.alpha = …` unquoted both mean "thermal.alpha").
+fn flatten(t: &Table) -> Vec<(String, Value)> {
+    fn walk(prefix: &str, t: &Table, out: &mut Vec<(String, Value)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                Value::Table(inner) if !keys::is_valid_key(&key) => walk(&key, inner, out),
+                _ => out.push((key, v.clone())),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", t, &mut out);
+    out
+}
+
+/// The message for a model key or table written at the top of a sweep file (`[thermal]`,
+/// `"mounts.k1" = …`), where only sweep keys stand: where it belongs instead, with its keys as
+/// `[set]` writes them. None for a key that is nothing of the model's.
+fn model_key_at_top(k: &str, v: &Value) -> Option<String> {
+    if keys::is_valid_key(k) {
+        return Some(format!(
+            "belongs under `[set]` as `\"{k}\" = …` (a fixed value) or on an `[[axis]]` as \
+             `key = \"{k}\"` (values to sweep): a sweep file names model keys only there"
+        ));
+    }
+    let inside = format!("{k}.");
+    let example = keys::valid_keys().iter().find(|v| v.starts_with(&inside))?;
+    let given: Vec<String> = match v {
+        Value::Table(t) => keys::present_keys(t)
+            .into_iter()
+            .map(|leaf| {
+                let key = format!("{k}.{leaf}");
+                if keys::is_valid_key(&key) {
+                    format!("`\"{key}\"`")
+                } else {
+                    let near = keys::nearest_keys(&key)[0];
+                    format!("`\"{near}\"` (for `{key}`, no model key)")
+                }
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    let given = if given.is_empty() {
+        format!("`\"{example}\"`")
+    } else {
+        given.join(", ")
+    };
+    Some(format!(
+        "belongs under `[set]` as {given}: a sweep file sets a model table's keys in [set], \
+         dotted and quoted, or sweeps them on an `[[axis]]`"
+    ))
 }
 
 pub(super) fn number(v: &Value) -> Option<f64> {

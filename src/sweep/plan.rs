@@ -54,6 +54,9 @@ pub struct Plan {
     sampled: Option<(Sampler, Vec<Factor>)>,
     /// The measured signal of kind `file`, read once for every design.
     signals: Arc<SignalCache>,
+    /// Values far outside what a truck's mounts can be, in the base model or an axis value or
+    /// factor bound on it, each where it came from: warned about, then run as given.
+    pub warnings: Vec<String>,
 }
 
 fn hex(hash: &blake3::Hash) -> String {
@@ -86,10 +89,44 @@ impl Plan {
             }
         }
         let signals = Arc::new(SignalCache::default());
-        if problems.is_empty()
-            && let Err(e) = base.build_with(&signals)
-        {
-            problems.extend(model_problem(e, file.place("set")));
+        let mut warnings: Vec<String> = Vec::new();
+        let mut warn = |source: &ModelSource, model: &Model| {
+            for w in source.implausible(model) {
+                let w = w.to_string();
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+        };
+        if problems.is_empty() {
+            match base.build_with(&signals) {
+                Ok(model) => warn(&base, &model),
+                Err(e) => {
+                    for mut p in model_problem(e, file.place("set")) {
+                        // A key the axes sweep still needs a value in the base model.
+                        let swept = file
+                            .axes
+                            .iter()
+                            .position(|a| a.keys.contains(&p.key))
+                            .map(|i| format!("axis {}", i + 1))
+                            .or_else(|| {
+                                file.factors
+                                    .iter()
+                                    .position(|f| f.keys.contains(&p.key))
+                                    .map(|i| format!("factor {}", i + 1))
+                            });
+                        if let Some(on) = swept
+                            && p.message.starts_with("missing")
+                        {
+                            p.message.push_str(&format!(
+                                " in [set] as well: {on} sweeps it, but the base model ([set]) is \
+                                 checked whole before the swept values replace its value"
+                            ));
+                        }
+                        problems.push(p);
+                    }
+                }
+            }
         }
         if !problems.is_empty() {
             return Err(SweepError::Invalid(problems));
@@ -102,10 +139,13 @@ impl Plan {
                 for (key, &v) in axis.keys.iter().zip(position) {
                     let _ = source.set(key, Value::Float(v), place.clone());
                 }
-                if let Err(e) = source.build_with(&signals) {
-                    for p in model_problem(e, place.clone()) {
-                        if !problems.contains(&p) {
-                            problems.push(p);
+                match source.build_with(&signals) {
+                    Ok(model) => warn(&source, &model),
+                    Err(e) => {
+                        for p in model_problem(e, place.clone()) {
+                            if !problems.contains(&p) {
+                                problems.push(p);
+                            }
                         }
                     }
                 }
@@ -119,10 +159,13 @@ impl Plan {
                 for key in &factor.keys {
                     let _ = source.set(key, Value::Float(bound), place.clone());
                 }
-                if let Err(e) = source.build_with(&signals) {
-                    for p in model_problem(e, place.clone()) {
-                        if !problems.contains(&p) {
-                            problems.push(p);
+                match source.build_with(&signals) {
+                    Ok(model) => warn(&source, &model),
+                    Err(e) => {
+                        for p in model_problem(e, place.clone()) {
+                            if !problems.contains(&p) {
+                                problems.push(p);
+                            }
                         }
                     }
                 }
@@ -243,6 +286,7 @@ impl Plan {
             designs,
             sampled,
             signals,
+            warnings,
         };
         // The first design as a whole (combinations beyond it become error rows).
         if plan.jobs() > 0
