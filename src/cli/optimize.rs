@@ -322,29 +322,21 @@ fn convergence_picture(
             incumbent.push(((k + 1) as f64, sign * best));
         }
     }
-    let unit = mountsweep::sweep::result_column(objective).map_or("", |c| c.unit);
-    let values = all.iter().map(|p| p.1).filter(|v| *v > 0.0);
-    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
-    let chart = mountsweep::plot::LineChart {
+    use mountsweep::plot::{Chart, Colour, Mark, Series, quantity, spans_decades};
+    let chart = Chart {
         title: format!("{}: the search's incumbent", plan.file.name),
-        x_label: "designs evaluated".into(),
-        y_label: format!(
-            "{} ({unit}), replicate mean",
-            objective.trim_end_matches("_j")
+        subtitle: format!(
+            "every feasible design's replicate mean ({} common seeds) and the best so far",
+            plan.replicates()
         ),
+        x_label: "designs evaluated".into(),
+        y_label: quantity(objective),
+        log_y: spans_decades(all.iter().map(|p| p.1)),
         series: vec![
-            mountsweep::plot::Series {
-                name: "incumbent (best feasible so far)".into(),
-                points: incumbent,
-            },
-            mountsweep::plot::Series {
-                name: "each feasible design".into(),
-                points: all,
-            },
+            Series::line("incumbent (best feasible so far)", 0, incumbent),
+            Series::marks("each feasible design", Mark::Dots, Colour::Cycle(1), all),
         ],
-        log_x: false,
-        log_y: lo > 0.0 && hi / lo > 30.0,
-        bars: Vec::new(),
+        ..Chart::default()
     };
     chart.write(dir, "optimize-convergence")
 }

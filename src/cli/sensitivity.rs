@@ -101,8 +101,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
         super::plot_folder(dir)?;
-        pictures = mountsweep::plot::sensitivity_pictures(dir, &plan.file.name, &report)
-            .map_err(|e| Failure::Failed(e.into()))?;
+        pictures =
+            mountsweep::plot::sensitivity_pictures(dir, &plan.file.name, &report, options.log)
+                .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
         outln!("{}", json_of(&report));

@@ -119,7 +119,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
-        pictures = mountsweep::plot::job_pictures(dir, &name, &result)
+        // A model changed by --set is not the preset or file its name says.
+        let title = match args.sets.len() {
+            0 => name.clone(),
+            1 => format!("{name} with 1 --set"),
+            n => format!("{name} with {n} --set"),
+        };
+        pictures = mountsweep::plot::job_pictures(dir, &title, &about(&args, &result), &result)
             .map_err(|e| Failure::Failed(e.into()))?;
     }
     if args.json {
@@ -150,6 +156,33 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// What a picture's subtitle says of the run: the `--set`s that changed the model (the
+/// title names the model file or preset), the seed and the simulated time.
+fn about(args: &Args, r: &JobResult) -> String {
+    let run = format!(
+        "seed {}, {} s simulated{}",
+        r.seed,
+        mountsweep::plot::short(r.steps as f64 * r.dt_s, 4),
+        if r.is_ok() { "" } else { ", DIVERGED" }
+    );
+    if args.sets.is_empty() {
+        return run;
+    }
+    // Long values (PSD tables) are cut: the subtitle is one line.
+    let sets: Vec<String> = args
+        .sets
+        .iter()
+        .map(|s| {
+            if s.chars().count() > 40 {
+                format!("{}…", s.chars().take(38).collect::<String>())
+            } else {
+                s.clone()
+            }
+        })
+        .collect();
+    format!("with --set {}; {run}", sets.join(", "))
 }
 
 /// The heat at half the step.
