@@ -64,15 +64,21 @@ pub fn short(v: f64, digits: usize) -> String {
     if (1e-3..1e5).contains(&rounded.abs()) {
         rounded.to_string()
     } else {
-        let s = format!("{:.*e}", digits.saturating_sub(1), rounded);
-        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-        let mantissa = if mantissa.contains('.') {
-            mantissa.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            mantissa
-        };
-        format!("{mantissa}e{exponent}")
+        exponent_form(rounded, digits)
     }
+}
+
+/// `v` as mantissa and exponent with up to `digits` significant digits, no trailing zeros:
+/// 2.5e4, 1e5.
+fn exponent_form(v: f64, digits: usize) -> String {
+    let s = format!("{:.*e}", digits.saturating_sub(1), v);
+    let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+    let mantissa = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        mantissa
+    };
+    format!("{mantissa}e{exponent}")
 }
 
 /// A tick label for `v` among ticks `step` apart: as many digits as tell neighbours apart.
@@ -123,7 +129,10 @@ fn nice_step(span: f64, target: usize) -> f64 {
 /// Evenly spaced round values within `[lo, hi]`, about `target` intervals apart, and their
 /// step.
 pub fn linear_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
-    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater)
+        || !lo.is_finite()
+        || !hi.is_finite()
+    {
         return (vec![lo], 1.0);
     }
     let step = nice_step(hi - lo, target);
@@ -252,7 +261,7 @@ impl Axis {
     }
 
     /// A value in plot space, when the axis can show it.
-    fn to_plot(&self, v: f64) -> Option<f64> {
+    fn plot_of(&self, v: f64) -> Option<f64> {
         if !v.is_finite() || (self.log && v <= 0.0) {
             return None;
         }
@@ -268,8 +277,34 @@ impl Axis {
         (p - self.lo) / (self.hi - self.lo)
     }
 
-    /// The labelled ticks (plot space, label) and the light grid lines (plot space).
+    /// The labelled ticks (plot space, label) and the light grid lines (plot space), the
+    /// labels in one style: when some need an exponent, all have one (1e4, 1e5, not 10000,
+    /// 1e5).
     fn ticks(&self) -> (Vec<(f64, String)>, Vec<f64>) {
+        let (mut labelled, light) = self.ticks_mixed();
+        let sci = |l: &String| l.contains('e');
+        if labelled.iter().any(|t| sci(&t.1)) && !labelled.iter().all(|t| sci(&t.1) || t.1 == "0") {
+            let digits = labelled
+                .iter()
+                .filter(|t| sci(&t.1))
+                .map(|t| {
+                    t.1.split('e')
+                        .next()
+                        .map_or(1, |m| m.replace(['-', '.'], "").len())
+                })
+                .max()
+                .unwrap_or(1);
+            for t in &mut labelled {
+                let v = if self.log { 10f64.powf(t.0) } else { t.0 };
+                if t.1 != "0" {
+                    t.1 = exponent_form(v, digits.max(1));
+                }
+            }
+        }
+        (labelled, light)
+    }
+
+    fn ticks_mixed(&self) -> (Vec<(f64, String)>, Vec<f64>) {
         if self.log {
             let (lo, hi) = (10f64.powf(self.lo), 10f64.powf(self.hi));
             let (values, step) = log_ticks_with_step(lo, hi);
@@ -549,8 +584,8 @@ fn err<E: std::fmt::Display>(e: E) -> String {
 }
 
 /// Fills `root` white, writes the title and subtitle, and returns the area below them.
-fn titled<'a, DB: DrawingBackend>(
-    root: &'a DrawingArea<DB, Shift>,
+fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     title: &str,
     subtitle: &str,
 ) -> Result<DrawingArea<DB, Shift>, String> {
@@ -877,7 +912,7 @@ impl Chart {
         let x = Axis::fit(xs, self.log_x);
         let y = Axis::fit(ys, self.log_y);
         let near = |a: &Axis, v: f64| {
-            a.to_plot(v).filter(|p| {
+            a.plot_of(v).filter(|p| {
                 let span = a.hi - a.lo;
                 *p >= a.lo - span && *p <= a.hi + span
             })
@@ -922,7 +957,7 @@ impl Chart {
             let pts: Vec<(f64, f64)> = s
                 .points
                 .iter()
-                .filter_map(|p| Some((x.unit(x.to_plot(p.0)?), y.unit(y.to_plot(p.1)?))))
+                .filter_map(|p| Some((x.unit(x.plot_of(p.0)?), y.unit(y.plot_of(p.1)?))))
                 .collect();
             out.extend(pts.iter().copied());
             if matches!(s.mark, Mark::Line | Mark::LineDots) {
@@ -937,9 +972,9 @@ impl Chart {
             }
             for b in &s.bars {
                 let (Some(px), Some(lo), Some(hi)) = (
-                    x.to_plot(b.0),
-                    y.to_plot(b.1.max(f64::MIN_POSITIVE)),
-                    y.to_plot(b.2),
+                    x.plot_of(b.0),
+                    y.plot_of(b.1.max(f64::MIN_POSITIVE)),
+                    y.plot_of(b.2),
                 ) else {
                     continue;
                 };
@@ -950,12 +985,12 @@ impl Chart {
             }
         }
         for g in &self.y_guides {
-            if let Some(p) = y.to_plot(g.value) {
+            if let Some(p) = y.plot_of(g.value) {
                 out.extend((0..=50).map(|k| (k as f64 / 50.0, y.unit(p))));
             }
         }
         for g in &self.x_guides {
-            if let Some(p) = x.to_plot(g.value) {
+            if let Some(p) = x.plot_of(g.value) {
                 out.extend((0..=50).map(|k| (x.unit(p), k as f64 / 50.0)));
             }
         }
@@ -1012,11 +1047,11 @@ impl Chart {
             .bold_line_style(RGBColor(200, 200, 200))
             .draw()
             .map_err(err)?;
-        let plot = |p: (f64, f64)| Some((x.to_plot(p.0)?, y.to_plot(p.1)?));
+        let plot = |p: (f64, f64)| Some((x.plot_of(p.0)?, y.plot_of(p.1)?));
         let inside = |p: (f64, f64)| x.contains(p.0) && y.contains(p.1);
         // Guides first, under the data.
         for g in &self.y_guides {
-            if let Some(v) = y.to_plot(g.value).filter(|v| y.contains(*v)) {
+            if let Some(v) = y.plot_of(g.value).filter(|v| y.contains(*v)) {
                 chart
                     .draw_series(DashedLineSeries::new(
                         vec![(x.lo, v), (x.hi, v)],
@@ -1028,7 +1063,7 @@ impl Chart {
             }
         }
         for g in &self.x_guides {
-            if let Some(v) = x.to_plot(g.value).filter(|v| x.contains(*v)) {
+            if let Some(v) = x.plot_of(g.value).filter(|v| x.contains(*v)) {
                 chart
                     .draw_series(DashedLineSeries::new(
                         vec![(v, y.lo), (v, y.hi)],
@@ -1045,12 +1080,12 @@ impl Chart {
             // Many bars drawn over each other are lighter, so the marks stay visible.
             let shade = if s.bars.len() > 40 { 0.35 } else { 0.7 };
             for &(bx, lo, hi) in &s.bars {
-                let Some(px) = x.to_plot(bx).filter(|p| x.contains(*p)) else {
+                let Some(px) = x.plot_of(bx).filter(|p| x.contains(*p)) else {
                     continue;
                 };
                 // A bar reaching below zero on a log axis is cut at the frame.
-                let lo = y.to_plot(lo).unwrap_or(y.lo).max(y.lo);
-                let Some(hi) = y.to_plot(hi).map(|h| h.min(y.hi)) else {
+                let lo = y.plot_of(lo).unwrap_or(y.lo).max(y.lo);
+                let Some(hi) = y.plot_of(hi).map(|h| h.min(y.hi)) else {
                     continue;
                 };
                 if hi > lo {
@@ -1268,7 +1303,7 @@ impl HeatMap {
         };
         let colour_of = |v: f64| {
             v_axis
-                .to_plot(v)
+                .plot_of(v)
                 .map_or(RGBColor(255, 255, 255), |p| viridis(v_axis.unit(p)))
         };
         let (xc, xt) = x.coord();
@@ -1301,7 +1336,7 @@ impl HeatMap {
             0.299 * f64::from(c.0) + 0.587 * f64::from(c.1) + 0.114 * f64::from(c.2) < 140.0
         };
         for cell in &self.cells {
-            let (Some(cx), Some(cy)) = (x.to_plot(cell.x), y.to_plot(cell.y)) else {
+            let (Some(cx), Some(cy)) = (x.plot_of(cell.x), y.plot_of(cell.y)) else {
                 continue;
             };
             let fill = cell.value.map_or(RGBColor(255, 255, 255), colour_of);
@@ -1358,7 +1393,7 @@ impl HeatMap {
             }
         }
         for cell in self.cells.iter().filter(|c| c.best) {
-            if let (Some(cx), Some(cy)) = (x.to_plot(cell.x), y.to_plot(cell.y)) {
+            if let (Some(cx), Some(cy)) = (x.plot_of(cell.x), y.plot_of(cell.y)) {
                 draw_mark(&plotting, pixel((cx, cy)), Mark::Star, Colour::Black, false)?;
             }
         }
@@ -1870,6 +1905,8 @@ mod tests {
             let mut labels: Vec<&String> = labelled.iter().map(|t| &t.1).collect();
             labels.dedup();
             assert_eq!(labels.len(), labelled.len(), "{lo} … {hi}: {labelled:?}");
+            let sci = labels.iter().filter(|l| l.contains('e')).count();
+            assert!(sci == 0 || sci == labels.len(), "one style: {labels:?}");
         }
     }
 

@@ -336,7 +336,7 @@ impl SweptRange {
 
     /// `Some("lower")` or `Some("upper")` when `v` is at that end of the range.
     fn side(&self, v: f64) -> Option<&'static str> {
-        if !(self.hi > self.lo) || !v.is_finite() {
+        if self.hi.partial_cmp(&self.lo) != Some(std::cmp::Ordering::Greater) || !v.is_finite() {
             return None;
         }
         match self.factor {

@@ -47,10 +47,19 @@ pub struct Model {
     pub implausible: Vec<(String, String)>,
 }
 
-/// The plausible range of each checked quantity (key suffix, low, high, unit, the likely
-/// slip), for a truck's powertrain on its mounts; a value outside is a warning, not an
-/// error. `None` is no bound on that side. The README's list is this table.
-pub const PLAUSIBLE: &[(&str, Option<f64>, Option<f64>, &str, &str)] = &[
+/// A checked quantity's plausible range: (quantity, low, high, unit, the likely slip);
+/// `None` is no bound on that side.
+pub type Plausible = (
+    &'static str,
+    Option<f64>,
+    Option<f64>,
+    &'static str,
+    &'static str,
+);
+
+/// The plausible range of each checked quantity, for a truck's powertrain on its mounts; a
+/// value outside is a warning, not an error. The README's list is this table.
+pub const PLAUSIBLE: &[Plausible] = &[
     (
         "c1",
         Some(1e4),

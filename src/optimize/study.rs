@@ -263,29 +263,26 @@ impl<'a> Study<'a> {
             column("force_rms_z_n"),
         );
         // rank's other derived quantities, per replicate, so a limit on them is judged alike.
-        let derived: [(
-            &str,
-            fn(&[Option<f64>], [usize; 3]) -> Option<f64>,
-            [usize; 3],
-        ); 3] = [
+        let xy = |m: &[Option<f64>]| Some(m[x]?.max(m[y]?));
+        let max = |m: &[Option<f64>]| Some(m[x]?.max(m[y]?).max(m[z]?));
+        let force =
+            |m: &[Option<f64>]| Some((m[fx]?.powi(2) + m[fy]?.powi(2) + m[fz]?.powi(2)).sqrt());
+        let derived: [(&str, Vec<Option<f64>>); 3] = [
             (
                 "deform_peak_xy_m",
-                |m, [x, y, _]| Some(m[x]?.max(m[y]?)),
-                [x, y, z],
+                ok.iter().map(|r| xy(&r.metrics)).collect(),
             ),
             (
                 "deform_peak_max_m",
-                |m, [x, y, z]| Some(m[x]?.max(m[y]?).max(m[z]?)),
-                [x, y, z],
+                ok.iter().map(|r| max(&r.metrics)).collect(),
             ),
             (
                 "force_rms_n",
-                |m, [x, y, z]| Some((m[x]?.powi(2) + m[y]?.powi(2) + m[z]?.powi(2)).sqrt()),
-                [fx, fy, fz],
+                ok.iter().map(|r| force(&r.metrics)).collect(),
             ),
         ];
-        for (name, of, at) in derived {
-            let v: Vec<f64> = ok.iter().filter_map(|r| of(&r.metrics, at)).collect();
+        for (name, values) in derived {
+            let v: Vec<f64> = values.into_iter().flatten().collect();
             if !v.is_empty() && v.len() == ok.len() {
                 means.push((name.to_string(), v.iter().sum::<f64>() / v.len() as f64));
             }
