@@ -1244,10 +1244,8 @@ impl HeatMap {
             .collect();
         seen.sort_unstable();
         seen.dedup();
-        seen.len() == n
-            && xs.len() * ys.len() <= 2 * n
-            && xs.len() < n.max(2)
-            && ys.len() < n.max(2)
+        // Sampled designs have as many distinct values as designs: n² cells for n designs.
+        seen.len() == n && xs.len() * ys.len() <= 2 * n
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -1339,7 +1337,8 @@ impl HeatMap {
             let (Some(cx), Some(cy)) = (x.plot_of(cell.x), y.plot_of(cell.y)) else {
                 continue;
             };
-            let fill = cell.value.map_or(RGBColor(255, 255, 255), colour_of);
+            // A design without a value (every replicate failed) is grey.
+            let fill = cell.value.map_or(RGBColor(190, 190, 190), colour_of);
             let centre = pixel((cx, cy));
             if grid {
                 let i = xcent

@@ -161,7 +161,7 @@ fn rank_draws_a_heat_map_names_the_sweep_and_says_quantities() {
     );
     let map = svg_text(&pics.join("map_mounts_k1-mounts_c1.svg"));
     assert!(map.contains("stiffdamp-study: heat over mounts.k1 and mounts.c1"));
-    assert!(map.contains("× breaks a limit, ★ best feasible design"));
+    assert!(map.contains("× breaks a limit (grey: no value), ★ best feasible design"));
     let pareto = svg_text(&pics.join("pareto.svg"));
     assert!(
         pareto.contains("limits: f_z 9–11 Hz"),

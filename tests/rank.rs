@@ -432,7 +432,25 @@ fn bad_limits_exit_2_naming_the_file_line_and_key_or_the_flag() {
         assert!(err.contains(needle), "{line}: {err}");
         assert!(out.stdout.is_empty());
         assert!(!dir.path().join("x.csv").exists(), "nothing is written");
+        // The sweep file's parser is the same for plan and run.
+        let plan = mountsweep(&["plan", "bad.toml"], dir.path());
+        assert_eq!(plan.status.code(), Some(2), "{line}");
+        assert!(text(&plan.stderr).contains("bad.toml:3:"), "{line}");
     }
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "[rank]
+limits = 5000.0
+",
+    )
+    .unwrap();
+    let out = mountsweep(&["rank", "t.parquet", "--sweep", "bad.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("bad.toml:2: `rank.limits`: expected a table of result columns"),
+        "{err}"
+    );
     let flags = [
         ("force_rms_q_n<=3", "did you mean `force_rms_n`?"),
         ("heat_j=3", "expected COLUMN<=VALUE or COLUMN>=VALUE"),

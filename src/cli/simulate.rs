@@ -161,12 +161,19 @@ pub fn run(args: Args) -> Result<(), Failure> {
 /// What a picture's subtitle says of the run: the `--set`s that changed the model (the
 /// title names the model file or preset), the seed and the simulated time.
 fn about(args: &Args, r: &JobResult) -> String {
-    let run = format!(
-        "seed {}, {} s simulated{}",
-        r.seed,
-        mountsweep::plot::short(r.steps as f64 * r.dt_s, 4),
-        if r.is_ok() { "" } else { ", DIVERGED" }
-    );
+    let run = match r.status {
+        Status::Ok => format!(
+            "seed {}, {} s simulated",
+            r.seed,
+            mountsweep::plot::short(r.steps as f64 * r.dt_s, 4)
+        ),
+        Status::Diverged { t_fail_s, .. } => format!(
+            "seed {}, DIVERGED at {} s of {} s",
+            r.seed,
+            mountsweep::plot::short(t_fail_s, 4),
+            mountsweep::plot::short(r.steps as f64 * r.dt_s, 4)
+        ),
+    };
     if args.sets.is_empty() {
         return run;
     }

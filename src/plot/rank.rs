@@ -113,6 +113,7 @@ fn replicates(r: &Ranking, metric: &str) -> String {
     let lo = ns.iter().copied().min().unwrap_or(0);
     let hi = ns.iter().copied().max().unwrap_or(0);
     match (lo, hi) {
+        (_, 0) => "no replicate that finished".to_string(),
         (1, 1) => "one replicate".to_string(),
         (a, b) if a == b => format!("{a} replicates"),
         (a, b) => format!("{a}–{b} replicates"),
@@ -410,7 +411,7 @@ fn map(r: &Ranking, name: &str, a: usize, b: usize) -> HeatMap {
             .collect()
     };
     let mut about = vec![format!(
-        "colour: mean of {}; × breaks a limit, ★ best feasible design",
+        "colour: mean of {}; × breaks a limit (grey: no value), ★ best feasible design",
         replicates(r, metric)
     )];
     let slice: Option<Vec<f64>> = anchor.map(rest).filter(|o| !o.is_empty());
