@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let bad = |e: anyhow::Error| Failure::BadInput(e);
     let file = SweepFile::load(&args.sweep).map_err(|e| bad(e.into()))?;
     let plan = Plan::expand(file).map_err(|e| bad(e.into()))?;
+    super::sweep::warn_implausible(&plan);
     let Some(setup) = plan.file.optimize.clone() else {
         return Err(bad(anyhow!(
             "{}: no [optimize] table; add one (objective, budget, initial, validate) with the \
@@ -61,6 +62,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         fz_band_hz: r.fz_band_hz,
         max_deform_xy_m: r.max_deform_xy_mm.map(|mm| mm / 1000.0),
         max_temp_rise_k: r.max_temp_rise_k,
+        columns: r.limits.clone(),
     };
     let out = args
         .out
@@ -91,7 +93,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         interrupt: Some(interrupt),
         pause_before_table: None,
     };
-    let mut study = Study::new(&plan, options.clone(), limits);
+    let mut study = Study::new(&plan, options.clone(), limits.clone());
     // Before anything is written or removed: a band no design meets is bad input.
     screen_the_band(&plan, &study, &limits)?;
     if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -229,6 +231,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         unit,
         reproduce: &reproduce,
         study: &study,
+        limited: limits.columns.iter().map(|l| l.column.clone()).collect(),
     };
     if args.json {
         outln!("{}", report.json());
@@ -319,29 +322,21 @@ fn convergence_picture(
             incumbent.push(((k + 1) as f64, sign * best));
         }
     }
-    let unit = mountsweep::sweep::result_column(objective).map_or("", |c| c.unit);
-    let values = all.iter().map(|p| p.1).filter(|v| *v > 0.0);
-    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
-    let chart = mountsweep::plot::LineChart {
+    use mountsweep::plot::{Chart, Colour, Mark, Series, quantity, spans_decades};
+    let chart = Chart {
         title: format!("{}: the search's incumbent", plan.file.name),
-        x_label: "designs evaluated".into(),
-        y_label: format!(
-            "{} ({unit}), replicate mean",
-            objective.trim_end_matches("_j")
+        subtitle: format!(
+            "every feasible design's replicate mean ({} common seeds) and the best so far",
+            plan.replicates()
         ),
+        x_label: "designs evaluated".into(),
+        y_label: quantity(objective),
+        log_y: spans_decades(all.iter().map(|p| p.1)),
         series: vec![
-            mountsweep::plot::Series {
-                name: "incumbent (best feasible so far)".into(),
-                points: incumbent,
-            },
-            mountsweep::plot::Series {
-                name: "each feasible design".into(),
-                points: all,
-            },
+            Series::line("incumbent (best feasible so far)", 0, incumbent),
+            Series::marks("each feasible design", Mark::Dots, Colour::Cycle(1), all),
         ],
-        log_x: false,
-        log_y: lo > 0.0 && hi / lo > 30.0,
-        bars: Vec::new(),
+        ..Chart::default()
     };
     chart.write(dir, "optimize-convergence")
 }
@@ -356,6 +351,8 @@ struct Report<'a> {
     unit: &'a str,
     reproduce: &'a str,
     study: &'a Study<'a>,
+    /// The columns `[rank.limits]` bounds, whose means the report shows.
+    limited: Vec<String>,
 }
 
 impl Report<'_> {
@@ -488,6 +485,7 @@ impl Report<'_> {
                 "temp_rise_max_k",
             ]
             .contains(&name.as_str())
+                || self.limited.iter().any(|c| c == name)
             {
                 let _ = writeln!(s, "  {name}: {v:.4}");
             }

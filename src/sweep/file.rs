@@ -134,6 +134,8 @@ pub struct RankTable {
     pub max_deform_xy_mm: Option<f64>,
     /// Largest mean steady temperature rise of a mount (K).
     pub max_temp_rise_k: Option<f64>,
+    /// `[rank.limits]`: bounds on the replicate mean of any result column.
+    pub limits: Vec<crate::rank::ColumnLimit>,
     /// Metric to rank by.
     pub by: Option<String>,
     /// Swept keys that are operating conditions, not design choices (empty: none).
@@ -221,10 +223,12 @@ impl Parser {
     }
 
     fn sweep(&mut self, t: &Table) -> SweepFile {
-        for k in t.keys() {
+        for (k, v) in t {
             if !TOP_KEYS.contains(&k.as_str()) {
-                let near = nearest(k, &TOP_KEYS);
-                self.fail(k, k, format!("unknown key; did you mean `{near}`?"));
+                let message = model_key_at_top(k, v).unwrap_or_else(|| {
+                    format!("unknown key; did you mean `{}`?", nearest(k, &TOP_KEYS))
+                });
+                self.fail(k, k, message);
             }
         }
         let stem = self
@@ -313,7 +317,9 @@ impl Parser {
         match t.get("set") {
             None => {}
             Some(Value::Table(s)) => {
-                for (k, v) in s {
+                for (k, v) in flatten(s) {
+                    let k = &k;
+                    let v = &v;
                     let at = format!("set.{k}");
                     if !keys::is_valid_key(k) {
                         self.fail(&at, k, keys::unknown_key_problem(k));
@@ -440,10 +446,11 @@ impl Parser {
     }
 
     fn rank_table(&mut self, t: &Table, axes: &[Axis]) -> RankTable {
-        const KEYS: [&str; 7] = [
+        const KEYS: [&str; 8] = [
             "fz_band_hz",
             "max_deform_xy_mm",
             "max_temp_rise_k",
+            "limits",
             "by",
             "scenarios",
             "aggregate",
@@ -469,6 +476,17 @@ impl Parser {
                     Some(x) if k == "max_deform_xy_mm" => out.max_deform_xy_mm = Some(x),
                     Some(x) => out.max_temp_rise_k = Some(x),
                     None => self.fail(&at, &at, format!("expected a number > 0, got {v}")),
+                },
+                "limits" => match v {
+                    Value::Table(l) => out.limits = self.column_limits(l),
+                    _ => self.fail(
+                        &at,
+                        &at,
+                        format!(
+                            "expected a table of result columns, e.g. [rank.limits] \
+                             force_rms_z_n = 5000.0, got {v}"
+                        ),
+                    ),
                 },
                 "by" => match v {
                     Value::String(s) => out.by = Some(s.clone()),
@@ -529,6 +547,88 @@ impl Parser {
                 "rank.aggregate",
                 "\"weighted\" needs `rank.weights`, one per scenario in plan order",
             );
+        }
+        out
+    }
+
+    /// `[rank.limits]`: `COLUMN = MAX` (the replicate mean at most MAX, in the column's unit)
+    /// or `COLUMN = { min = …, max = … }` (either or both), for any result column or derived
+    /// quantity.
+    fn column_limits(&mut self, t: &Table) -> Vec<crate::rank::ColumnLimit> {
+        let mut out = Vec::new();
+        for (column, v) in t {
+            let at = format!("rank.limits.{column}");
+            if let Some(problem) = crate::rank::limit_column_problem(column) {
+                self.fail(&at, &at, problem);
+                continue;
+            }
+            let unit = crate::rank::unit(column);
+            let form = format!(
+                "expected the largest mean ({column} = 5.0, in {}) or {{ min = …, max = … }}",
+                if unit.is_empty() { "its unit" } else { unit }
+            );
+            let (min, max) = match v {
+                Value::Table(b) => {
+                    let mut bounds = [None, None];
+                    for (k, x) in b {
+                        let side = match k.as_str() {
+                            "min" => 0,
+                            "max" => 1,
+                            _ => {
+                                self.fail(
+                                    &format!("{at}.{k}"),
+                                    &format!("{at}.{k}"),
+                                    format!(
+                                        "unknown key; did you mean `{at}.{}`? A limit has min, \
+                                         max or both",
+                                        ["min", "max"]
+                                            .into_iter()
+                                            .min_by_key(|m| strsim::levenshtein(k, m))
+                                            .expect("two names")
+                                    ),
+                                );
+                                continue;
+                            }
+                        };
+                        match number(x).filter(|x| x.is_finite()) {
+                            Some(x) => bounds[side] = Some(x),
+                            None => self.fail(
+                                &format!("{at}.{k}"),
+                                &format!("{at}.{k}"),
+                                format!("expected a finite number, got {x}"),
+                            ),
+                        }
+                    }
+                    if b.is_empty() {
+                        self.fail(&at, &at, format!("{form}, got an empty table"));
+                    }
+                    (bounds[0], bounds[1])
+                }
+                other => match number(other).filter(|x| x.is_finite()) {
+                    Some(x) => (None, Some(x)),
+                    None => {
+                        self.fail(&at, &at, format!("{form}, got {other}"));
+                        continue;
+                    }
+                },
+            };
+            if let (Some(lo), Some(hi)) = (min, max)
+                && lo >= hi
+            {
+                self.fail(
+                    &at,
+                    &at,
+                    format!("expected min < max, got min = {lo} and max = {hi}"),
+                );
+                continue;
+            }
+            if min.is_some() || max.is_some() {
+                out.push(crate::rank::ColumnLimit {
+                    column: column.clone(),
+                    min,
+                    max,
+                });
+            }
         }
         out
     }
@@ -928,6 +1028,65 @@ impl Parser {
             }
         }
     }
+}
+
+/// `[set]` as dotted keys: a table that is no model key is the tables on the way to one
+/// (`[set.thermal] alpha = …` and `thermal.alpha = …` unquoted both mean "thermal.alpha").
+fn flatten(t: &Table) -> Vec<(String, Value)> {
+    fn walk(prefix: &str, t: &Table, out: &mut Vec<(String, Value)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                Value::Table(inner) if !keys::is_valid_key(&key) => walk(&key, inner, out),
+                _ => out.push((key, v.clone())),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", t, &mut out);
+    out
+}
+
+/// The message for a model key or table written at the top of a sweep file (`[thermal]`,
+/// `"mounts.k1" = …`), where only sweep keys stand: where it belongs instead, with its keys as
+/// `[set]` writes them. None for a key that is nothing of the model's.
+fn model_key_at_top(k: &str, v: &Value) -> Option<String> {
+    if keys::is_valid_key(k) {
+        return Some(format!(
+            "belongs under `[set]` as `\"{k}\" = …` (a fixed value) or on an `[[axis]]` as \
+             `key = \"{k}\"` (values to sweep): a sweep file names model keys only there"
+        ));
+    }
+    let inside = format!("{k}.");
+    let example = keys::valid_keys().iter().find(|v| v.starts_with(&inside))?;
+    let given: Vec<String> = match v {
+        Value::Table(t) => keys::present_keys(t)
+            .into_iter()
+            .map(|leaf| {
+                let key = format!("{k}.{leaf}");
+                if keys::is_valid_key(&key) {
+                    format!("`\"{key}\"`")
+                } else {
+                    let near = keys::nearest_keys(&key)[0];
+                    format!("`\"{near}\"` (for `{key}`, no model key)")
+                }
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    let given = if given.is_empty() {
+        format!("`\"{example}\"`")
+    } else {
+        given.join(", ")
+    };
+    Some(format!(
+        "belongs under `[set]` as {given}: a sweep file sets a model table's keys in [set], \
+         dotted and quoted, or sweeps them on an `[[axis]]`"
+    ))
 }
 
 pub(super) fn number(v: &Value) -> Option<f64> {

@@ -16,8 +16,8 @@ use std::sync::Arc;
 use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
-/// engine force's own cosine; 5: 32-bit uniform draws); part of every job key, so results of
-/// another version are rerun, never mixed in.
+/// engine force's own cosine; 5: 32-bit uniform draws; 6: the `t_fail_s` column); part of
+/// every job key, so results of another version are rerun, never mixed in.
 pub const SCHEMA_VERSION: u32 = 5;
 
 /// One job of a plan: which design, which replicate, its seed and keys.
@@ -58,6 +58,9 @@ pub struct Plan {
     sampled: Option<(Sampler, Vec<Factor>)>,
     /// The measured signal of kind `file`, read once for every design.
     signals: Arc<SignalCache>,
+    /// Values far outside what a truck's mounts can be, in the base model or an axis value or
+    /// factor bound on it, each where it came from: warned about, then run as given.
+    pub warnings: Vec<String>,
 }
 
 fn hex(hash: &blake3::Hash) -> String {
@@ -90,10 +93,44 @@ impl Plan {
             }
         }
         let signals = Arc::new(SignalCache::default());
-        if problems.is_empty()
-            && let Err(e) = base.build_with(&signals)
-        {
-            problems.extend(model_problem(e, file.place("set")));
+        let mut warnings: Vec<String> = Vec::new();
+        let mut warn = |source: &ModelSource, model: &Model| {
+            for w in source.implausible(model) {
+                let w = w.to_string();
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+        };
+        if problems.is_empty() {
+            match base.build_with(&signals) {
+                Ok(model) => warn(&base, &model),
+                Err(e) => {
+                    for mut p in model_problem(e, file.place("set")) {
+                        // A key the axes sweep still needs a value in the base model.
+                        let swept = file
+                            .axes
+                            .iter()
+                            .position(|a| a.keys.contains(&p.key))
+                            .map(|i| format!("axis {}", i + 1))
+                            .or_else(|| {
+                                file.factors
+                                    .iter()
+                                    .position(|f| f.keys.contains(&p.key))
+                                    .map(|i| format!("factor {}", i + 1))
+                            });
+                        if let Some(on) = swept
+                            && p.message.starts_with("missing")
+                        {
+                            p.message.push_str(&format!(
+                                " in [set] as well: {on} sweeps it, but the base model ([set]) is \
+                                 checked whole before the swept values replace its value"
+                            ));
+                        }
+                        problems.push(p);
+                    }
+                }
+            }
         }
         if !problems.is_empty() {
             return Err(SweepError::Invalid(problems));
@@ -106,10 +143,13 @@ impl Plan {
                 for (key, &v) in axis.keys.iter().zip(position) {
                     let _ = source.set(key, Value::Float(v), place.clone());
                 }
-                if let Err(e) = source.build_with(&signals) {
-                    for p in model_problem(e, place.clone()) {
-                        if !problems.contains(&p) {
-                            problems.push(p);
+                match source.build_with(&signals) {
+                    Ok(model) => warn(&source, &model),
+                    Err(e) => {
+                        for p in model_problem(e, place.clone()) {
+                            if !problems.contains(&p) {
+                                problems.push(p);
+                            }
                         }
                     }
                 }
@@ -123,10 +163,13 @@ impl Plan {
                 for key in &factor.keys {
                     let _ = source.set(key, Value::Float(bound), place.clone());
                 }
-                if let Err(e) = source.build_with(&signals) {
-                    for p in model_problem(e, place.clone()) {
-                        if !problems.contains(&p) {
-                            problems.push(p);
+                match source.build_with(&signals) {
+                    Ok(model) => warn(&source, &model),
+                    Err(e) => {
+                        for p in model_problem(e, place.clone()) {
+                            if !problems.contains(&p) {
+                                problems.push(p);
+                            }
                         }
                     }
                 }
@@ -248,6 +291,7 @@ impl Plan {
             designs,
             sampled,
             signals,
+            warnings,
         };
         // The first design as a whole (combinations beyond it become error rows).
         if plan.jobs() > 0
