@@ -232,7 +232,7 @@ fn bad_coupling_input_names_the_file_line_and_key() {
         (
             "coupling without a thermal table",
             "[thermal.coupling]\nstiffness_per_k = -0.004\n".into(),
-            "bad.toml:1: `thermal`: missing field `alpha`",
+            "bad.toml:1: `thermal.alpha`: missing: a `[thermal]` table needs `alpha`",
         ),
     ];
     for (what, text, expected) in cases {
