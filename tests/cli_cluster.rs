@@ -1,15 +1,21 @@
 //! Shards, merge, SIGTERM and the Slurm script through the binary.
 
+use std::collections::{HashMap, HashSet};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use mountsweep::sweep::store;
+use mountsweep::sweep::{JobRow, store};
 
 mod common;
 use common::{mountsweep, read, text};
 
 const SWEEP: &str = "name = \"g\"\nseed = 4\nreplicates = 3\n[set]\n\"solver.steps\" = 3000\n\
     \"spectral.nperseg\" = 1024\n[[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0, 2000.0, 6200.0]\n";
+
+/// 800 jobs of 2 s of model time: shards of 8 run 100 jobs each, a fraction of a second and a
+/// few parts apiece.
+const RACE: &str = "name = \"r\"\nseed = 4\nreplicates = 80\n[set]\n\"solver.steps\" = 20000\n\
+    \"spectral.enabled\" = false\n[[axis]]\nkey = \"mounts.k1\"\nlinspace = [620.0, 6200.0, 10]\n";
 
 fn ok(out: &std::process::Output) {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -101,6 +107,152 @@ fn shards_merge_into_the_single_machine_table() {
         .drop("elapsed_s")
         .unwrap();
     assert!(again.equals_missing(&merged));
+}
+
+/// Issue 14: `merge` run over and over while a shard runs — writing parts, then folding them
+/// into its table and removing them — always succeeds, never doubles a job, never loses a row
+/// an earlier merge had, and once the shard is done gives the single-machine table.
+///
+/// The race is a merge that lists the shard's parts, the shard removing them (its table is
+/// written), and the merge then reading them. A merge reads its files in path order: the seven
+/// finished shards under `results/` first, the running shard's parts (under `z/`) last, which
+/// keeps that window open for much of each merge. Whether a round hits it is up to the
+/// scheduler, so rounds repeat until three merges said they read the folders again, or for at
+/// most 40 rounds (the test then passes without having seen the race, and says so).
+#[test]
+fn merges_racing_a_finishing_shard_lose_and_double_no_row() {
+    const SHARDS: u64 = 8;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("r.toml"), RACE).unwrap();
+    ok(&mountsweep(
+        &["run", "r.toml", "--out", "single.parquet", "--quiet"],
+        d,
+    ));
+    for k in 1..SHARDS {
+        ok(&mountsweep(
+            &[
+                "run",
+                "r.toml",
+                "--shard",
+                &format!("{k}/{SHARDS}"),
+                "--quiet",
+            ],
+            d,
+        ));
+    }
+    let keys = vec!["mounts.k1".to_string()];
+    let rows_of = |path: &str| -> Vec<JobRow> {
+        let table = store::read_table(&d.join(path), &keys)
+            .unwrap_or_else(|e| panic!("{path} is not a readable results table: {e}"));
+        table
+            .rows
+            .into_iter()
+            .map(|mut r| {
+                // The one column allowed to differ between runs.
+                r.elapsed_s = 0.0;
+                r
+            })
+            .collect()
+    };
+    let single: HashMap<String, JobRow> = rows_of("single.parquet")
+        .into_iter()
+        .map(|r| (r.job_key.clone(), r))
+        .collect();
+    assert_eq!(single.len(), 800);
+    let finished: HashSet<String> = (1..SHARDS)
+        .flat_map(|k| rows_of(&format!("results/r.shards/r-shard-{k}-of-{SHARDS}.parquet")))
+        .map(|r| r.job_key)
+        .collect();
+    assert_eq!(finished.len(), 700);
+
+    std::fs::create_dir_all(d.join("m")).unwrap();
+    let (mut rounds, mut merges, mut raced) = (0, 0, 0);
+    while raced < 3 && rounds < 40 {
+        rounds += 1;
+        // Each round's shard 0 writes a table of its own, beside nothing.
+        let folder = format!("z/{rounds}");
+        std::fs::create_dir_all(d.join(&folder)).unwrap();
+        let table = format!("{folder}/r-shard-0-of-{SHARDS}.parquet");
+        let mut shard = Command::new(env!("CARGO_BIN_EXE_mountsweep"))
+            .args(["run", "r.toml", "--shard", &format!("0/{SHARDS}")])
+            .args(["--threads", "1", "--quiet", "--out", &table])
+            .current_dir(d)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut outputs = Vec::new();
+        loop {
+            let exited = shard.try_wait().unwrap().is_some();
+            let merged = format!("m/{rounds}-{}.parquet", outputs.len());
+            let m = mountsweep(&["merge", "results/r.shards", &folder, "--out", &merged], d);
+            let err = text(&m.stderr);
+            // Not 101 (a panic), not 1 (a file gone), not 2: one finishing shard is no reason
+            // to give up.
+            assert_eq!(
+                m.status.code(),
+                Some(0),
+                "merge {merged} while shard 0 ran: {err}"
+            );
+            raced += usize::from(err.contains("read the folders again"));
+            outputs.push(merged);
+            if exited {
+                break;
+            }
+        }
+        merges += outputs.len();
+        let run = shard.wait_with_output().unwrap();
+        assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+
+        // Every merge: a table of ours, each job once with the single run's values, all of
+        // the finished shards, and at least the running shard's rows the merge before had.
+        let mut before: HashSet<String> = HashSet::new();
+        let mut last = HashSet::new();
+        for merged in &outputs {
+            let mut here = HashSet::new();
+            for row in rows_of(merged) {
+                assert!(
+                    here.insert(row.job_key.clone()),
+                    "{merged}: job {} twice",
+                    row.job_key
+                );
+                assert_eq!(
+                    single.get(&row.job_key),
+                    Some(&row),
+                    "{merged}: a row unlike the single run's"
+                );
+            }
+            assert!(
+                finished.is_subset(&here),
+                "{merged} lost rows of a finished shard"
+            );
+            let racing: HashSet<String> = here.difference(&finished).cloned().collect();
+            assert!(
+                before.is_subset(&racing),
+                "{merged} lost {} rows of shard 0 that the merge before it had",
+                before.difference(&racing).count()
+            );
+            before = racing;
+            last = here;
+        }
+        // The last merge started after the shard had exited: every job, once.
+        assert_eq!(last.len(), single.len(), "{}", outputs.last().unwrap());
+        let merged = read(&d.join(outputs.last().unwrap()))
+            .drop("elapsed_s")
+            .unwrap();
+        let whole = read(&d.join("single.parquet")).drop("elapsed_s").unwrap();
+        assert!(merged.equals_missing(&whole));
+    }
+    eprintln!(
+        "{rounds} rounds, {merges} merges while shard 0 ran; {raced} of them read the folders \
+         again after a part vanished{}",
+        if raced == 0 {
+            " (the race was not hit: this run checked no vanished part)"
+        } else {
+            ""
+        }
+    );
 }
 
 #[test]

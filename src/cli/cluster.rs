@@ -59,11 +59,17 @@ pub fn merge(args: MergeArgs) -> Result<(), Failure> {
         )));
     }
     let c = merge::merge(&args.parts, &args.out).map_err(|e| match e {
-        MergeError::Store(mountsweep::sweep::store::StoreError::Io { .. }) => {
-            Failure::Failed(e.into())
-        }
+        MergeError::Store(mountsweep::sweep::store::StoreError::Io { .. })
+        | MergeError::Unsettled { .. } => Failure::Failed(e.into()),
         other => Failure::BadInput(other.into()),
     })?;
+    if c.rescans > 0 {
+        note!(
+            "files vanished while they were read (a shard folded its parts into its table): \
+             read the folders again {} time(s)",
+            c.rescans
+        );
+    }
     note!(
         "merged {} files: {} of {} jobs done ({} failed), {} missing; {} exact duplicates dropped",
         c.files,

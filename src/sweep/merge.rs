@@ -5,8 +5,9 @@
 //! conflict, refused. The output is sorted by plan index; merging again changes nothing.
 //!
 //! The output is locked as `run` locks it, so a merge never writes a table a run is writing. A
-//! part found in a folder that vanishes before it is read (its shard just consolidated it into
-//! its table) makes the merge look at the folders again.
+//! part (or a `*.parts/` folder) found in a folder that vanishes before it is read makes the
+//! merge look at the folders again: its shard just consolidated it into its table, which the
+//! next look finds, so a merge racing a finishing shard neither loses nor doubles its rows.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -32,6 +33,9 @@ pub struct Coverage {
     pub duplicates: usize,
     /// Files read.
     pub files: usize,
+    /// How often the folders were listed again because a file found in them vanished before
+    /// it was read (a shard consolidating its parts meanwhile).
+    pub rescans: usize,
 }
 
 /// Why inputs could not be merged (bad input: exit status 2), or the output not written.
@@ -51,6 +55,12 @@ pub enum MergeError {
     },
     #[error("job {key} has different results in {a} and {b}; refusing to choose one")]
     Conflict { key: String, a: PathBuf, b: PathBuf },
+    /// Files kept vanishing while they were read: shards are still consolidating (retryable).
+    #[error(
+        "{path} vanished while it was read, and so did a file in each of {rescans} more looks at \
+         the folders: shards are still finishing; run the merge again once they are done"
+    )]
+    Unsettled { path: PathBuf, rescans: usize },
     #[error(transparent)]
     Store(#[from] StoreError),
 }
@@ -79,6 +89,7 @@ pub fn collect_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, MergeError> {
                 if visible_parquet(&p) {
                     files.insert(p);
                 } else if p.is_dir() && p.to_string_lossy().ends_with(".parts") {
+                    // Gone before it is listed (NotFound), it is a vanished part: see `merge`.
                     files.extend(list(&p)?.into_iter().filter(|q| visible_parquet(q)));
                 }
             }
@@ -140,19 +151,20 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
         // Another program's file is never overwritten.
         store::read_meta(out)?;
     }
-    let mut attempt = 0;
+    let mut rescans = 0;
     loop {
-        let files = collect_inputs(inputs)?;
-        match merge_files(&files, out) {
+        let merged = collect_inputs(inputs).and_then(|files| merge_files(&files, out));
+        match merged {
             // A file found in a folder, gone when read: a shard consolidated its parts.
             Err(MergeError::Store(StoreError::Io { path, source }))
-                if source.kind() == std::io::ErrorKind::NotFound
-                    && !inputs.contains(&path)
-                    && attempt < RESCANS =>
+                if source.kind() == std::io::ErrorKind::NotFound && !inputs.contains(&path) =>
             {
-                attempt += 1;
+                if rescans == RESCANS {
+                    return Err(MergeError::Unsettled { path, rescans });
+                }
+                rescans += 1;
             }
-            other => return other,
+            other => return other.map(|c| Coverage { rescans, ..c }),
         }
     }
 }
@@ -249,5 +261,6 @@ fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
         shards,
         duplicates,
         files: files.len(),
+        rescans: 0,
     })
 }
