@@ -447,9 +447,9 @@ impl Report<'_> {
         let o = self.outcome;
         let _ = writeln!(
             s,
-            "{}: {} designs evaluated in {} iterations after the initial {} (CMA-ES on the unit \
-             cube), {} rejected by the modal screen; {} jobs run, {} found in the table; stopped: \
-             {}",
+            "{}: {} designs evaluated in {} iterations after the initial {} (CMA-ES with model \
+             steps on the unit cube), {} rejected by the modal screen; {} jobs run, {} found in \
+             the table; stopped: {}",
             self.plan.file.name,
             o.evaluations,
             o.iterations,

@@ -448,6 +448,11 @@ mod tests {
         Rosenbrock { d: usize },
         /// Objective x₀; constraint 0.5 + x₀ ≤ 0 can never be met.
         Unmeetable { d: usize },
+        /// w·x, subject to g₀ + g·x ≤ 0 when a constraint `(g₀, g)` is given.
+        Linear {
+            w: Vec<f64>,
+            constraint: Option<(f64, Vec<f64>)>,
+        },
     }
 
     /// An analytic problem that counts and remembers what it evaluates.
@@ -481,6 +486,7 @@ mod tests {
                 }
                 Kind::Rosenbrock { d } => vec![0.75; *d],
                 Kind::Unmeetable { d } => vec![0.0; *d],
+                Kind::Linear { .. } => unreachable!("the linear problems' tests state theirs"),
             }
         }
     }
@@ -490,6 +496,7 @@ mod tests {
             match &self.kind {
                 Kind::Quadratic { c, .. } => c.len(),
                 Kind::Rosenbrock { d } | Kind::Unmeetable { d } => *d,
+                Kind::Linear { w, .. } => w.len(),
             }
         }
 
@@ -532,6 +539,13 @@ mod tests {
                             objective: x[0],
                             constraints: vec![0.5 + x[0]],
                         },
+                        Kind::Linear { w, constraint } => {
+                            let dot = |a: &[f64]| a.iter().zip(x).map(|(p, q)| p * q).sum::<f64>();
+                            Evaluation {
+                                objective: dot(w),
+                                constraints: constraint.iter().map(|(g0, g)| g0 + dot(g)).collect(),
+                            }
+                        }
                     }
                 })
                 .collect()
@@ -562,6 +576,15 @@ mod tests {
     fn solver(seed: u64) -> Cmaes {
         Cmaes::new(CmaesConfig {
             seed,
+            ..CmaesConfig::default()
+        })
+    }
+
+    /// The CMA-ES without model steps, to show what the boundary tests would see without them.
+    fn plain(seed: u64) -> Cmaes {
+        Cmaes::new(CmaesConfig {
+            seed,
+            model_steps: 0,
             ..CmaesConfig::default()
         })
     }
@@ -640,6 +663,93 @@ mod tests {
                     ));
                 }
             }
+        }
+    }
+
+    /// The best design of `solver`'s run on `kind` within `budget`, and its distance to `optimum`.
+    fn best_of(
+        kind: &Kind,
+        solver: &Cmaes,
+        initial: &[Vec<f64>],
+        budget: usize,
+        optimum: &[f64],
+    ) -> (Record, f64) {
+        let mut p = Analytic::new(kind.clone());
+        let out = run(
+            &mut p,
+            solver,
+            initial,
+            &limits(budget),
+            &Known::new(),
+            |_| {},
+        );
+        let best = out.best.expect("a feasible design");
+        let err = distance(&best.x, optimum);
+        (best, err)
+    }
+
+    #[test]
+    fn a_linear_objective_reaches_its_corner_of_the_cube() {
+        // w = (1, −½, 1, −½, …): the optimum is the corner (0, 1, 0, 1, …), which samples of a
+        // distribution only approach; a model step lands on it.
+        for d in [2, 4, 8] {
+            let kind = Kind::Linear {
+                w: (0..d)
+                    .map(|i| if i % 2 == 0 { 1.0 } else { -0.5 })
+                    .collect(),
+                constraint: None,
+            };
+            let corner: Vec<f64> = (0..d).map(|i| (i % 2) as f64).collect();
+            for seed in 0..3 {
+                let initial = halton(4 * d, d, 1 + 37 * seed as usize, 1.0);
+                let (best, _) = best_of(&kind, &solver(seed), &initial, 20 * d, &corner);
+                let (_, without) = best_of(&kind, &plain(seed), &initial, 20 * d, &corner);
+                eprintln!("corner D={d} seed={seed}: without model steps {without:.2e} away");
+                assert_eq!(best.x, corner, "D={d} seed={seed} within {}", 20 * d);
+                assert!(without > REACH, "the test needs the model steps");
+            }
+        }
+    }
+
+    #[test]
+    fn a_quadratic_whose_optimum_lies_on_faces_reaches_it() {
+        // Σ(x − c)² with c outside the cube in two of its coordinates: the optimum is c
+        // clamped to the cube, on the faces x₀ = 1 and x₂ = 0. (The linear constraint is
+        // never active.)
+        let c = vec![1.3, 0.4, -0.2, 0.7];
+        let optimum = [1.0, 0.4, 0.0, 0.7];
+        let kind = Kind::Quadratic { c, s: -10.0 };
+        for seed in 0..3 {
+            let initial = halton(16, 4, 1 + 37 * seed as usize, 1.0);
+            let (_, err) = best_of(&kind, &solver(seed), &initial, 400, &optimum);
+            let (_, without) = best_of(&kind, &plain(seed), &initial, 400, &optimum);
+            eprintln!("faces seed={seed}: error {err:.2e}, without model steps {without:.2e}");
+            assert!(
+                err <= REACH,
+                "seed={seed}: error {err:.2e} after 400 evaluations"
+            );
+            assert!(without > REACH, "the test needs the model steps");
+        }
+    }
+
+    /// Issue 17 in miniature: the objective falls with x₁ alone and the constraint allows a
+    /// smaller x₁ the larger x₀ is, so the optimum (1, 0.2) sits on the face x₀ = 1 — the heat
+    /// on the deformation limit where the stiffness range ends. The end-to-end test's budget:
+    /// 24 designs, 8 of them the start.
+    #[test]
+    fn a_constrained_optimum_on_a_face_is_reached_in_24_evaluations() {
+        let kind = Kind::Linear {
+            w: vec![0.0, 1.0],
+            constraint: Some((0.5, vec![-0.3, -1.0])),
+        };
+        for seed in 0..5 {
+            let initial = halton(8, 2, 1 + 37 * seed as usize, 1.0);
+            let (best, err) = best_of(&kind, &solver(seed), &initial, 24, &[1.0, 0.2]);
+            let (_, without) = best_of(&kind, &plain(seed), &initial, 24, &[1.0, 0.2]);
+            eprintln!("face seed={seed}: error {err:.2e}, without model steps {without:.2e}");
+            assert!(best.evaluation.is_feasible());
+            assert!(err <= REACH, "seed={seed}: error {err:.2e}");
+            assert!(without > REACH, "the test needs the model steps");
         }
     }
 

@@ -1,22 +1,48 @@
 //! How the next candidates are chosen: the [`Solver`] seam (state in, candidates out, pure and
-//! seeded) and mountsweep's method, a (μ/μ_w, λ)-CMA-ES with Deb's feasibility rules
-//! ([`Cmaes`]).
+//! seeded) and mountsweep's method, a (μ/μ_w, λ)-CMA-ES with Deb's feasibility rules whose
+//! every batch also holds model steps that land on the cube's faces ([`Cmaes`]).
 //!
-//! The method was chosen by measurement against a batch pattern search (compass and randomly
-//! rotated polls, with and without step expansion) on shifted quadratics with an active linear
-//! constraint (D = 2, 4, 8; feasible and infeasible starts) and on Rosenbrock (D = 2, 4), both
-//! driven by [`super::run::run`], 7 seeds each: the CMA-ES came within 1e-3 (unit-cube units)
-//! of the optimum in 38 of 42 runs with an active constraint (budget 3000) and 13 of 14 on
-//! Rosenbrock; the pattern search in none (it stalls on an active constraint, where the
-//! feasible descent cone is narrow, and crawls along Rosenbrock's valley), though it was faster
-//! with the constraint inactive. The measurement and the pattern search live in the scratch crate's `examples/measure.rs`.
+//! The method was chosen by measurement. First, the CMA-ES against a batch pattern search
+//! (compass and randomly rotated polls, with and without step expansion) on shifted quadratics
+//! with an active linear constraint (D = 2, 4, 8; feasible and infeasible starts) and on
+//! Rosenbrock (D = 2, 4), both driven by [`super::run::run`], 7 seeds each: the CMA-ES came
+//! within 1e-3 (unit-cube units) of the optimum in 38 of 42 runs with an active constraint
+//! (budget 3000) and 13 of 14 on Rosenbrock; the pattern search in none (it stalls on an active
+//! constraint, where the feasible descent cone is narrow, and crawls along Rosenbrock's
+//! valley), though it was faster with the constraint inactive.
+//!
+//! Then the boundary (issue 17). A search of 24 designs, 8 of them the Sobol' start, on the
+//! physics of `tests/optimize.rs` (two factors; the least heat lies on the deformation limit
+//! where the stiffness range or the frequency band ends), against the best feasible design of a
+//! 10 × 10 grid, for 100 seeds of the sweep: the plain CMA-ES did no worse than the grid for 36
+//! (its best over the grid's best: 1.21 on average). Mirrored and penalised bound handling
+//! (Hansen's repair with a penalty on the repaired distance) and probing the incumbent's
+//! projections on the faces did no better (5, 5 and 4 of the first 20 seeds, the plain 5).
+//! Model steps ([`super::model`]) did: three of each batch's candidates, injected into the CMA
+//! update, 74 of 100 (ratio 0.91); 77 of 100 at 32 designs against 12 × 12 (the plain 33) and
+//! 86 at 48 against 14 × 14 (the plain 44). Variants measured on the same 100 seeds: two model
+//! steps, a first trust radius of σ₀, steps kept away from rejected designs, the band's
+//! margin as a modelled constraint, the cube's corners in the start: 67 to 77 of 100, so the
+//! differences between them are noise. The σ₀ radius with steps kept away from rejected
+//! designs beats the grid at the end-to-end test's seed (0.956 of it, where these steps give
+//! 1.016) but sends the unit tests' 4-D Rosenbrock at seed 1 into its other local minimum;
+//! others cost the constrained quadratic its convergence within 3000 evaluations, as did model
+//! batches of their own, run while they improve (16 of the first 20 seeds). On
+//! the analytic problems (20 seeds each) the model steps cut the evaluations the constrained
+//! quadratic needs (median 290 against 722 for D = 2, 696 against 1760 for D = 4), leave
+//! Rosenbrock's alone (662 and 1600 against 644 and 1648) but end the 4-D one in its other
+//! local minimum more often (4 of 20 against 1), and reach a linear objective's corner exactly
+//! (the plain CMA-ES ends 0.25–0.69 away), a quadratic's faces (2e-5 against 4e-2) and the
+//! constrained optimum on a face that issue 17 is about in 24 evaluations (8e-7 against 0.74).
+//! The measurements were made with a scratch program beside the crate, as were the first.
 
 use std::collections::HashSet;
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
-use super::problem::{PointKey, Rank, Trial, snap};
+use super::model;
+use super::problem::{Evaluation, PointKey, Rank, Trial, snap};
 
 /// A derivative-free batch method. The solver holds only its settings; everything that changes
 /// lives in [`Solver::State`], which the loop passes through, so a run is a pure function of the
@@ -75,6 +101,13 @@ pub struct CmaesConfig {
     pub population: Option<usize>,
     /// Seed of the ChaCha8 stream that draws the samples (default: `0`).
     pub seed: u64,
+    /// Model steps per batch, at most half of λ (default: `3`; `0` is the plain CMA-ES): the
+    /// candidates [`super::model::step`] proposes from the incumbent with trust-region radii
+    /// r, r/4, r/16, in place of as many samples.
+    pub model_steps: usize,
+    /// The model steps' first trust-region radius r (default: `0.5`, so that from the middle
+    /// of the cube the first steps reach its faces).
+    pub model_radius: f64,
 }
 
 impl Default for CmaesConfig {
@@ -84,6 +117,8 @@ impl Default for CmaesConfig {
             tolerance: 1e-5,
             population: None,
             seed: 0,
+            model_steps: 3,
+            model_radius: 0.5,
         }
     }
 }
@@ -98,8 +133,17 @@ impl Default for CmaesConfig {
 ///   and keeps the mean, so a screen that rejects everything ends in `log₂(σ₀/tol)` batches.
 /// - **Box:** a sample outside the cube is redrawn (up to 10 times), then clamped; the update
 ///   uses the clamped, snapped point, so the distribution learns from what was evaluated.
-/// - **No repeats:** a sample whose lattice point was already told, or is already in the
-///   batch, is redrawn.
+/// - **Model steps:** once `D + 1` designs are evaluated, the first candidates of each batch
+///   are model steps ([`super::model::step`]): the vertex of the cube ∩ a trust region around
+///   the incumbent that linear models of the objective and constraints favour, so a face or a
+///   corner of the cube is proposed exactly when the models press against it. The trust
+///   radius starts at [`CmaesConfig::model_radius`], doubles when a model step becomes the
+///   incumbent and halves when none does. The steps join the CMA update as injected solutions
+///   (Hansen, "Injecting External Solutions Into CMA-ES", 2011), their step from the mean
+///   clipped to the Mahalanobis length E‖N(0, I)‖, so that a step far off the distribution
+///   moves it without blowing up σ or C.
+/// - **No repeats:** a candidate whose lattice point was already told, or is already in the
+///   batch, is redrawn (a model step is dropped).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Cmaes {
     /// The settings.
@@ -129,6 +173,12 @@ pub struct CmaesState {
     seen: HashSet<PointKey>,
     /// Whether the batch awaiting `tell` was sampled (the initial batch was not).
     sampled: bool,
+    /// Every evaluation told, in order: what the model steps fit.
+    evaluated: Vec<(Vec<f64>, Evaluation)>,
+    /// Trust-region radius of the model steps (∞-norm, unit-cube units).
+    radius: f64,
+    /// How many of the batch awaiting `tell` are model steps (they come first).
+    model_steps: usize,
 }
 
 impl CmaesState {
@@ -200,6 +250,7 @@ impl Cmaes {
             "CMA-ES needs 0 < tolerance ≤ initial_sigma"
         );
         assert!(config.population.is_none_or(|l| l >= 2), "λ ≥ 2");
+        assert!(config.model_radius > 0.0, "model steps need a trust region");
         Self { config }
     }
 
@@ -218,6 +269,14 @@ impl Cmaes {
             }
         }
         snap(&x)
+    }
+
+    /// A model step from the incumbent with trust radius `radius`, if the incumbent was
+    /// evaluated and enough designs are known.
+    fn model_step(&self, st: &CmaesState, radius: f64) -> Option<Vec<f64>> {
+        let (x0, _) = st.incumbent.as_ref()?;
+        let (_, at) = st.evaluated.iter().find(|(x, _)| x == x0)?;
+        model::step(x0, at, &st.evaluated, radius)
     }
 
     /// The CMA update from the usable points of a sampled batch, best first.
@@ -302,6 +361,9 @@ impl Solver for Cmaes {
             generation: 0,
             seen: HashSet::new(),
             sampled: false,
+            evaluated: Vec::new(),
+            radius: self.config.model_radius,
+            model_steps: 0,
         }
     }
 
@@ -317,7 +379,18 @@ impl Solver for Cmaes {
         let mean = state.mean.clone().unwrap_or_else(|| vec![0.5; state.n]);
         let mut batch = Vec::with_capacity(state.strategy.lambda);
         let mut in_batch = HashSet::new();
-        for _ in 0..state.strategy.lambda {
+        let mut radius = state.radius;
+        for _ in 0..self.config.model_steps.min(state.strategy.lambda / 2) {
+            if let Some(x) = self.model_step(state, radius) {
+                let key = PointKey::of(&x);
+                if !state.seen.contains(&key) && in_batch.insert(key) {
+                    batch.push(x);
+                }
+            }
+            radius *= 0.25;
+        }
+        state.model_steps = batch.len();
+        for _ in state.model_steps..state.strategy.lambda {
             // Redraw repeats; give up on this slot after 100 (the distribution has collapsed
             // onto known lattice points).
             for _ in 0..100 {
@@ -341,8 +414,15 @@ impl Solver for Cmaes {
 
     fn tell(&self, state: &mut CmaesState, batch: &[Vec<f64>], trials: &[Trial]) {
         assert_eq!(batch.len(), trials.len(), "one trial per candidate");
-        for (x, trial) in batch.iter().zip(trials) {
+        let model_steps = std::mem::take(&mut state.model_steps);
+        let mut model_won = false;
+        for (k, (x, trial)) in batch.iter().zip(trials).enumerate() {
             state.seen.insert(PointKey::of(x));
+            if let Trial::Evaluated(e) = trial
+                && !e.is_failed()
+            {
+                state.evaluated.push((x.clone(), e.clone()));
+            }
             let rank = trial.rank();
             if state
                 .incumbent
@@ -350,7 +430,17 @@ impl Solver for Cmaes {
                 .is_none_or(|(_, best)| rank.better_than(best))
             {
                 state.incumbent = Some((x.clone(), rank));
+                model_won |= k < model_steps;
             }
+        }
+        if model_steps > 0 {
+            // The trust region grows while model steps lead and shrinks while they do not,
+            // down to the lattice.
+            state.radius = if model_won {
+                (2.0 * state.radius).min(1.0)
+            } else {
+                (0.5 * state.radius).max(1.0 / (1u64 << super::problem::LATTICE_BITS) as f64)
+            };
         }
         if !std::mem::take(&mut state.sampled) {
             // The initial batch: centre the distribution on its best design.
@@ -370,13 +460,42 @@ impl Solver for Cmaes {
         }
         // A stable sort: ties keep the sampling order, so the result is deterministic.
         order.sort_by(|&a, &b| trials[a].rank().cmp_deb(&trials[b].rank()));
-        let best_first: Vec<&Vec<f64>> = order.iter().map(|&k| &batch[k]).collect();
+        let points: Vec<Vec<f64>> = order
+            .iter()
+            .map(|&k| {
+                if k < model_steps {
+                    injected(state, &mean, &batch[k])
+                } else {
+                    batch[k].clone()
+                }
+            })
+            .collect();
+        let best_first: Vec<&Vec<f64>> = points.iter().collect();
         self.update(state, &mean, &best_first);
     }
 
     fn scale(&self, state: &CmaesState) -> f64 {
         state.scale()
     }
+}
+
+/// An injected solution as the update sees it: `x`'s step from the mean, shortened to a
+/// Mahalanobis length of at most E‖N(0, I)‖ under the current distribution, the length a
+/// sample's step has on average, so that injected steps alone do not grow σ.
+fn injected(st: &CmaesState, mean: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = st.n;
+    let y: Vec<f64> = (0..n).map(|i| (x[i] - mean[i]) / st.sigma).collect();
+    // ‖C^{-1/2} y‖ = ‖D⁻¹ Bᵀ y‖.
+    let length = (0..n)
+        .map(|j| {
+            let v = (0..n).map(|i| st.b[i * n + j] * y[i]).sum::<f64>() / st.d[j];
+            v * v
+        })
+        .sum::<f64>()
+        .sqrt();
+    let limit = st.strategy.chi_n;
+    let f = if length > limit { limit / length } else { 1.0 };
+    (0..n).map(|i| mean[i] + st.sigma * f * y[i]).collect()
 }
 
 /// A uniform draw from `[0, 1)` with 53 random bits.
