@@ -444,15 +444,17 @@ fn the_band_and_the_limits_hold_and_an_infeasible_start_ends_feasible() {
     assert!(!dir.path().join("results/none.validate.parquet").exists());
 }
 
-/// Fails as measured (2 cores, seed 3): the search's best is 3.128e7 J (c1 1.696e6, k1 2364)
-/// against the grid's 2.307e7 J (c1 2.0e6, k1 1725). Here the feasible designs of least heat
-/// lie on the deformation limit at the two ends of the stiffness range (c1 = 2e6, the upper
-/// bound, and c1 ≈ 1.35e6, the band's 9 Hz edge; 2.03e7 J and 2.20e7 J on a 41 × 41 grid), and
-/// the grid has the bound itself as a point. The search needs B ≈ 150–300 (initial 4 or 8) to
-/// pass the 10 × 10 grid; σ₀ ∈ {0.1, 0.3, 0.5} and λ ∈ {4, 10} did not make B = 24 pass (best
-/// 2.59e7 J). Kept, not tuned: run with `--ignored`.
+/// Fails as measured (seed 3), by 1.6 %: the search's best is 2.344e7 J (c1 1.353e6, k1 1754,
+/// on the band's 9 Hz edge) against the grid's 2.307e7 J (c1 2.0e6, k1 1725). The least heat
+/// lies on the deformation limit where the stiffness range ends (c1 = 2e6) or where the band
+/// does (c1 ≈ 1.35e6); the solver's model steps took the search there from 3.128e7 J (c1
+/// 1.696e6, k1 2364). This grid is a lucky one: its point (2.0e6, 1725) sits just inside the
+/// limit on the face, while the best of 12 × 12 and 14 × 14 grids are 2.887e7 and 2.396e7 J,
+/// and a search of 32 designs finds 2.264e7 J. Over 100 seeds of this sweep the search does no
+/// worse than the grid of 4B for 74 at B = 24, 77 at 32, 86 at 48 (the plain CMA-ES 36, 33,
+/// 44; `src/optimize/solver.rs`). Kept, not tuned: run with `--ignored`.
 #[test]
-#[ignore = "the search of 24 designs is 36 % worse than the 100-design grid; see the doc"]
+#[ignore = "the search of 24 designs is 1.6 % worse than the 100-design grid at this seed; see the doc"]
 fn a_search_of_budget_b_does_no_worse_than_a_grid_of_4b() {
     let dir = tempfile::tempdir().unwrap();
     let limits = format!("{BAND}max_deform_xy_mm = 8.5\n");
