@@ -163,12 +163,13 @@ pub(super) fn finish(
             .map(|i| c[i] / (th.alpha_w_m2k[i] * th.area_m2[i]))
             .fold(0.0f64, f64::max);
         if t_total < 3.0 * tau_s {
+            let reached = 1.0 - (-t_total / tau_s).exp();
             warnings.push(format!(
-                "the run ({t_total:.4} s) is {:.3} thermal time constants long \
-                 (τ = C/(αS) = {tau_s:.4e} s): the final temperatures have reached about {:.1} % \
+                "the run ({t_total:.4} s) is {} thermal time constants long \
+                 (τ = C/(αS) = {tau_s:.4e} s): the final temperatures have reached about {} % \
                  of their steady rise; run at least 3τ for temperatures near steady state",
-                t_total / tau_s,
-                100.0 * (1.0 - (-t_total / tau_s).exp())
+                significant(t_total / tau_s),
+                significant(100.0 * reached)
             ));
         }
     }
@@ -200,6 +201,15 @@ pub(super) fn finish(
         trace: seen.trace,
         curves: seen.curves,
         spectra: seen.spectra,
+    }
+}
+
+/// `x` to two significant digits, however small.
+fn significant(x: f64) -> String {
+    if x >= 0.01 || x == 0.0 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.1e}")
     }
 }
 
