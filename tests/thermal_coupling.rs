@@ -256,13 +256,16 @@ fn bad_coupling_input_names_the_file_line_and_key() {
     }
 }
 
+/// A law written out: (stiffness factor, damping factor) at a temperature (°C).
+type Law = dyn Fn(f64) -> (f64, f64);
+
 /// One mount's coefficient factors at the end, and the bounce frequency there, against the
 /// laws written out here: linear with its own reference, WLF with its default T_s, Arrhenius
 /// in kelvin. The bounce of the symmetric layout is √(Σc₁/M)/2π, so with every mount at one
 /// temperature f_z_hot = f_z·√(stiffness factor).
 #[test]
 fn final_factors_and_the_hot_bounce_follow_the_laws_at_the_final_temperature() {
-    let cases: [(&str, Vec<&str>, Box<dyn Fn(f64) -> (f64, f64)>); 3] = [
+    let cases: [(&str, Vec<&str>, Box<Law>); 3] = [
         (
             "linear, reference 30 °C",
             vec![

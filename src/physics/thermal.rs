@@ -149,8 +149,8 @@ impl Coupling {
         Factors {
             stiffness: s.max(self.floor),
             damping: d.max(self.floor),
-            stiffness_floored: !(s >= self.floor),
-            damping_floored: !(d >= self.floor),
+            stiffness_floored: s < self.floor || s.is_nan(),
+            damping_floored: d < self.floor || d.is_nan(),
         }
     }
 }
