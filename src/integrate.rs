@@ -16,7 +16,7 @@
 use crate::lanes::Real;
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, RandomStream};
-use crate::physics::thermal::{Coupling, Heating};
+use crate::physics::thermal::{Coupling, Heating, factors_in_lanes};
 
 /// What an observer sees at the start tₙ of each step n = 0 … N−1: the state there and the
 /// first stage's evaluation of the right-hand side.
@@ -322,16 +322,8 @@ impl<V: Real> Run<V> {
                 }
                 k_q[s] = stage_qd;
                 if let Some(couplings) = &self.coupling {
-                    // Per lane in plain f64, so that a lane's factors are the scalar path's
-                    // bit for bit whatever the lane width.
-                    for (l, coupling) in couplings.iter().enumerate() {
-                        for i in 0..4 {
-                            let f = coupling.factors(stage_t[i].lane(l));
-                            factors[i][0].set_lane(l, f.stiffness);
-                            factors[i][1].set_lane(l, f.damping);
-                            floored[l][i][0] |= f.stiffness_floored;
-                            floored[l][i][1] |= f.damping_floored;
-                        }
+                    for i in 0..4 {
+                        factors[i] = factors_in_lanes(couplings, stage_t[i], i, &mut floored);
                     }
                 }
                 let scale = self.coupling.as_ref().map(|_| &factors);

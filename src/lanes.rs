@@ -39,6 +39,11 @@ pub trait Real:
     fn max(self, other: Self) -> Self;
     /// `f64::min` lane by lane.
     fn min(self, other: Self) -> Self;
+    /// `f64::round` lane by lane (half away from zero).
+    fn round(self) -> Self;
+    /// self · 2ⁿ lane by lane, for whole n in −1022 … 1023 (an exponent put together from its
+    /// bits, exact).
+    fn times_pow2(self, n: Self) -> Self;
     /// Whether every lane is finite (one test for the whole batch in the step loop).
     fn all_finite(self) -> bool;
     /// Whether some lane is greater than the same lane of `other`.
@@ -84,6 +89,16 @@ impl Real for f64 {
     }
 
     #[inline(always)]
+    fn round(self) -> Self {
+        f64::round(self)
+    }
+
+    #[inline(always)]
+    fn times_pow2(self, n: Self) -> Self {
+        self * pow2(n)
+    }
+
+    #[inline(always)]
     fn all_finite(self) -> bool {
         self.is_finite()
     }
@@ -92,6 +107,12 @@ impl Real for f64 {
     fn any_greater(self, other: Self) -> bool {
         self > other
     }
+}
+
+/// 2ⁿ for a whole `n` in −1022 … 1023, from the exponent's bits.
+#[inline(always)]
+fn pow2(n: f64) -> f64 {
+    f64::from_bits(((n as i64 + 1023) as u64) << 52)
 }
 
 /// L jobs' values of one quantity, lane i for job i.
@@ -252,6 +273,22 @@ where
     fn min(mut self, other: Self) -> Self {
         for i in 0..L {
             self.0[i] = self.0[i].min(other.0[i]);
+        }
+        self
+    }
+
+    #[inline(always)]
+    fn round(mut self) -> Self {
+        for i in 0..L {
+            self.0[i] = self.0[i].round();
+        }
+        self
+    }
+
+    #[inline(always)]
+    fn times_pow2(mut self, n: Self) -> Self {
+        for i in 0..L {
+            self.0[i] *= pow2(n.0[i]);
         }
         self
     }

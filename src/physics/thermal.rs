@@ -123,16 +123,29 @@ pub struct Factors {
 }
 
 impl Coupling {
-    /// The raw (unfloored) damping shift a(T)/a(T_ref) at `t_c` (°C).
-    pub fn damping_shift(&self, t_c: f64) -> f64 {
+    /// ln(a(T)/a(T_ref)) at `t_c` (°C) for the laws that are exponentials; none for `linear`.
+    fn log_ratio(&self, t_c: f64) -> Option<f64> {
+        let ratio = self.damping.log_shift(t_c) - self.damping.log_shift(self.reference_c);
+        match self.damping {
+            DampingLaw::Linear { .. } => None,
+            DampingLaw::Wlf { .. } => Some(std::f64::consts::LN_10 * ratio),
+            DampingLaw::Arrhenius { .. } => Some(ratio),
+        }
+    }
+
+    /// 1 + β_k (T − T_ref) of the linear damping law (1 for the others).
+    fn linear_shift(&self, t_c: f64) -> f64 {
         match self.damping {
             DampingLaw::Linear { per_k } => 1.0 + per_k * (t_c - self.reference_c),
-            DampingLaw::Wlf { .. } => {
-                10f64.powf(self.damping.log_shift(t_c) - self.damping.log_shift(self.reference_c))
-            }
-            DampingLaw::Arrhenius { .. } => {
-                (self.damping.log_shift(t_c) - self.damping.log_shift(self.reference_c)).exp()
-            }
+            _ => 1.0,
+        }
+    }
+
+    /// The raw (unfloored) damping shift a(T)/a(T_ref) at `t_c` (°C).
+    pub fn damping_shift(&self, t_c: f64) -> f64 {
+        match self.log_ratio(t_c) {
+            Some(x) => exp(x),
+            None => self.linear_shift(t_c),
         }
     }
 
@@ -141,16 +154,122 @@ impl Coupling {
         1.0 + self.stiffness_per_k * (t_c - self.reference_c)
     }
 
-    /// The factors at `t_c` (°C), each at least the floor.
-    #[inline(always)]
+    /// The factors at `t_c` (°C), each at least the floor: those of [`factors_in_lanes`] for
+    /// one job.
     pub fn factors(&self, t_c: f64) -> Factors {
-        let s = self.stiffness_shift(t_c);
-        let d = self.damping_shift(t_c);
+        let mut floored = [[[false; 2]; 4]];
+        let [stiffness, damping] =
+            factors_in_lanes(std::slice::from_ref(self), t_c, 0, &mut floored);
         Factors {
-            stiffness: s.max(self.floor),
-            damping: d.max(self.floor),
-            stiffness_floored: s < self.floor || s.is_nan(),
-            damping_floored: d < self.floor || d.is_nan(),
+            stiffness,
+            damping,
+            stiffness_floored: floored[0][0][0],
+            damping_floored: floored[0][0][1],
         }
+    }
+}
+
+/// Mount `mount`'s (stiffness, damping) factors in every lane — lane l at temperature
+/// `temperature_c.lane(l)` under `couplings[l]` — each at least its floor; `floored[l][mount]`
+/// records whether either was held there. The exponentials of all lanes are one [`exp`] of
+/// the lane type, the rest plain f64 per lane: the same operations for one job or several.
+#[inline(always)]
+pub fn factors_in_lanes<V: Real>(
+    couplings: &[Coupling],
+    temperature_c: V,
+    mount: usize,
+    floored: &mut [[[bool; 2]; 4]],
+) -> [V; 2] {
+    let zero = V::splat(0.0);
+    let mut out = [zero; 2];
+    let exponential = couplings
+        .iter()
+        .any(|c| !matches!(c.damping, DampingLaw::Linear { .. }));
+    let mut hold = |l: usize, c: &Coupling, s: f64, d: f64, out: &mut [V; 2]| {
+        out[0].set_lane(l, s.max(c.floor));
+        out[1].set_lane(l, d.max(c.floor));
+        floored[l][mount][0] |= s < c.floor || s.is_nan();
+        floored[l][mount][1] |= d < c.floor || d.is_nan();
+    };
+    if !exponential {
+        for (l, c) in couplings.iter().enumerate() {
+            let t = temperature_c.lane(l);
+            hold(l, c, c.stiffness_shift(t), c.linear_shift(t), &mut out);
+        }
+        return out;
+    }
+    let (mut stiffness, mut log_ratio, mut linear) = (zero, zero, zero);
+    for (l, c) in couplings.iter().enumerate() {
+        let t = temperature_c.lane(l);
+        stiffness.set_lane(l, c.stiffness_shift(t));
+        match c.log_ratio(t) {
+            Some(x) => log_ratio.set_lane(l, x),
+            None => linear.set_lane(l, c.linear_shift(t)),
+        }
+    }
+    let shifted = exp(log_ratio);
+    for (l, c) in couplings.iter().enumerate() {
+        let d = match c.damping {
+            DampingLaw::Linear { .. } => linear.lane(l),
+            _ => shifted.lane(l),
+        };
+        hold(l, c, stiffness.lane(l), d, &mut out);
+    }
+    out
+}
+
+/// 1/k! for k = 0 … 13, the Taylor coefficients of eʳ.
+const INVERSE_FACTORIALS: [f64; 14] = {
+    let mut c = [1.0; 14];
+    let mut k = 1;
+    while k < 14 {
+        c[k] = c[k - 1] / k as f64;
+        k += 1;
+    }
+    c
+};
+
+/// eˣ in every lane by the same operations for one job or several, so that a batched job's
+/// coefficient factors are the scalar job's bit for bit: x = n ln 2 + r with |r| ≤ ln 2 / 2
+/// (ln 2 in two parts, so that n·ln 2's high part is exact), eʳ by its Taylor series to r¹³
+/// (truncation below 2e-16 of eʳ), times 2ⁿ. x is clamped to ±700 (factors of e^±700 mean
+/// nothing to a mount; the floor takes the small ones).
+#[inline(always)]
+pub fn exp<V: Real>(x: V) -> V {
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let x = x.max(V::splat(-700.0)).min(V::splat(700.0));
+    let n = (x * std::f64::consts::LOG2_E).round();
+    let r = x - n * LN2_HI - n * LN2_LO;
+    let mut p = V::splat(INVERSE_FACTORIALS[13]);
+    for k in (0..13).rev() {
+        p = p * r + V::splat(INVERSE_FACTORIALS[k]);
+    }
+    p.times_pow2(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::Lanes;
+
+    /// The generic exponential against the platform's, over the range the laws use and
+    /// beyond, and lane by lane equal to itself on one job.
+    #[test]
+    fn exp_is_the_exponential_to_a_few_ulps_in_every_lane() {
+        let mut worst = 0.0f64;
+        for i in -20_000..=20_000 {
+            let x = i as f64 * 0.0347;
+            let want = x.exp();
+            let got = exp(x);
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(worst < 1e-15, "worst relative error {worst:e}");
+        let xs = [-30.0, -2.5, -1e-9, 0.0, 1e-9, 0.3, 4.0, 25.0];
+        let lanes = exp(Lanes::<8>::new(xs));
+        for (l, &x) in xs.iter().enumerate() {
+            assert_eq!(lanes.lane(l).to_bits(), exp(x).to_bits());
+        }
+        assert_eq!(exp(0.0), 1.0);
     }
 }
