@@ -69,8 +69,7 @@ enum Command {
     Merge(cluster::MergeArgs),
     /// Print a Slurm job-array script (and its merge job) for a sharded sweep.
     Slurm(cluster::SlurmArgs),
-    /// What a results table is: its plan, version and rows, and the model and sweep file it
-    /// was made from (--model, --sweep), kept in its metadata.
+    /// What a results table holds: its plan, rows, model and sweep file
     Show(show::Args),
 }
 
