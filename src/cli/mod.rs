@@ -84,6 +84,22 @@ pub enum Failure {
     Closed,
 }
 
+/// A results table read whole for a command that looks at it (`rank`, `show`); a missing or
+/// unreadable file is bad input.
+pub fn read_table(path: &std::path::Path) -> Result<polars::prelude::DataFrame, Failure> {
+    use polars_io::SerReader as _;
+    let file = std::fs::File::open(path)
+        .map_err(|e| Failure::BadInput(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
+    polars_io::parquet::read::ParquetReader::new(file)
+        .finish()
+        .map_err(|e| {
+            Failure::BadInput(anyhow::anyhow!(
+                "{}: not a readable Parquet file: {e}",
+                path.display()
+            ))
+        })
+}
+
 /// Writes to stdout and flushes, so a closed pipe is seen here and ends the command quietly.
 pub fn stdout(args: std::fmt::Arguments<'_>) -> Result<(), Failure> {
     use std::io::Write as _;

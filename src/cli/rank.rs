@@ -8,7 +8,6 @@ use mountsweep::rank::{
     self, Aggregate, ColumnLimit, Conditions, DesignRank, Limits, Ranking, Stat, SweptRange, unit,
 };
 use mountsweep::sweep::SweepFile;
-use polars_io::SerReader;
 use serde_json::{Map, Value, json};
 
 use super::Failure;
@@ -123,16 +122,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .collect::<anyhow::Result<_>>()
         .map_err(bad)?;
     let path = &args.results;
-    let file = std::fs::File::open(path)
-        .map_err(|e| bad(anyhow!("cannot read {}: {e}", path.display())))?;
-    let table = polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .map_err(|e| {
-            bad(anyhow!(
-                "{}: not a readable Parquet file: {e}",
-                path.display()
-            ))
-        })?;
+    let table = super::read_table(path)?;
     let jobs = table.height();
     let sweep = match &args.sweep {
         Some(p) => Some(SweepFile::load(p).map_err(|e| bad(e.into()))?),

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use anyhow::anyhow;
 use mountsweep::sweep::store::{self, StoreError};
 use mountsweep::sweep::{COLUMNS, IDENTITY, RowStatus, is_result};
-use polars_io::SerReader;
 use serde_json::json;
 
 use super::Failure;
@@ -67,16 +66,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         return Ok(());
     }
 
-    let file = std::fs::File::open(path)
-        .map_err(|e| bad(anyhow!("cannot read {}: {e}", path.display())))?;
-    let df = polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .map_err(|e| {
-            bad(anyhow!(
-                "{}: not a readable Parquet file: {e}",
-                path.display()
-            ))
-        })?;
+    let df = super::read_table(path)?;
     let names: Vec<String> = df
         .get_column_names()
         .iter()
