@@ -635,17 +635,21 @@ fn write_csv(path: &std::path::Path, r: &Ranking) -> Result<(), Box<dyn std::err
                 .collect::<Vec<_>>()
                 .join("; "),
         );
-        for m in &metrics {
-            match d.stats.get(m) {
-                Some(s) => row.extend([
+        // mean, std, ci95 low and high, max of one metric: five cells, empty without it.
+        let cells = |s: Option<&rank::Stat>| -> [String; 5] {
+            match s {
+                Some(s) => [
                     s.mean.to_string(),
                     opt(s.std),
                     opt(s.ci95.map(|c| c.0)),
                     opt(s.ci95.map(|c| c.1)),
                     s.max.to_string(),
-                ]),
-                None => row.extend(std::iter::repeat_n(String::new(), 5)),
+                ],
+                None => Default::default(),
             }
+        };
+        for m in &metrics {
+            row.extend(cells(d.stats.get(m)));
         }
         if r.scenarios.is_some() {
             row.push(
@@ -656,16 +660,7 @@ fn write_csv(path: &std::path::Path, r: &Ranking) -> Result<(), Box<dyn std::err
         for i in 0..labels.len() {
             match d.scenarios.iter().find(|s| s.index == i) {
                 Some(sc) => {
-                    match sc.stats.get(&r.by) {
-                        Some(s) => row.extend([
-                            s.mean.to_string(),
-                            opt(s.std),
-                            opt(s.ci95.map(|c| c.0)),
-                            opt(s.ci95.map(|c| c.1)),
-                            s.max.to_string(),
-                        ]),
-                        None => row.extend(std::iter::repeat_n(String::new(), 5)),
-                    }
+                    row.extend(cells(sc.stats.get(&r.by)));
                     row.push(sc.failed.to_string());
                     row.push(sc.feasible.to_string());
                 }
