@@ -9,3 +9,4 @@ pub mod problem;
 pub mod run;
 pub mod solver;
 pub mod study;
+pub mod surrogate;

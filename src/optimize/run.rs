@@ -580,11 +580,13 @@ mod tests {
         })
     }
 
-    /// The CMA-ES without model steps, to show what the boundary tests would see without them.
+    /// The CMA-ES without model and surrogate steps, to show what the boundary tests would see
+    /// without them.
     fn plain(seed: u64) -> Cmaes {
         Cmaes::new(CmaesConfig {
             seed,
             model_steps: 0,
+            surrogate_steps: 0,
             ..CmaesConfig::default()
         })
     }
@@ -704,9 +706,11 @@ mod tests {
                 let initial = halton(4 * d, d, 1 + 37 * seed as usize, 1.0);
                 let (best, _) = best_of(&kind, &solver(seed), &initial, 20 * d, &corner);
                 let (_, without) = best_of(&kind, &plain(seed), &initial, 20 * d, &corner);
-                eprintln!("corner D={d} seed={seed}: without model steps {without:.2e} away");
+                eprintln!(
+                    "corner D={d} seed={seed}: without model and surrogate steps {without:.2e} away"
+                );
                 assert_eq!(best.x, corner, "D={d} seed={seed} within {}", 20 * d);
-                assert!(without > REACH, "the test needs the model steps");
+                assert!(without > REACH, "the test needs the steps");
             }
         }
     }
@@ -723,12 +727,14 @@ mod tests {
             let initial = halton(16, 4, 1 + 37 * seed as usize, 1.0);
             let (_, err) = best_of(&kind, &solver(seed), &initial, 400, &optimum);
             let (_, without) = best_of(&kind, &plain(seed), &initial, 400, &optimum);
-            eprintln!("faces seed={seed}: error {err:.2e}, without model steps {without:.2e}");
+            eprintln!(
+                "faces seed={seed}: error {err:.2e}, without model and surrogate steps {without:.2e}"
+            );
             assert!(
                 err <= REACH,
                 "seed={seed}: error {err:.2e} after 400 evaluations"
             );
-            assert!(without > REACH, "the test needs the model steps");
+            assert!(without > REACH, "the test needs the steps");
         }
     }
 
@@ -746,10 +752,12 @@ mod tests {
             let initial = halton(8, 2, 1 + 37 * seed as usize, 1.0);
             let (best, err) = best_of(&kind, &solver(seed), &initial, 24, &[1.0, 0.2]);
             let (_, without) = best_of(&kind, &plain(seed), &initial, 24, &[1.0, 0.2]);
-            eprintln!("face seed={seed}: error {err:.2e}, without model steps {without:.2e}");
+            eprintln!(
+                "face seed={seed}: error {err:.2e}, without model and surrogate steps {without:.2e}"
+            );
             assert!(best.evaluation.is_feasible());
             assert!(err <= REACH, "seed={seed}: error {err:.2e}");
-            assert!(without > REACH, "the test needs the model steps");
+            assert!(without > REACH, "the test needs the steps");
         }
     }
 

@@ -1,6 +1,7 @@
 //! How the next candidates are chosen: the [`Solver`] seam (state in, candidates out, pure and
 //! seeded) and mountsweep's method, a (μ/μ_w, λ)-CMA-ES with Deb's feasibility rules whose
-//! every batch also holds model steps that land on the cube's faces ([`Cmaes`]).
+//! every batch also holds model steps that land on the cube's faces and surrogate steps that
+//! see every design evaluated ([`Cmaes`]).
 //!
 //! The method was chosen by measurement. First, the CMA-ES against a batch pattern search
 //! (compass and randomly rotated polls, with and without step expansion) on shifted quadratics
@@ -34,6 +35,23 @@
 //! local minimum more often (4 of 20 against 1), and reach a linear objective's corner exactly
 //! (the plain CMA-ES ends 0.25–0.69 away), a quadratic's faces (2e-5 against 4e-2) and the
 //! constrained optimum on a face that issue 17 is about in 24 evaluations (8e-7 against 0.74).
+//!
+//! Then the two basins. The least heat of that problem lies at either end of the deformation
+//! limit, and local steps find the nearer. Surrogate steps ([`super::surrogate`]: cubic
+//! radial-basis interpolants through every design evaluated) see both: with two model steps and
+//! three surrogate steps a batch (greedy weight 0.95), 96 of the 100 seeds at B = 24 (mean ratio
+//! 0.78), 93 at 32 and 99 at 48. Measured beside it, on the same seeds: one or two surrogate
+//! steps with three model steps 83 and 88; Regis and Shoemaker's cycle of weights 0.3 … 0.95 83
+//! to 88, greedy 0.95 89 to 94; a wider perturbation the same; four or five surrogate steps
+//! with fewer model steps 91 and 87. Unchecked, the surrogate steps cost 2-D Rosenbrock its
+//! convergence within 1200 evaluations (their greedy picks take the samples' place); stopping
+//! them after five batches in a row without a win keeps every analytic test and cuts
+//! Rosenbrock's evaluations (median 524 against 662 for D = 2, 1384 against 1600 for D = 4,
+//! which ends in its other local minimum for 1 of 20 seeds rather than 4), costs the 2-D
+//! constrained quadratic some (434 against 290) and leaves the 4-D one (680 against 696). On
+//! `sweeps/optimize.toml` (four factors, 120 designs), seeds 0 … 7: 509.8 J mean against
+//! 529.6 J, better or equal on each.
+//!
 //! The measurements were made with a scratch program beside the crate, as were the first.
 
 use std::collections::HashSet;
@@ -43,6 +61,7 @@ use rand_chacha::rand_core::{Rng, SeedableRng};
 
 use super::model;
 use super::problem::{Evaluation, PointKey, Rank, Trial, snap};
+use super::surrogate;
 
 /// A derivative-free batch method. The solver holds only its settings; everything that changes
 /// lives in [`Solver::State`], which the loop passes through, so a run is a pure function of the
@@ -101,13 +120,22 @@ pub struct CmaesConfig {
     pub population: Option<usize>,
     /// Seed of the ChaCha8 stream that draws the samples (default: `0`).
     pub seed: u64,
-    /// Model steps per batch, at most half of λ (default: `3`; `0` is the plain CMA-ES): the
+    /// Model steps per batch, at most half of λ (default: `2`; `0` is the plain CMA-ES): the
     /// candidates [`super::model::step`] proposes from the incumbent with trust-region radii
-    /// r, r/4, r/16, in place of as many samples.
+    /// r, r/4, r/16 …, in place of as many samples.
     pub model_steps: usize,
     /// The model steps' first trust-region radius r (default: `0.5`, so that from the middle
     /// of the cube the first steps reach its faces).
     pub model_radius: f64,
+    /// Surrogate steps per batch (default: `3`; `0` for none): the candidates
+    /// [`super::surrogate::step`] proposes from interpolants through every design evaluated,
+    /// after the model steps and in place of as many samples; model and surrogate steps
+    /// together leave at least one sample.
+    pub surrogate_steps: usize,
+    /// Batches in a row without a surrogate step becoming the incumbent after which the
+    /// surrogate steps stop (default: `5`): they find the basin in a small budget, and a long
+    /// run then converges as fast as the CMA-ES samples let it.
+    pub surrogate_patience: usize,
 }
 
 impl Default for CmaesConfig {
@@ -117,8 +145,10 @@ impl Default for CmaesConfig {
             tolerance: 1e-5,
             population: None,
             seed: 0,
-            model_steps: 3,
+            model_steps: 2,
             model_radius: 0.5,
+            surrogate_steps: 3,
+            surrogate_patience: 5,
         }
     }
 }
@@ -142,6 +172,11 @@ impl Default for CmaesConfig {
 ///   (Hansen, "Injecting External Solutions Into CMA-ES", 2011), their step from the mean
 ///   clipped to the Mahalanobis length E‖N(0, I)‖, so that a step far off the distribution
 ///   moves it without blowing up σ or C.
+/// - **Surrogate steps:** after the model steps, up to [`CmaesConfig::surrogate_steps`]
+///   candidates from [`super::surrogate::step`], kept apart from each other, from every design
+///   told and from where the screen rejected; injected like the model steps. They stop for
+///   good after [`CmaesConfig::surrogate_patience`] batches in a row without one becoming the
+///   incumbent.
 /// - **No repeats:** a candidate whose lattice point was already told, or is already in the
 ///   batch, is redrawn (a model step is dropped).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -179,6 +214,12 @@ pub struct CmaesState {
     radius: f64,
     /// How many of the batch awaiting `tell` are model steps (they come first).
     model_steps: usize,
+    /// How many of the batch awaiting `tell` are surrogate steps (after the model steps).
+    surrogate_steps: usize,
+    /// Every point the screen rejected: where the surrogate steps do not aim.
+    rejected: Vec<Vec<f64>>,
+    /// Batches in a row whose surrogate steps did not become the incumbent.
+    surrogate_idle: usize,
 }
 
 impl CmaesState {
@@ -279,6 +320,19 @@ impl Cmaes {
         model::step(x0, at, &st.evaluated, radius)
     }
 
+    /// A surrogate step from the incumbent, kept apart from the batch so far (`pending`); its
+    /// perturbations spread as the distribution does, up to σ₀.
+    fn surrogate_step(&self, st: &mut CmaesState, pending: &[Vec<f64>]) -> Option<Vec<f64>> {
+        let x0 = st.incumbent.as_ref()?.0.clone();
+        let known = surrogate::Known {
+            evaluated: &st.evaluated,
+            rejected: &st.rejected,
+            pending,
+        };
+        let spread = st.scale().min(self.config.initial_sigma);
+        surrogate::step(&x0, &known, spread, &mut st.rng)
+    }
+
     /// The CMA update from the usable points of a sampled batch, best first.
     fn update(&self, st: &mut CmaesState, mean: &[f64], best_first: &[&Vec<f64>]) {
         let n = st.n;
@@ -364,6 +418,9 @@ impl Solver for Cmaes {
             evaluated: Vec::new(),
             radius: self.config.model_radius,
             model_steps: 0,
+            surrogate_steps: 0,
+            rejected: Vec::new(),
+            surrogate_idle: 0,
         }
     }
 
@@ -390,7 +447,22 @@ impl Solver for Cmaes {
             radius *= 0.25;
         }
         state.model_steps = batch.len();
-        for _ in state.model_steps..state.strategy.lambda {
+        let room = state.strategy.lambda - 1 - batch.len().min(state.strategy.lambda - 1);
+        let surrogates = if state.surrogate_idle >= self.config.surrogate_patience {
+            0
+        } else {
+            self.config.surrogate_steps.min(room)
+        };
+        for _ in 0..surrogates {
+            if let Some(x) = self.surrogate_step(state, &batch) {
+                let key = PointKey::of(&x);
+                if !state.seen.contains(&key) && in_batch.insert(key) {
+                    batch.push(x);
+                }
+            }
+        }
+        state.surrogate_steps = batch.len() - state.model_steps;
+        for _ in batch.len()..state.strategy.lambda {
             // Redraw repeats; give up on this slot after 100 (the distribution has collapsed
             // onto known lattice points).
             for _ in 0..100 {
@@ -415,9 +487,16 @@ impl Solver for Cmaes {
     fn tell(&self, state: &mut CmaesState, batch: &[Vec<f64>], trials: &[Trial]) {
         assert_eq!(batch.len(), trials.len(), "one trial per candidate");
         let model_steps = std::mem::take(&mut state.model_steps);
+        let surrogate_steps = std::mem::take(&mut state.surrogate_steps);
+        let injected_steps = model_steps + surrogate_steps;
+
         let mut model_won = false;
+        let mut surrogate_won = false;
         for (k, (x, trial)) in batch.iter().zip(trials).enumerate() {
             state.seen.insert(PointKey::of(x));
+            if let Trial::Rejected { .. } = trial {
+                state.rejected.push(x.clone());
+            }
             if let Trial::Evaluated(e) = trial
                 && !e.is_failed()
             {
@@ -431,6 +510,7 @@ impl Solver for Cmaes {
             {
                 state.incumbent = Some((x.clone(), rank));
                 model_won |= k < model_steps;
+                surrogate_won |= (model_steps..injected_steps).contains(&k);
             }
         }
         if model_steps > 0 {
@@ -440,6 +520,13 @@ impl Solver for Cmaes {
                 (2.0 * state.radius).min(1.0)
             } else {
                 (0.5 * state.radius).max(1.0 / (1u64 << super::problem::LATTICE_BITS) as f64)
+            };
+        }
+        if surrogate_steps > 0 {
+            state.surrogate_idle = if surrogate_won {
+                0
+            } else {
+                state.surrogate_idle + 1
             };
         }
         if !std::mem::take(&mut state.sampled) {
@@ -463,7 +550,7 @@ impl Solver for Cmaes {
         let points: Vec<Vec<f64>> = order
             .iter()
             .map(|&k| {
-                if k < model_steps {
+                if k < injected_steps {
                     injected(state, &mean, &batch[k])
                 } else {
                     batch[k].clone()
@@ -499,12 +586,12 @@ fn injected(st: &CmaesState, mean: &[f64], x: &[f64]) -> Vec<f64> {
 }
 
 /// A uniform draw from `[0, 1)` with 53 random bits.
-fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+pub(super) fn uniform(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// A standard normal draw (Box–Muller, one of the pair used so every draw takes two words).
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+pub(super) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     // 1 − u ∈ (0, 1], so the logarithm is finite.
     let u1 = 1.0 - uniform(rng);
     let u2 = uniform(rng);
