@@ -450,17 +450,12 @@ fn the_band_and_the_limits_hold_and_an_infeasible_start_ends_feasible() {
     assert!(!dir.path().join("results/none.validate.parquet").exists());
 }
 
-/// Fails as measured (seed 3), by 1.6 %: the search's best is 2.344e7 J (c1 1.353e6, k1 1754,
-/// on the band's 9 Hz edge) against the grid's 2.307e7 J (c1 2.0e6, k1 1725). The least heat
-/// lies on the deformation limit where the stiffness range ends (c1 = 2e6) or where the band
-/// does (c1 ≈ 1.35e6); the solver's model steps took the search there from 3.128e7 J (c1
-/// 1.696e6, k1 2364). This grid is a lucky one: its point (2.0e6, 1725) sits just inside the
-/// limit on the face, while the best of 12 × 12 and 14 × 14 grids are 2.887e7 and 2.396e7 J,
-/// and a search of 32 designs finds 2.264e7 J. Over 100 seeds of this sweep the search does no
-/// worse than the grid of 4B for 74 at B = 24, 77 at 32, 86 at 48 (the plain CMA-ES 36, 33,
-/// 44; `src/optimize/solver.rs`). Kept, not tuned: run with `--ignored`.
+/// The least heat lies on the deformation limit, either where the stiffness range ends
+/// (c1 = 2e6) or where the band does (c1 ≈ 1.35e6), and the search must find the better end
+/// within 24 designs. Seed 3 is the test's seed of every other test here, not a chosen one; over
+/// 100 seeds of this sweep the search does no worse than the grid of 4B for 96 at B = 24, 93 at
+/// 32 and 99 at 48 (`src/optimize/solver.rs`).
 #[test]
-#[ignore = "the search of 24 designs is 1.6 % worse than the 100-design grid at this seed; see the doc"]
 fn a_search_of_budget_b_does_no_worse_than_a_grid_of_4b() {
     let dir = tempfile::tempdir().unwrap();
     let limits = format!("{BAND}max_deform_xy_mm = 8.5\n");
@@ -507,18 +502,31 @@ fn a_search_of_budget_b_does_no_worse_than_a_grid_of_4b() {
         "the search ({found:.6e} J) is worse than the grid ({grid_heat:.6e} J)"
     );
 
-    // The validated best lies inside the limits, and its validated mean is in its interval.
-    let v = &j["validated"][0];
-    assert_eq!(v["params"], j["best"]["params"]);
+    // The validated best lies inside the limits on the fresh seeds; the search's best is
+    // reported as found, and flagged where it breaks a limit there.
     let m = &j["best"]["metrics"];
     assert!((9.0..=11.0).contains(&f(&m["f_z_hz"])));
     assert!(f(&m["deform_peak_xy_m"]) <= 8.5e-3);
+    let chosen = &j["validated_best"];
+    let i = chosen["finalist"].as_u64().expect("a validated best") as usize;
+    let v = &j["validated"][i];
+    assert_eq!(v["params"], chosen["params"]);
+    assert_eq!(v["holds_limits"], true);
     let vm = &v["validated_metrics"];
     assert!(
         f(&vm["deform_peak_xy_m"]) <= 8.5e-3,
         "validated deformation {vm}"
     );
     assert!((9.0..=11.0).contains(&f(&vm["f_z_hz"])));
+    for w in j["validated"].as_array().unwrap() {
+        let over = f(&w["validated_metrics"]["deform_peak_xy_m"]) > 8.5e-3;
+        assert_eq!(w["holds_limits"], !over, "{w}");
+        assert_eq!(
+            w["broken_limits"].as_array().unwrap().len(),
+            over as usize,
+            "{w}"
+        );
+    }
 }
 
 #[test]

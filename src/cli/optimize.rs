@@ -6,10 +6,11 @@ use std::path::PathBuf;
 
 use anyhow::anyhow;
 use mountsweep::explore::sample::{Method, Sampler};
-use mountsweep::optimize::problem::Problem as _;
+use mountsweep::optimize::model;
+use mountsweep::optimize::problem::{Evaluation, Problem as _, Screen};
 use mountsweep::optimize::run::{self, Known, Limits as Budget, Outcome, Record, StopReason};
 use mountsweep::optimize::solver::{Cmaes, CmaesConfig};
-use mountsweep::optimize::study::{self, Assessed, Halt, Study};
+use mountsweep::optimize::study::{self, Assessed, Halt, LimitCheck, Study};
 use mountsweep::rank::{Limits, Stat};
 use mountsweep::sweep::{JobSpec, Plan, RunOptions, Sense, SweepFile};
 use serde_json::{Map, Value, json};
@@ -172,18 +173,65 @@ pub fn run(args: Args) -> Result<(), Failure> {
         )));
     };
 
-    // The best few, each design once, on fresh seeds common across them.
-    let mut finalists: Vec<&Record> = Vec::new();
+    // The finalists: the best design, then the best that keep every limit with a margin of 1,
+    // 2, … times the spread the validation is expected to see (the standard error of the
+    // search's means and of the validation's, from the replicates' scatter). A best on a
+    // limit breaks it on fresh seeds about half the time; a margin finalist is what it costs
+    // to be sure.
     let mut ordered: Vec<&Record> = outcome
         .history
         .iter()
         .filter(|r| r.evaluation.is_feasible())
         .collect();
     ordered.sort_by(|a, b| a.evaluation.objective.total_cmp(&b.evaluation.objective));
-    for r in ordered {
-        if finalists.len() < setup.finalists && !finalists.iter().any(|f| f.x == r.x) {
-            finalists.push(r);
-        }
+    let xs: Vec<&[f64]> = ordered.iter().map(|r| r.x.as_slice()).collect();
+    let spread: Vec<f64> = study
+        .constraint_spread(&xs)
+        .iter()
+        .map(|se| {
+            let ratio = f64::from(plan.replicates()) / setup.validate.max(1) as f64;
+            se * (1.0 + ratio).sqrt()
+        })
+        .collect();
+    let best_record = ordered
+        .first()
+        .copied()
+        .expect("a best design is a feasible record");
+    let evaluated: Vec<(Vec<f64>, Evaluation)> = outcome
+        .history
+        .iter()
+        .filter(|r| !r.evaluation.is_failed())
+        .map(|r| (r.x.clone(), r.evaluation.clone()))
+        .collect();
+    let mut finalists: Vec<Finalist> = vec![Finalist::Searched(best_record)];
+    for k in 1..setup.finalists {
+        let backoff: Vec<f64> = spread.iter().map(|s| k as f64 * s).collect();
+        // The margin design the search's models point to, if it is new and passes the screen;
+        // else the best searched design that keeps the margin.
+        let stepped = model::margin_step(
+            &best_record.x,
+            &best_record.evaluation,
+            &evaluated,
+            &backoff,
+        )
+        .filter(|x| {
+            !finalists.iter().any(|f| f.x() == x.as_slice()) && study.screen(x) == Screen::Feasible
+        });
+        let next = match stepped {
+            Some(x) => Some(Finalist::Margin { x, k }),
+            None => ordered
+                .iter()
+                .find(|r| {
+                    !finalists.iter().any(|f| f.x() == r.x.as_slice())
+                        && r.evaluation
+                            .constraints
+                            .iter()
+                            .zip(&backoff)
+                            .all(|(g, b)| *g <= -b)
+                })
+                .map(|r| Finalist::Searched(r)),
+        };
+        finalists.extend(next);
     }
     let validation_seed = validation_master(plan.file.seed);
     let mut validated: Vec<Option<Assessed>> = Vec::new();
@@ -191,7 +239,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         let specs: Vec<Vec<JobSpec>> = finalists
             .iter()
             .enumerate()
-            .map(|(i, r)| study.specs_of(&r.x, i as u64, validation_seed, setup.validate))
+            .map(|(i, f)| study.specs_of(f.x(), i as u64, validation_seed, setup.validate))
             .collect();
         let all: Vec<JobSpec> = specs.iter().flatten().cloned().collect();
         let voptions = RunOptions {
@@ -208,12 +256,54 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
         validated = specs.iter().map(|s| Some(study.assess(s))).collect();
     }
+    // A margin design was not run on the search's seeds: its search statistics stay empty.
     let saa: Vec<Assessed> = finalists
         .iter()
-        .map(|r| study.assess(&study.specs_of(&r.x, 0, plan.file.seed, plan.replicates())))
+        .map(|f| study.assess(&study.specs_of(f.x(), 0, plan.file.seed, plan.replicates())))
         .collect();
-    let best_spec = study.specs_of(&best.x, 0, plan.file.seed, 1).remove(0);
-    let reproduce = plan.simulate_command(&best_spec);
+    let reproduce_of = |x: &[f64]| {
+        let spec = study.specs_of(x, 0, plan.file.seed, 1).remove(0);
+        plan.simulate_command(&spec)
+    };
+    let reproduce = reproduce_of(&best.x);
+
+    // The validated best: the finalist that keeps every limit on the validation seeds with
+    // the best validated objective.
+    let broken: Vec<Vec<LimitCheck>> = validated
+        .iter()
+        .map(|v| v.as_ref().map_or_else(Vec::new, |v| study.broken(v)))
+        .collect();
+    let validated_best = (0..validated.len())
+        .filter(|&i| broken[i].is_empty())
+        .filter_map(|i| Some((i, sign * validated[i].as_ref()?.objective.as_ref()?.mean)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i);
+    let reproduce_validated = validated_best.map(|i| reproduce_of(finalists[i].x()));
+    if !validated.is_empty() {
+        if !broken[0].is_empty() {
+            let what: Vec<String> = broken[0].iter().map(|c| c.to_string()).collect();
+            note!(
+                "warning: the best design breaks {} on the {} fresh validation seeds: it lies on \
+                 the limit, where the search's {} seeds cannot tell",
+                what.join(", "),
+                setup.validate,
+                plan.replicates()
+            );
+        }
+        match validated_best {
+            Some(0) => {}
+            Some(i) => note!(
+                "warning: the validated best is {}, which keeps every limit on the validation \
+                 seeds",
+                finalists[i].label(i)
+            ),
+            None => note!(
+                "warning: none of the {} finalists keeps every limit on the validation seeds; \
+                 raise `replicates` or `optimize.finalists`",
+                finalists.len()
+            ),
+        }
+    }
 
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
@@ -230,6 +320,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
         objective: &setup.objective,
         unit,
         reproduce: &reproduce,
+        broken: &broken,
+        validated_best,
+        reproduce_validated: reproduce_validated.as_deref(),
         study: &study,
         limited: limits.columns.iter().map(|l| l.column.clone()).collect(),
     };
@@ -341,23 +434,71 @@ fn convergence_picture(
     chart.write(dir, "optimize-convergence")
 }
 
+/// A design re-run on the validation seeds.
+enum Finalist<'a> {
+    /// A design the search evaluated.
+    Searched(&'a Record),
+    /// The least move from the best design that the search's linear models put `k`
+    /// validation spreads inside every limit (run on the validation seeds only).
+    Margin { x: Vec<f64>, k: usize },
+}
+
+impl Finalist<'_> {
+    fn x(&self) -> &[f64] {
+        match self {
+            Finalist::Searched(r) => &r.x,
+            Finalist::Margin { x, .. } => x,
+        }
+    }
+
+    fn iteration(&self) -> Option<usize> {
+        match self {
+            Finalist::Searched(r) => Some(r.iteration),
+            Finalist::Margin { .. } => None,
+        }
+    }
+
+    fn margin(&self) -> Option<usize> {
+        match self {
+            Finalist::Searched(_) => None,
+            Finalist::Margin { k, .. } => Some(*k),
+        }
+    }
+
+    /// How the report names finalist `i`.
+    fn label(&self, i: usize) -> String {
+        match (i, self) {
+            (0, _) => "the best design".into(),
+            (_, Finalist::Margin { k, .. }) => format!("runner-up {i} (margin {k})"),
+            _ => format!("runner-up {i}"),
+        }
+    }
+}
+
 struct Report<'a> {
     plan: &'a Plan,
     outcome: &'a Outcome,
-    finalists: &'a [&'a Record],
+    finalists: &'a [Finalist<'a>],
     saa: &'a [Assessed],
     validated: &'a [Option<Assessed>],
     objective: &'a str,
     unit: &'a str,
     reproduce: &'a str,
+    /// Per finalist, the limits its validated means break (empty when it keeps them all or
+    /// was not validated).
+    broken: &'a [Vec<LimitCheck>],
+    /// The finalist that keeps every limit on the validation seeds with the best validated
+    /// objective.
+    validated_best: Option<usize>,
+    reproduce_validated: Option<&'a str>,
     study: &'a Study<'a>,
     /// The columns `[rank.limits]` bounds, whose means the report shows.
     limited: Vec<String>,
 }
 
 impl Report<'_> {
-    fn params(&self, r: &Record) -> Vec<(String, f64)> {
-        self.plan.params_at(&r.x)
+    fn params(&self, f: &Finalist) -> Vec<(String, f64)> {
+        self.plan.params_at(f.x())
     }
 
     fn stopped(&self) -> String {
@@ -368,7 +509,7 @@ impl Report<'_> {
     }
 
     fn json(&self) -> Value {
-        let best = self.finalists[0];
+        let best = &self.finalists[0];
         let mut params = Map::new();
         for (k, v) in self.params(best) {
             params.insert(k, json!(v));
@@ -395,7 +536,8 @@ impl Report<'_> {
                     .flatten();
                 json!({
                     "params": p,
-                    "iteration": r.iteration,
+                    "iteration": r.iteration(),
+                    "margin": r.margin(),
                     "objective": self.saa[i].objective.as_ref().map(stat_json),
                     "validated": v.and_then(|v| v.objective.as_ref()).map(stat_json),
                     "validated_metrics": v.map(|v| {
@@ -407,6 +549,12 @@ impl Report<'_> {
                     "vs_best": vs_best.map(|(m, ci)| json!({
                         "mean": m, "ci95_low": ci.map(|c| c.0), "ci95_high": ci.map(|c| c.1)
                     })),
+                    "holds_limits": v.map(|_| self.broken[i].is_empty()),
+                    "broken_limits": self.broken.get(i).map(|b| b.iter().map(|c| json!({
+                        "column": c.column,
+                        "mean": c.mean,
+                        if c.upper { "max" } else { "min" }: c.bound,
+                    })).collect::<Vec<_>>()),
                 })
             })
             .collect();
@@ -414,7 +562,7 @@ impl Report<'_> {
         json!({
             "best": {
                 "params": params,
-                "iteration": best.iteration,
+                "iteration": best.iteration(),
                 "objective": self.saa[0].objective.as_ref().map(stat_json),
                 "metrics": metrics,
             },
@@ -428,6 +576,17 @@ impl Report<'_> {
             "validated": validated,
             "optimism_gap": gap,
             "simulate": self.reproduce,
+            "validated_best": self.validated_best.map(|i| {
+                let mut p = Map::new();
+                for (k, v) in self.params(&self.finalists[i]) {
+                    p.insert(k, json!(v));
+                }
+                json!({
+                    "finalist": i,
+                    "params": p,
+                    "simulate": self.reproduce_validated,
+                })
+            }),
         })
     }
 
@@ -456,8 +615,12 @@ impl Report<'_> {
             self.study.skipped,
             self.stopped()
         );
-        let best = self.finalists[0];
-        let _ = writeln!(s, "best design (iteration {}):", best.iteration);
+        let best = &self.finalists[0];
+        let _ = writeln!(
+            s,
+            "best design (iteration {}):",
+            best.iteration().unwrap_or_default()
+        );
         for (k, v) in self.params(best) {
             let _ = writeln!(s, "  {k} = {v:.6e}");
         }
@@ -533,7 +696,49 @@ impl Report<'_> {
                 }
             }
         }
+        if let Some(i) = self.validated_best {
+            let label: Vec<String> = self
+                .params(&self.finalists[i])
+                .iter()
+                .map(|(k, v)| format!("{k} = {v:.4e}"))
+                .collect();
+            let which = if i == 0 {
+                "the best design".to_string()
+            } else {
+                format!("runner-up {i}")
+            };
+            let _ = writeln!(
+                s,
+                "validated best (keeps every limit on the validation seeds): {which}: {}",
+                label.join(", ")
+            );
+        } else if !self.validated.is_empty() {
+            let _ = writeln!(
+                s,
+                "validated best: none of the finalists keeps every limit on the validation seeds"
+            );
+        }
+        for (i, b) in self.broken.iter().enumerate() {
+            if !b.is_empty() {
+                let what: Vec<String> = b.iter().map(|c| c.to_string()).collect();
+                let who = if i == 0 {
+                    "the best".to_string()
+                } else {
+                    format!("runner-up {i}")
+                };
+                let _ = writeln!(
+                    s,
+                    "  {who} breaks on the validation seeds: {}",
+                    what.join(", ")
+                );
+            }
+        }
         let _ = writeln!(s, "reproduce the best design: {}", self.reproduce);
+        if let (Some(i), Some(cmd)) = (self.validated_best, self.reproduce_validated)
+            && i > 0
+        {
+            let _ = writeln!(s, "reproduce the validated best: {cmd}");
+        }
         s
     }
 }

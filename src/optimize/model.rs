@@ -84,6 +84,69 @@ pub fn step(
     Some(snap(&x))
 }
 
+/// The least move from `incumbent` (whose result is `at`) after which the linear models of
+/// the constraints keep `g_j ≤ −backoff[j]`: projections onto each model's tightened boundary
+/// in turn (Kaczmarz sweeps), clamped to the cube. A design that keeps the limits with a
+/// margin at the least cost a first-order model can promise, when the incumbent lies on a
+/// limit. `None` under the conditions of [`step`], or when no constraint needs a move.
+pub fn margin_step(
+    incumbent: &[f64],
+    at: &Evaluation,
+    evaluated: &[(Vec<f64>, Evaluation)],
+    backoff: &[f64],
+) -> Option<Vec<f64>> {
+    let n = incumbent.len();
+    let squared = |x: &[f64]| -> f64 {
+        x.iter()
+            .zip(incumbent)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum()
+    };
+    let mut near: Vec<&(Vec<f64>, Evaluation)> = evaluated
+        .iter()
+        .filter(|(x, e)| !e.is_failed() && x.as_slice() != incumbent)
+        .collect();
+    if near.len() < n || at.is_failed() {
+        return None;
+    }
+    near.sort_by(|a, b| squared(&a.0).total_cmp(&squared(&b.0)));
+    near.truncate(2 * n + 1);
+    let points: Vec<&[f64]> = near.iter().map(|(x, _)| x.as_slice()).collect();
+    let models: Vec<(Vec<f64>, f64)> = (0..at.constraints.len())
+        .map(|j| {
+            let values: Vec<f64> = near.iter().map(|(_, e)| e.constraints[j]).collect();
+            let g = gradient(&points, &values, incumbent, at.constraints[j]);
+            (
+                g,
+                at.constraints[j] + backoff.get(j).copied().unwrap_or(0.0),
+            )
+        })
+        .collect();
+    let value = |x: &[f64], (g, g0): &(Vec<f64>, f64)| -> f64 {
+        g0 + g
+            .iter()
+            .zip(x.iter().zip(incumbent))
+            .map(|(a, (u, v))| a * (u - v))
+            .sum::<f64>()
+    };
+    if models.iter().all(|m| value(incumbent, m) <= 0.0) {
+        return None;
+    }
+    let mut x = incumbent.to_vec();
+    for _sweep in 0..50 {
+        for m in &models {
+            let excess = value(&x, m);
+            let norm2: f64 = m.0.iter().map(|a| a * a).sum();
+            if excess > 0.0 && norm2 > 0.0 {
+                for (xi, a) in x.iter_mut().zip(&m.0) {
+                    *xi = (*xi - excess * a / norm2).clamp(0.0, 1.0);
+                }
+            }
+        }
+    }
+    Some(snap(&x))
+}
+
 /// The gradient of the linear model `v(x) ≈ v₀ + g·(x − x₀)` through `(x₀, v₀)` that fits
 /// `values` at `points` best in least squares. A vanishing ridge keeps the normal equations
 /// solvable when the points do not span every direction (that direction's slope is then 0).
@@ -109,7 +172,7 @@ fn gradient(points: &[&[f64]], values: &[f64], x0: &[f64], v0: f64) -> Vec<f64> 
 
 /// Solves the `n × n` system `a x = b` (row-major) by Gaussian elimination with partial
 /// pivoting; a zero pivot leaves that unknown 0.
-fn solve(mut a: Vec<f64>, mut b: Vec<f64>) -> Vec<f64> {
+pub(super) fn solve(mut a: Vec<f64>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for k in 0..n {
         let p = (k..n)
@@ -274,6 +337,39 @@ mod tests {
         assert!(
             (g[0] + 2.0).abs() < 1e-8 && (g[1] - 0.5).abs() < 1e-8,
             "{g:?}"
+        );
+    }
+
+    #[test]
+    fn a_margin_step_is_the_least_move_that_keeps_the_tightened_constraints() {
+        // g = 0.5 − x₀ − x₁ ≤ 0, incumbent on the boundary at (0.25, 0.25): a margin of 0.1
+        // is x₀ + x₁ = 0.6, nearest at (0.3, 0.3) (the normal's direction).
+        let eval = |x: &[f64]| feasible(x[0] * x[0], &[0.5 - x[0] - x[1]]);
+        let x0 = vec![0.25, 0.25];
+        let evaluated: Vec<(Vec<f64>, Evaluation)> = [[0.7, 0.5], [0.6, 0.1], [0.1, 0.6]]
+            .iter()
+            .map(|x| (x.to_vec(), eval(x)))
+            .collect();
+        let x = margin_step(&x0, &eval(&x0), &evaluated, &[0.1]).unwrap();
+        assert!(
+            (x[0] - 0.3).abs() < 1e-6 && (x[1] - 0.3).abs() < 1e-6,
+            "{x:?}"
+        );
+        // Near a face the move slides along it: from (0.95, 0.0) toward +x₀ and +x₁ it is
+        // clamped at x₀ = 1 and takes the rest in x₁.
+        let eval = |x: &[f64]| feasible(0.0, &[1.05 - x[0] - x[1]]);
+        let x0 = vec![0.95, 0.1];
+        let evaluated: Vec<(Vec<f64>, Evaluation)> = [[0.5, 0.5], [0.9, 0.4], [0.2, 0.9]]
+            .iter()
+            .map(|x| (x.to_vec(), eval(x)))
+            .collect();
+        let x = margin_step(&x0, &eval(&x0), &evaluated, &[0.2]).unwrap();
+        assert_eq!(x[0], 1.0);
+        assert!((x[0] + x[1] - 1.25).abs() < 1e-5, "{x:?}");
+        // Already inside by the margin: no move.
+        assert_eq!(
+            margin_step(&[0.7, 0.7], &eval(&[0.7, 0.7]), &evaluated, &[0.2]),
+            None
         );
     }
 

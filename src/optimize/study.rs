@@ -29,6 +29,31 @@ pub struct Assessed {
     pub per_replicate: Vec<(u32, f64)>,
 }
 
+/// One limit on a replicate mean, checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitCheck {
+    /// The results column or derived quantity bounded (`deform_peak_xy_m`, …).
+    pub column: String,
+    /// Whether the bound is a maximum (else a minimum).
+    pub upper: bool,
+    /// The bound, in the column's unit.
+    pub bound: f64,
+    /// The replicate mean, if every replicate has the value.
+    pub mean: Option<f64>,
+    /// The excess relative to the bound: ≤ 0 holds, NaN when the mean is missing.
+    pub g: f64,
+}
+
+impl std::fmt::Display for LimitCheck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let op = if self.upper { "≤" } else { "≥" };
+        match self.mean {
+            Some(m) => write!(f, "{} {m:.4e} (limit {op} {:.4e})", self.column, self.bound),
+            None => write!(f, "{} missing (limit {op} {:.4e})", self.column, self.bound),
+        }
+    }
+}
+
 /// The physics as a [`Problem`]: factors on the unit cube → model keys → jobs.
 pub struct Study<'a> {
     plan: &'a Plan,
@@ -318,16 +343,64 @@ impl<'a> Study<'a> {
 
     /// The limits on replicate means, as g ≤ 0 relative to each limit.
     fn constraints(&self, a: &Assessed) -> Vec<f64> {
+        self.checks(a).iter().map(|c| c.g).collect()
+    }
+
+    /// The standard error of each limit's replicate mean (relative to the limit, as the
+    /// constraint values), pooled as a root mean square over the designs `xs` of the search:
+    /// how far the mean of the search's common seeds may stand from a design's true mean. One
+    /// value per constraint; 0 with a single replicate.
+    pub fn constraint_spread(&self, xs: &[&[f64]]) -> Vec<f64> {
+        let replicates = self.plan.replicates();
+        let mut sum = vec![0.0; self.limit_count()];
+        let mut designs = 0usize;
+        for x in xs {
+            let specs = self.specs_of(x, 0, self.plan.file.seed, replicates);
+            let per: Vec<Vec<f64>> = specs
+                .iter()
+                .map(|s| self.constraints(&self.assess(std::slice::from_ref(s))))
+                .collect();
+            if replicates < 2 || per.iter().flatten().any(|g| !g.is_finite()) {
+                continue;
+            }
+            designs += 1;
+            let n = per.len() as f64;
+            for (j, total) in sum.iter_mut().enumerate() {
+                let mean = per.iter().map(|g| g[j]).sum::<f64>() / n;
+                let var = per.iter().map(|g| (g[j] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                *total += var / n;
+            }
+        }
+        sum.iter()
+            .map(|t| {
+                if designs > 0 {
+                    (t / designs as f64).sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// The constraint values of `a` (≤ 0 holds), as the search judges them.
+    pub fn constraint_values(&self, a: &Assessed) -> Vec<f64> {
+        self.constraints(a)
+    }
+
+    /// The limits on replicate means that `a` breaks (a missing mean breaks its limit), in
+    /// the order of [`Study::checks`].
+    pub fn broken(&self, a: &Assessed) -> Vec<LimitCheck> {
+        self.checks(a)
+            .into_iter()
+            .filter(|c| c.g.is_nan() || c.g > 0.0)
+            .collect()
+    }
+
+    /// Every limit on replicate means checked against `a`: the deformation, the temperature
+    /// rise, then `[rank.limits]` (max before min for each column).
+    fn checks(&self, a: &Assessed) -> Vec<LimitCheck> {
         let mean = |name: &str| a.means.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
-        let mut g = Vec::new();
-        if let Some(max) = self.limits.max_deform_xy_m {
-            g.push(mean("deform_peak_xy_m").map_or(f64::NAN, |xy| xy / max - 1.0));
-        }
-        if let Some(max) = self.limits.max_temp_rise_k {
-            g.push(mean("temp_rise_max_k").map_or(f64::NAN, |t| t / max - 1.0));
-        }
-        // `[rank.limits]`: the excess over each bound relative to the bound (or absolute for a
-        // bound of 0), as the limits above.
+        // The excess over a bound relative to the bound (or absolute for a bound of 0).
         let relative = |excess: f64, bound: f64| {
             if bound == 0.0 {
                 excess
@@ -335,16 +408,39 @@ impl<'a> Study<'a> {
                 excess / bound.abs()
             }
         };
+        // `ratio`: the excess as `mean / bound − 1`, as the search has always judged the
+        // deformation and temperature limits (equal to `relative` up to rounding).
+        let check = |column: &str, bound: f64, upper: bool, ratio: bool| {
+            let m = mean(column);
+            let g = m.map_or(f64::NAN, |v| match (ratio, upper) {
+                (true, _) => v / bound - 1.0,
+                (false, true) => relative(v - bound, bound),
+                (false, false) => relative(bound - v, bound),
+            });
+            LimitCheck {
+                column: column.to_string(),
+                upper,
+                bound,
+                mean: m,
+                g,
+            }
+        };
+        let mut out = Vec::new();
+        if let Some(max) = self.limits.max_deform_xy_m {
+            out.push(check("deform_peak_xy_m", max, true, true));
+        }
+        if let Some(max) = self.limits.max_temp_rise_k {
+            out.push(check("temp_rise_max_k", max, true, true));
+        }
         for l in &self.limits.columns {
-            let m = mean(&l.column);
             if let Some(max) = l.max {
-                g.push(m.map_or(f64::NAN, |v| relative(v - max, max)));
+                out.push(check(&l.column, max, true, false));
             }
             if let Some(min) = l.min {
-                g.push(m.map_or(f64::NAN, |v| relative(min - v, min)));
+                out.push(check(&l.column, min, false, false));
             }
         }
-        g
+        out
     }
 
     /// The jobs evaluated so far.
