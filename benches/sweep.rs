@@ -1,6 +1,6 @@
 //! A whole sweep through the executor, into a temporary folder, at 1 and 2 threads:
 //! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
-//! 64 paper-length jobs with spectral analysis off. Targets (issues 4 and 6): 2 threads ≥ 1.9×
+//! 64 paper-length jobs with spectral analysis off and on. Targets (issues 4 and 6): 2 threads ≥ 1.9×
 //! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
 //! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
 //! scalar job's (benches/batch.rs).
@@ -23,6 +23,12 @@ const PAPER_64: &str = "name = \"bench64\"\nbase = \"paper-classic\"\nseed = 202
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, PAPER, threads);
+}
+
+/// The same 64 jobs with spectral analysis on (issue 20: at most 1.4× the time with it off).
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn paper_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(bencher, &PAPER_64.replace("= false", "= true"), threads);
 }
 
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]

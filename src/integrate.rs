@@ -241,7 +241,22 @@ impl<V: Real> Run<V> {
     /// Integrates every lane from rest at q = q̇ = 0 (MODEL.md §4), calling `observer` at the
     /// start of every step; one outcome per lane.
     #[inline(always)]
-    pub fn integrate<O: Observer<V>>(mut self, observer: &mut O) -> Vec<Outcome> {
+    pub fn integrate<O: Observer<V>>(self, observer: &mut O) -> Vec<Outcome> {
+        // Two instances of the step, so that a job without coupling carries no trace of it in
+        // the inner loop (a run-time test there cost a third of the step's speed).
+        if self.coupling.is_some() {
+            self.integrate_as::<O, true>(observer)
+        } else {
+            self.integrate_as::<O, false>(observer)
+        }
+    }
+
+    /// [`integrate`](Self::integrate), with `COUPLED` = whether [`Run::coupling`] is set.
+    #[inline(always)]
+    fn integrate_as<O: Observer<V>, const COUPLED: bool>(
+        mut self,
+        observer: &mut O,
+    ) -> Vec<Outcome> {
         assert_eq!(self.rngs.len(), V::LANES, "one random stream per lane");
         assert_eq!(self.divergence_limits_m.len(), V::LANES);
         assert!(
@@ -321,12 +336,12 @@ impl<V: Real> Run<V> {
                     }
                 }
                 k_q[s] = stage_qd;
-                if let Some(couplings) = &self.coupling {
+                if COUPLED && let Some(couplings) = &self.coupling {
                     for i in 0..4 {
                         factors[i] = factors_in_lanes(couplings, stage_t[i], i, &mut floored);
                     }
                 }
-                let scale = self.coupling.as_ref().map(|_| &factors);
+                let scale = if COUPLED { Some(&factors) } else { None };
                 dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, scale, &mut r[s]);
                 if let Some(h) = &self.heating {
                     k_t[s] = h.rates(&stage_t, &r[s]);
