@@ -31,22 +31,7 @@ pub fn step(
     radius: f64,
 ) -> Option<Vec<f64>> {
     let n = incumbent.len();
-    let squared = |x: &[f64]| -> f64 {
-        x.iter()
-            .zip(incumbent)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum()
-    };
-    let mut near: Vec<&(Vec<f64>, Evaluation)> = evaluated
-        .iter()
-        .filter(|(x, e)| !e.is_failed() && x.as_slice() != incumbent)
-        .collect();
-    if near.len() < n || at.is_failed() {
-        return None;
-    }
-    // A stable sort: equidistant designs keep the order they were told in.
-    near.sort_by(|a, b| squared(&a.0).total_cmp(&squared(&b.0)));
-    near.truncate(2 * n + 1);
+    let near = nearest(incumbent, at, evaluated)?;
     let points: Vec<&[f64]> = near.iter().map(|(x, _)| x.as_slice()).collect();
     let model = |value: &dyn Fn(&Evaluation) -> f64| -> Vec<f64> {
         let values: Vec<f64> = near.iter().map(|(_, e)| value(e)).collect();
@@ -95,22 +80,7 @@ pub fn margin_step(
     evaluated: &[(Vec<f64>, Evaluation)],
     backoff: &[f64],
 ) -> Option<Vec<f64>> {
-    let n = incumbent.len();
-    let squared = |x: &[f64]| -> f64 {
-        x.iter()
-            .zip(incumbent)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum()
-    };
-    let mut near: Vec<&(Vec<f64>, Evaluation)> = evaluated
-        .iter()
-        .filter(|(x, e)| !e.is_failed() && x.as_slice() != incumbent)
-        .collect();
-    if near.len() < n || at.is_failed() {
-        return None;
-    }
-    near.sort_by(|a, b| squared(&a.0).total_cmp(&squared(&b.0)));
-    near.truncate(2 * n + 1);
+    let near = nearest(incumbent, at, evaluated)?;
     let points: Vec<&[f64]> = near.iter().map(|(x, _)| x.as_slice()).collect();
     let models: Vec<(Vec<f64>, f64)> = (0..at.constraints.len())
         .map(|j| {
@@ -145,6 +115,33 @@ pub fn margin_step(
         }
     }
     Some(snap(&x))
+}
+
+/// The `2D + 1` designs of `evaluated` nearest `incumbent` that did not fail, the incumbent
+/// left out; `None` when fewer than `D` are usable or the incumbent's own result `at` failed.
+fn nearest<'a>(
+    incumbent: &[f64],
+    at: &Evaluation,
+    evaluated: &'a [(Vec<f64>, Evaluation)],
+) -> Option<Vec<&'a (Vec<f64>, Evaluation)>> {
+    let n = incumbent.len();
+    let squared = |x: &[f64]| -> f64 {
+        x.iter()
+            .zip(incumbent)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum()
+    };
+    let mut near: Vec<&(Vec<f64>, Evaluation)> = evaluated
+        .iter()
+        .filter(|(x, e)| !e.is_failed() && x.as_slice() != incumbent)
+        .collect();
+    if near.len() < n || at.is_failed() {
+        return None;
+    }
+    // A stable sort: equidistant designs keep the order they were told in.
+    near.sort_by(|a, b| squared(&a.0).total_cmp(&squared(&b.0)));
+    near.truncate(2 * n + 1);
+    Some(near)
 }
 
 /// The gradient of the linear model `v(x) ≈ v₀ + g·(x − x₀)` through `(x₀, v₀)` that fits
