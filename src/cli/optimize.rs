@@ -604,8 +604,8 @@ impl Report<'_> {
         let _ = writeln!(
             s,
             "{}: {} designs evaluated in {} iterations after the initial {} (CMA-ES with model \
-             steps on the unit cube), {} rejected by the modal screen; {} jobs run, {} found in \
-             the table; stopped: {}",
+             and surrogate steps on the unit cube), {} rejected by the modal screen; {} jobs run, \
+             {} found in the table; stopped: {}",
             self.plan.file.name,
             o.evaluations,
             o.iterations,
