@@ -294,14 +294,12 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_step_keeps_to_the_modelled_constraint_and_out_of_the_rejected_region() {
-        // Minimise x + y subject to x + 2y ≥ 0.8: the optimum is the vertex (0, 0.4) of the
-        // square. Designs with x > 0.7 were rejected by the screen.
-        let points = halton(40);
-        let (accepted, rejected): (Vec<Vec<f64>>, Vec<Vec<f64>>) =
-            points.into_iter().partition(|x| x[0] <= 0.7);
-        let known = evaluated(&accepted, |x| Evaluation {
+    /// Minimise x + y subject to x + 2y ≥ 0.8 over 40 Halton designs, those `accepted` by a
+    /// screen evaluated, the others rejected: one step from the best accepted design.
+    fn step_past_a_screen(accepted: impl Fn(&[f64]) -> bool, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let (kept, rejected): (Vec<Vec<f64>>, Vec<Vec<f64>>) =
+            halton(40).into_iter().partition(|x| accepted(x));
+        let known = evaluated(&kept, |x| Evaluation {
             objective: x[0] + x[1],
             constraints: vec![0.8 - x[0] - 2.0 * x[1]],
         });
@@ -311,27 +309,20 @@ mod tests {
             rejected: &rejected,
             pending: &[],
         };
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let x = step(&x0, &k, 0.2, &mut rng).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (step(&x0, &k, 0.2, &mut rng).unwrap(), x0)
+    }
+
+    #[test]
+    fn a_step_keeps_to_the_modelled_constraint_and_out_of_the_rejected_region() {
+        // The optimum is the vertex (0, 0.4) of the square; designs with x > 0.7 rejected.
+        let (x, x0) = step_past_a_screen(|x| x[0] <= 0.7, 2);
         assert!(0.8 - x[0] - 2.0 * x[1] <= 1e-9, "infeasible step {x:?}");
         assert!(x[0] + x[1] < x0[0] + x0[1], "{x:?} no better than {x0:?}");
         assert!(distance(&x, &[0.0, 0.4]) < 0.05, "{x:?}");
 
         // With the low half of x rejected instead, the step stays where designs were accepted.
-        let points = halton(40);
-        let (accepted, rejected): (Vec<Vec<f64>>, Vec<Vec<f64>>) =
-            points.into_iter().partition(|x| x[0] >= 0.5);
-        let known = evaluated(&accepted, |x| Evaluation {
-            objective: x[0] + x[1],
-            constraints: vec![0.8 - x[0] - 2.0 * x[1]],
-        });
-        let x0 = incumbent(&known);
-        let k = Known {
-            evaluated: &known,
-            rejected: &rejected,
-            pending: &[],
-        };
-        let x = step(&x0, &k, 0.2, &mut rng).unwrap();
+        let (x, _) = step_past_a_screen(|x| x[0] >= 0.5, 2);
         assert!(x[0] >= 0.45, "{x:?} aims into the rejected half");
     }
 
