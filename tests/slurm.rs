@@ -137,28 +137,24 @@ fn a_sharded_sweep_on_slurm_equals_the_single_machine_run() {
         "Slurm's table differs from the single run"
     );
 
-    // Again from scratch; shard 2 is cancelled mid-run (SIGTERM), so the merge never runs;
-    // `--missing` resubmits that shard alone and the table completes.
+    // Again from scratch as an array of 2; shard 1 is cancelled mid-run (SIGTERM), so the
+    // merge never runs; `--missing` resubmits that shard alone and the table completes.
     std::fs::remove_dir_all(dir.join("results")).unwrap();
-    let script = mountsweep(&["slurm", "g.toml", "--shards", "4"], dir);
+    let script = mountsweep(&["slurm", "g.toml", "--shards", "2"], dir);
     let (array, merge) = cluster.submit(&text(&script.stdout), dir);
-    // Cancel as soon as the task runs: its 24 jobs are three batches of eight (one SIMD width
-    // on one CPU) of about a second each, and a stopped run finishes only the batch in
-    // flight.
-    let task = format!("{array}_2");
+    // Cancel once the shard's first part is on disk: the run is then provably under way, and
+    // its 48 jobs are six batches of eight (one SIMD width on one CPU), so five are still to
+    // run; a stopped run finishes only the batch in flight. Waiting for Slurm's RUNNING
+    // instead left too little time on a fast machine.
+    let task = format!("{array}_1");
+    let parts = dir.join("results/g.shards/g-shard-1-of-2.parquet.parts");
     let started = Instant::now();
-    loop {
-        let out = cluster
-            .command("squeue")
-            .args(["-h", "-j", &task, "-o", "%T"])
-            .output()
-            .unwrap();
-        if text(&out.stdout).contains("RUNNING") {
-            break;
-        }
+    while !std::fs::read_dir(&parts).is_ok_and(|mut d| {
+        d.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".parquet")))
+    }) {
         assert!(
             started.elapsed() < Duration::from_secs(120),
-            "task 2 never ran"
+            "shard 1 wrote no part"
         );
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -187,11 +183,14 @@ fn a_sharded_sweep_on_slurm_equals_the_single_machine_run() {
         !dir.join("results/g.parquet").exists(),
         "the merge ran after a failed shard"
     );
-    assert!(!dir.join("results/g.shards/g-shard-2-of-4.parquet").exists());
+    assert!(
+        !dir.join("results/g.shards/g-shard-1-of-2.parquet").exists(),
+        "the cancelled shard finished"
+    );
 
-    let missing = mountsweep(&["slurm", "g.toml", "--shards", "4", "--missing"], dir);
+    let missing = mountsweep(&["slurm", "g.toml", "--shards", "2", "--missing"], dir);
     let missing = text(&missing.stdout);
-    assert!(missing.contains("#SBATCH --array=2\n"), "{missing}");
+    assert!(missing.contains("#SBATCH --array=1\n"), "{missing}");
     cluster.submit(&missing, dir);
     cluster.drain();
     let completed = read(&dir.join("results/g.parquet"));
