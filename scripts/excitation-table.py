@@ -3,12 +3,14 @@
 that put the energy in (frame or road, engine, torque: MODEL.md §8's input works), with the
 spread over seeds.
 
-    python3 scripts/excitation-table.py [MOUNTSWEEP] [--seeds N] [--paper]
+    python3 scripts/excitation-table.py [MOUNTSWEEP] [--seeds N] [--paper | --band]
 
 MOUNTSWEEP defaults to target/release/mountsweep. Standard library only. Prints a Markdown
 table on stdout. With --paper, instead: the paper's two presets as they are (uniform frame
 excitation, engine, torque, spectral analysis on), each input's share of the work next to
-its partial coherence with the heat flux — the paper's question, answered both ways.
+its partial coherence with the heat flux — the paper's question, answered both ways. With
+--band, the same for the class C road and the psd excitation, the coherence over the full band
+next to the coherence over the default band (`spectral.band_hz`, MODEL.md §7).
 """
 
 import json
@@ -108,6 +110,57 @@ def paper(binary, seeds):
     )
 
 
+def band(binary, seeds):
+    names = {"engine": "f_in"}
+    kinds = [("road", ROAD), ("psd", PSD)]
+    print("| input | road: share of the work | road: coherence, full band | road: coherence, band | "
+          "psd: share of the work | psd: coherence, full band | psd: coherence, band |")
+    print("|---|---|---|---|---|---|---|")
+    runs = {}
+    for kind, sets in kinds:
+        for label, extra in [("full", ["spectral.band_hz=5000.0"]), ("band", [])]:
+            runs[kind, label] = [
+                simulate(binary, sets + extra + ["solver.steps=262144"], seed)
+                for seed in range(seeds)
+            ]
+    def coh(r, k):
+        v = r["coherence"]["partial"][names.get(k, k)]["rms"]
+        return v
+    for k in INPUTS + ["multiple"]:
+        cells = []
+        for kind, _ in kinds:
+            if k == "multiple":
+                cells.append("")
+            else:
+                shares = [r["work_in_j"][k] / sum(r["work_in_j"].values()) for r in runs[kind, "band"]]
+                m, sd = spread(shares)
+                cells.append("%.3g ± %.2g %%" % (100 * m, 100 * sd))
+            for label in ["full", "band"]:
+                if k == "multiple":
+                    values = [r["coherence"]["multiple"]["rms"] for r in runs[kind, label]]
+                else:
+                    values = [coh(r, k) for r in runs[kind, label]]
+                if any(v is None for v in values):
+                    cells.append("— (still)")
+                else:
+                    m, sd = spread(values)
+                    cells.append("%.3f ± %.3f" % (m, sd))
+        print("| %s | %s |" % (k, " | ".join(cells)))
+    print()
+    parts = []
+    for kind, _ in kinds:
+        c = runs[kind, "band"][0]["coherence"]
+        f = runs[kind, "full"][0]["coherence"]
+        parts.append(
+            "%s: band %.1f Hz, decimation %d, %d bins and %d averages (full band: 2048 bins, %d averages)"
+            % (kind, c["band_hz"], c["decimation"], c["bins_used"]["multiple"], c["averages"], f["averages"])
+        )
+    print(
+        "%d seeds (0 … %d), 262 144 steps; ± is one standard deviation over the seeds; %s."
+        % (seeds, seeds - 1, "; ".join(parts))
+    )
+
+
 def main():
     argv = sys.argv[1:]
     seeds = 6
@@ -116,10 +169,14 @@ def main():
         seeds = int(argv[i + 1])
         del argv[i : i + 2]
     only_paper = "--paper" in argv
-    argv = [a for a in argv if a != "--paper"]
+    only_band = "--band" in argv
+    argv = [a for a in argv if a not in ("--paper", "--band")]
     binary = argv[0] if argv else os.path.join(ROOT, "target", "release", "mountsweep")
     if only_paper:
         paper(binary, seeds)
+        return
+    if only_band:
+        band(binary, seeds)
         return
     print(
         "| excitation | k₁ (N s/m) | heat (J) | mean power (W) | frame/road share | "

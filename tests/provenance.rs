@@ -340,9 +340,10 @@ fn the_table_holds_its_model_and_sweep_file_and_show_prints_them_back() {
     let summary = mountsweep(&["show", table], d);
     ok(&summary);
     let s = text(&summary.stdout);
+    let schema = format!("schema {}", mountsweep::sweep::SCHEMA_VERSION);
     for want in [
         "4 rows (4 ok, 0 diverged, 0 error) of a plan of 4 jobs, shard 0/1",
-        "schema 5",
+        &schema,
         &plan.fingerprint,
         "parameters: mounts.z.c1",
         "made by the sweep file kept.toml",

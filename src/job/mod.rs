@@ -63,7 +63,7 @@ impl Workspace {
     fn estimator(&mut self, model: &Model) -> Option<HeatCoherence> {
         model
             .nperseg
-            .map(|n| HeatCoherence::reuse(self.estimators.pop(), n, model.dt_s))
+            .map(|n| HeatCoherence::reuse(self.estimators.pop(), n, model.dt_s, model.band_hz))
     }
 
     fn keep(&mut self, estimators: impl IntoIterator<Item = HeatCoherence>) {

@@ -40,6 +40,8 @@ pub struct Model {
     pub divergence_limit_m: f64,
     /// Welch segment length when spectral analysis is on.
     pub nperseg: Option<usize>,
+    /// Highest frequency the spectral analysis reports (Hz); `None` for the full band.
+    pub band_hz: Option<f64>,
     pub thermal: Option<Thermal>,
     /// Things the user should know about this model that do not stop it running.
     pub warnings: Vec<String>,
@@ -374,6 +376,16 @@ impl ModelFile {
         } else {
             None
         };
+        let band_hz = match self.spectral.band_hz {
+            Some(b) => {
+                let b = c.positive("spectral.band_hz", b);
+                (b < 0.5 / dt_s).then_some(b)
+            }
+            None if self.spectral.enabled => {
+                default_band_hz(&frame, engine.as_ref(), duration_s).filter(|&b| b < 0.5 / dt_s)
+            }
+            None => None,
+        };
 
         let thermal = self.thermal.as_ref().map(|th| {
             let ambient_c = c.number(
@@ -455,6 +467,7 @@ impl ModelFile {
             steps,
             divergence_limit_m,
             nperseg,
+            band_hz,
             thermal,
             warnings,
             implausible: c.implausible,
@@ -675,6 +688,35 @@ impl ModelFile {
             }
         }
     }
+}
+
+/// The spectral band of a job whose `spectral.band_hz` is not given (MODEL.md §7): for a
+/// `road`, `psd` or `file` excitation the highest frequency an input is given power at — the
+/// excitation's top frequency (the band synthesised; for a file 1/(8 Δ), what its cubic
+/// Hermite resampling carries faithfully) or the engine's second order at its highest speed,
+/// whichever is higher. Above it only the drive torque's step-by-step noise drives the flux,
+/// and a linear coherence finds nothing else there. The paper's `uniform` excitation, `sine`
+/// and `none` keep the full band.
+fn default_band_hz(
+    frame: &FrameMotion,
+    engine: Option<&InertialForce>,
+    duration_s: f64,
+) -> Option<f64> {
+    let top = match frame {
+        FrameMotion::Psd { band_hz, .. } => band_hz.1,
+        FrameMotion::Road { road, .. } => road.band_hz().1,
+        FrameMotion::File { grid } => 0.125 / grid.interval_s,
+        FrameMotion::Uniform { .. } | FrameMotion::Sine { .. } | FrameMotion::None => {
+            return None;
+        }
+    };
+    let order_hz = engine.map_or(0.0, |e| {
+        let fastest = e
+            .crank_rad_s
+            .max(e.crank_rad_s + e.accel_rad_s2 * duration_s);
+        2.0 * fastest / (2.0 * std::f64::consts::PI)
+    });
+    Some(top.max(order_hz))
 }
 
 /// The band `key` as given, or `default`; inside (0, 1/(2Δ)) and holding at least one bin of

@@ -429,6 +429,9 @@ pub struct SpectralFile {
     /// Welch segment length (default: 4096 samples).
     #[serde(deserialize_with = "whole_number")]
     pub nperseg: u64,
+    /// Highest frequency analysed (Hz); absent: the excitation kind's default (MODEL.md §7).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<f64>,
 }
 
 impl Default for SpectralFile {
@@ -436,6 +439,7 @@ impl Default for SpectralFile {
         Self {
             enabled: true,
             nperseg: 4096,
+            band_hz: None,
         }
     }
 }

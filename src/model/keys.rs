@@ -128,6 +128,10 @@ fn full_example() -> ModelFile {
                 floor: Some(0.0),
             }),
         }),
+        spectral: super::file::SpectralFile {
+            band_hz: Some(0.0),
+            ..super::file::SpectralFile::default()
+        },
         ..ModelFile::default()
     }
 }

@@ -153,6 +153,10 @@ pub struct CoherenceSummary {
     pub multiple: Option<Reduction>,
     pub nperseg: usize,
     pub averages: usize,
+    /// The band's edge (Hz) when the analysis was band-limited, `None` for the full band.
+    pub band_hz: Option<f64>,
+    /// The decimation factor D of a band-limited analysis (1: none).
+    pub decimation: usize,
 }
 
 impl Conditioning {
@@ -167,6 +171,8 @@ impl Conditioning {
             multiple: reduce(&self.multiple, &[&self.output_total]),
             nperseg,
             averages,
+            band_hz: None,
+            decimation: 1,
         }
     }
 }
@@ -195,6 +201,8 @@ impl CoherenceSummary {
             "multiple": red(&self.multiple),
             "nperseg": self.nperseg,
             "averages": self.averages,
+            "band_hz": self.band_hz,
+            "decimation": self.decimation,
             "bins_used": Value::Object(bins),
         })
     }

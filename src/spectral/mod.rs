@@ -5,9 +5,11 @@
 //! coherences to min, max and RMS; [`HeatCoherence`] is the job's observer that ties them to the
 //! model's channels.
 
+pub mod band;
 pub mod conditioning;
 pub mod welch;
 
+pub use band::{Band, Decimator};
 pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition};
 pub use welch::{CrossSpectra, WelchMatrix, analysis_bytes, welch_record};
 
@@ -19,47 +21,96 @@ pub const INPUTS: [&str; 8] = [
     "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "f_in", "torque",
 ];
 
-/// The observer that feeds x₀ … ψ₀, F_in, M and P at every tₙ into a Welch matrix.
+/// The observer that feeds x₀ … ψ₀, F_in, M and P at every tₙ into a Welch matrix — through
+/// one anti-alias filter and every D-th sample kept, when the band is limited ([`band`]).
 #[derive(Debug)]
 pub struct HeatCoherence {
     welch: WelchMatrix,
+    decimator: Option<Decimator>,
+    band: Band,
+    /// The job's segment length (samples at the step).
+    nperseg: usize,
+    fs_hz: f64,
 }
 
 impl HeatCoherence {
-    /// Segments of `nperseg` samples of a job with step `dt_s`.
-    pub fn new(nperseg: usize, dt_s: f64) -> Self {
+    /// Segments of `nperseg` samples of a job with step `dt_s`, the spectra reported up to
+    /// `band_hz` (`None`: the full band).
+    pub fn new(nperseg: usize, dt_s: f64, band_hz: Option<f64>) -> Self {
+        let fs_hz = 1.0 / dt_s;
+        let band = Band::choose(nperseg, fs_hz, band_hz);
+        let d = band.factor;
+        let decimator = band
+            .limit_hz
+            .filter(|_| d > 1)
+            .map(|limit| Decimator::new(INPUTS.len() + 1, d, band::lowpass(d, fs_hz, limit)));
         Self {
-            welch: WelchMatrix::new(INPUTS.len() + 1, nperseg, 1.0 / dt_s),
+            welch: WelchMatrix::new(INPUTS.len() + 1, nperseg / d, fs_hz / d as f64),
+            decimator,
+            band,
+            nperseg,
+            fs_hz,
         }
     }
 
     /// Like [`new`](Self::new), but reusing the estimator of an earlier job when it has the
-    /// same shape: its FFT plan and its 2.5 MB of buffers, which a sweep would otherwise
-    /// plan and allocate (and fault in) for every job.
-    pub fn reuse(earlier: Option<Self>, nperseg: usize, dt_s: f64) -> Self {
+    /// same shape: its FFT plan and its buffers (2.5 MB at the full band), which a sweep would
+    /// otherwise plan and allocate (and fault in) for every job.
+    pub fn reuse(earlier: Option<Self>, nperseg: usize, dt_s: f64, band_hz: Option<f64>) -> Self {
         match earlier {
-            Some(mut c) if c.welch.fits(INPUTS.len() + 1, nperseg, 1.0 / dt_s) => {
+            Some(mut c)
+                if c.nperseg == nperseg
+                    && c.fs_hz == 1.0 / dt_s
+                    && c.band == Band::choose(nperseg, 1.0 / dt_s, band_hz) =>
+            {
                 c.welch.reset();
+                if let Some(d) = &mut c.decimator {
+                    d.reset();
+                }
                 c
             }
-            _ => Self::new(nperseg, dt_s),
+            _ => Self::new(nperseg, dt_s, band_hz),
         }
     }
 
-    /// The cross-spectral matrix of what was seen.
+    /// The band analysed and its decimation factor.
+    pub fn band(&self) -> Band {
+        self.band
+    }
+
+    /// The cross-spectral matrix of what was seen, bins 0 up to the band's edge.
     pub fn spectra(&self) -> CrossSpectra {
-        self.welch.finish()
+        let mut s = self.welch.finish();
+        let last = self.band.last_bin(s.bins(), s.fs_hz / s.nperseg as f64);
+        s.matrix.truncate(last + 1);
+        s
     }
 
     /// The conditioned spectra, bin by bin (for pictures of γ²(f)).
     pub fn conditioning(&self) -> Conditioning {
-        condition(&self.welch.finish())
+        condition(&self.spectra())
     }
 
-    /// The partial and multiple coherences of the heat flux with the eight inputs.
+    /// The partial and multiple coherences of the heat flux with the eight inputs, over the
+    /// band's bins.
     pub fn summary(&self) -> CoherenceSummary {
-        let s = self.welch.finish();
-        condition(&s).summary(&INPUTS, s.nperseg, s.averages)
+        let s = self.spectra();
+        let mut summary = condition(&s).summary(&INPUTS, self.nperseg, s.averages);
+        summary.band_hz = self.band.limit_hz;
+        summary.decimation = self.band.factor;
+        summary
+    }
+
+    #[inline(always)]
+    fn push(&mut self, sample: &[f64; INPUTS.len() + 1]) {
+        match &mut self.decimator {
+            None => self.welch.push(sample),
+            Some(d) => {
+                if let Some(y) = d.push(sample) {
+                    self.welch.push(y);
+                }
+            }
+        }
     }
 }
 
@@ -68,7 +119,7 @@ impl HeatCoherence {
     #[inline(always)]
     pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
         let q0 = &s.frame.q0;
-        self.welch.push(&[
+        self.push(&[
             q0[0].lane(lane),
             q0[1].lane(lane),
             q0[2].lane(lane),

@@ -480,7 +480,7 @@ fn combine(lanes: &[f64; 8]) -> f64 {
 /// Segments whose spectra are kept and added to the sums in one pass: the pass is limited by
 /// moving the sums (45 pairs × 2049 bins × 16 bytes, 1.5 MB) through the cache, so doing it
 /// once per two segments halves that. Four and eight measured no faster and hold more.
-const BATCH: usize = 2;
+const BATCH: usize = 4;
 
 /// Bins per block: a block's spectra (2 segments × 9 channels × 2 × 128 f64, 37 KB) stay in
 /// L1 while all 45 pairs read them and each sum is loaded and stored once.

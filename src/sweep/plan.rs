@@ -18,7 +18,7 @@ use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
 /// engine force's own cosine; 5: 32-bit uniform draws; 6: the `t_fail_s` column); part of
 /// every job key, so results of another version are rerun, never mixed in.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// One job of a plan: which design, which replicate, its seed and keys.
 #[derive(Debug, Clone, PartialEq)]

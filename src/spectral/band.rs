@@ -1,0 +1,350 @@
+//! Band-limited analysis (MODEL.md §7, `spectral.band_hz`): every channel through one
+//! anti-alias filter, then every D-th sample kept, so that the Welch estimate of the band
+//! below `band_hz` costs 1/D of the full-band one.
+//!
+//! Coherence and partial coherence are ratios in which a filter common to every channel
+//! cancels (|H|² above and below), so filtering changes them only through what the filter
+//! leaves of the frequencies above the band: the stopband is 100 dB down. The segments keep
+//! their duration (nperseg/D decimated samples) and therefore the bin spacing fs/nperseg, and
+//! the filter is centred — output m is the filtered signal at sample m·D, samples before the
+//! record taken as zero — so a decimated segment spans the same samples as the full-band
+//! segment it stands for. A segment that would need samples past the record's end (the
+//! filter's half length) is not formed.
+
+use std::f64::consts::PI;
+
+/// Stopband attenuation of the anti-alias filter (dB).
+const ATTENUATION_DB: f64 = 100.0;
+
+/// How a job's spectra are band-limited: the band kept and the decimation factor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Band {
+    /// Highest frequency reported (Hz); `None` for the full band up to fs/2.
+    pub limit_hz: Option<f64>,
+    /// D: every D-th filtered sample is kept (1: no filter, the samples as they are).
+    pub factor: usize,
+}
+
+impl Band {
+    /// The band for segments of `nperseg` samples at `fs_hz` with `band_hz` asked for (or the
+    /// full band): D is the largest power of two with fs/D ≥ 4·band_hz — so that the filter's
+    /// transition runs from the band's edge to fs/D − band_hz, the first frequency that folds
+    /// into the band, over at least half the decimated rate — that divides the segment's step
+    /// and leaves segments of at least 16 samples.
+    pub fn choose(nperseg: usize, fs_hz: f64, band_hz: Option<f64>) -> Self {
+        let Some(band) = band_hz.filter(|&b| b < fs_hz / 2.0) else {
+            return Self {
+                limit_hz: None,
+                factor: 1,
+            };
+        };
+        let step = nperseg - nperseg / 2;
+        let mut factor = 1;
+        while fs_hz / (2 * factor) as f64 >= 4.0 * band
+            && step.is_multiple_of(2 * factor)
+            && nperseg / (2 * factor) >= 16
+        {
+            factor *= 2;
+        }
+        Self {
+            limit_hz: Some(band),
+            factor,
+        }
+    }
+
+    /// The band's last bin of a spectrum with `bins` bins of spacing `df_hz`.
+    pub fn last_bin(&self, bins: usize, df_hz: f64) -> usize {
+        match self.limit_hz {
+            Some(band) => ((band / df_hz).floor() as usize).min(bins - 1),
+            None => bins - 1,
+        }
+    }
+}
+
+/// The anti-alias low-pass for decimation by `factor` with the band up to `band_hz` at
+/// `fs_hz`: a Kaiser-windowed sinc, cut off at half the decimated rate, odd length, unit gain
+/// at DC. Its transition runs from `band_hz` to fs/D − band_hz.
+pub fn lowpass(factor: usize, fs_hz: f64, band_hz: f64) -> Vec<f64> {
+    let d = factor as f64;
+    let transition = (fs_hz / d - 2.0 * band_hz) / fs_hz; // cycles per sample
+    // Kaiser's estimates of the window's shape and length for the attenuation.
+    let beta = 0.1102 * (ATTENUATION_DB - 8.7);
+    let order = ((ATTENUATION_DB - 7.95) / (2.285 * 2.0 * PI * transition)).ceil() as usize;
+    let half = order.div_ceil(2);
+    let cutoff = 0.5 / d; // cycles per sample
+    let i0_beta = bessel_i0(beta);
+    let mut h: Vec<f64> = (0..=2 * half)
+        .map(|n| {
+            let t = n as f64 - half as f64;
+            let sinc = if t == 0.0 {
+                2.0 * cutoff
+            } else {
+                (2.0 * PI * cutoff * t).sin() / (PI * t)
+            };
+            let r = t / half as f64;
+            sinc * bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / i0_beta
+        })
+        .collect();
+    let gain: f64 = h.iter().sum();
+    for v in &mut h {
+        *v /= gain;
+    }
+    h
+}
+
+/// The modified Bessel function I₀ by its power series (converges for every x; the terms
+/// fall below 1e-17 of the sum long before they could overflow for the β used here).
+fn bessel_i0(x: f64) -> f64 {
+    let (mut sum, mut term, mut k) = (1.0, 1.0, 1.0);
+    let q = x * x / 4.0;
+    while term > 1e-17 * sum {
+        term *= q / (k * k);
+        sum += term;
+        k += 1.0;
+    }
+    sum
+}
+
+/// The streaming decimator of several channels: fed one sample vector at a time, it yields
+/// the filtered vector at every D-th sample, centred on it. The filter is symmetric (linear
+/// phase), so its dot product with the samples oldest first is the convolution.
+#[derive(Debug, Clone)]
+pub struct Decimator {
+    channels: usize,
+    factor: usize,
+    taps: Vec<f64>,
+    /// Per channel the last `taps.len()` samples, written twice (at `head` and
+    /// `head + len`) so that they are always one contiguous slice, oldest first.
+    history: Vec<f64>,
+    head: usize,
+    /// Samples still to come before the next output.
+    until_output: usize,
+    /// No sample seen yet.
+    first: bool,
+    out: Vec<f64>,
+}
+
+impl Decimator {
+    pub fn new(channels: usize, factor: usize, taps: Vec<f64>) -> Self {
+        assert!(
+            taps.len() % 2 == 1 && factor >= 2 && taps.iter().eq(taps.iter().rev()),
+            "an odd, symmetric filter"
+        );
+        let len = taps.len();
+        Self {
+            channels,
+            factor,
+            history: vec![0.0; channels * 2 * len],
+            head: 0,
+            // The output at sample 0 needs the samples up to the filter's half length.
+            until_output: len / 2 + 1,
+            first: true,
+            out: vec![0.0; channels],
+            taps,
+        }
+    }
+
+    /// Forgets every sample seen.
+    pub fn reset(&mut self) {
+        self.history.fill(0.0);
+        self.head = 0;
+        self.until_output = self.taps.len() / 2 + 1;
+        self.first = true;
+    }
+
+    pub fn factor(&self) -> usize {
+        self.factor
+    }
+
+    /// Appends one sample of every channel; returns the filtered sample when one is due.
+    #[inline]
+    pub fn push(&mut self, sample: &[f64]) -> Option<&[f64]> {
+        let len = self.taps.len();
+        if self.first {
+            // The record extended backwards by its first sample: a signal that starts away
+            // from zero does not start with a step.
+            self.first = false;
+            for (c, &x) in sample.iter().enumerate() {
+                self.history[c * 2 * len..][..2 * len].fill(x);
+            }
+        }
+        for (c, &x) in sample.iter().enumerate() {
+            let h = &mut self.history[c * 2 * len..][..2 * len];
+            h[self.head] = x;
+            h[self.head + len] = x;
+        }
+        self.head += 1;
+        if self.head == len {
+            self.head = 0;
+        }
+        self.until_output -= 1;
+        if self.until_output > 0 {
+            return None;
+        }
+        self.until_output = self.factor;
+        for c in 0..self.channels {
+            let window = &self.history[c * 2 * len + self.head..][..len];
+            self.out[c] = dot(window, &self.taps);
+        }
+        Some(&self.out)
+    }
+}
+
+/// Σ aᵢbᵢ in four interleaved partial sums, combined in a fixed order: the same bits on every
+/// CPU, without waiting on one addition's latency per term.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut total = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        total += x * y;
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_factor_is_the_largest_power_of_two_the_band_and_the_segment_allow() {
+        // fs 10 kHz, band 200 Hz: fs/D ≥ 800 Hz → D = 8 (fs/16 = 625 < 800).
+        let b = Band::choose(4096, 10_000.0, Some(200.0));
+        assert_eq!((b.factor, b.limit_hz), (8, Some(200.0)));
+        // A wide band: no decimation, the band kept.
+        assert_eq!(Band::choose(4096, 10_000.0, Some(2000.0)).factor, 1);
+        // At or past Nyquist: the full band.
+        assert_eq!(Band::choose(4096, 10_000.0, Some(5000.0)).limit_hz, None);
+        // A short segment limits D: 64 samples leave at least 16 → D ≤ 4.
+        assert_eq!(Band::choose(64, 10_000.0, Some(10.0)).factor, 4);
+        // An odd step (nperseg 1000 → step 500 = 4·125) allows D = 4 at most.
+        assert_eq!(Band::choose(1000, 10_000.0, Some(10.0)).factor, 4);
+    }
+
+    /// The filter's response, evaluated directly: unit gain at DC, flat through the band,
+    /// 100 dB down from the first frequency that folds into the band.
+    #[test]
+    fn the_lowpass_passes_the_band_and_stops_what_would_fold_into_it() {
+        let (fs, band, d) = (10_000.0, 200.0, 8);
+        let h = lowpass(d, fs, band);
+        let response = |f: f64| {
+            let w = 2.0 * PI * f / fs;
+            let (re, im) = h.iter().enumerate().fold((0.0, 0.0), |(re, im), (n, &v)| {
+                (re + v * (w * n as f64).cos(), im - v * (w * n as f64).sin())
+            });
+            (re * re + im * im).sqrt()
+        };
+        assert!((response(0.0) - 1.0).abs() < 1e-12);
+        for k in 0..=100 {
+            let f = band * k as f64 / 100.0;
+            assert!((response(f) - 1.0).abs() < 1e-4, "passband {f} Hz");
+        }
+        let stop = fs / d as f64 - band;
+        for k in 0..=400 {
+            let f = stop + (fs / 2.0 - stop) * k as f64 / 400.0;
+            assert!(response(f) < 1.2e-5, "stopband {f} Hz: {}", response(f));
+        }
+    }
+
+    /// Output m is Σ h[k]·x[mD + M − k] with x before 0 taken as x[0]: the direct sum.
+    #[test]
+    fn the_decimator_is_the_centred_filter_sampled_every_d() {
+        let taps: Vec<f64> = (0..9).map(|k| 1.0 + k.min(8 - k) as f64 * 0.25).collect();
+        let x: Vec<f64> = (0..50).map(|n| ((n * 7) % 11) as f64 - 5.0).collect();
+        let mut d = Decimator::new(1, 3, taps.clone());
+        let mut got = Vec::new();
+        for &v in &x {
+            if let Some(y) = d.push(&[v]) {
+                got.push(y[0]);
+            }
+        }
+        let half = 4;
+        let expected: Vec<f64> = (0..)
+            .map(|m| m * 3)
+            .take_while(|c| c + half < x.len())
+            .map(|c| {
+                (0..9)
+                    .map(|k| {
+                        let i = (c + half) as isize - k as isize;
+                        taps[k] * x[i.max(0) as usize]
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        assert_eq!(got.len(), expected.len());
+        for (g, e) in got.iter().zip(&expected) {
+            assert!((g - e).abs() < 1e-12 * e.abs().max(1.0), "{g} vs {e}");
+        }
+    }
+
+    /// The band-limited estimate against the full-band one on the band's bins, on a record
+    /// with power far above the band (white noise in the output and one input): per bin, every
+    /// partial coherence and the multiple coherence agree to 2e-5 (bin 1 to 5e-3), and the
+    /// output's density to 1e-3 relative.
+    #[test]
+    fn band_limited_coherence_is_the_full_band_coherence_on_the_band() {
+        use crate::spectral::{WelchMatrix, condition, welch_record};
+        let (fs, nperseg, band) = (10_000.0, 1024, 200.0);
+        let b = Band::choose(nperseg, fs, Some(band));
+        assert_eq!(b.factor, 8);
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut noise = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 120_000;
+        let (mut slow, mut record) = (0.0, vec![Vec::with_capacity(n); 4]);
+        for t in 0..n {
+            slow = 0.98 * slow + noise();
+            let white = noise();
+            let tone = (2.0 * PI * 50.0 * t as f64 / fs).sin() + 0.2 * noise();
+            let lagged = record[0].get(t.wrapping_sub(3)).copied().unwrap_or(0.0);
+            let y = 0.5 * lagged + 0.3 * white + 0.3 * tone * tone + 0.5 * noise();
+            record[0].push(slow);
+            record[1].push(white);
+            record[2].push(tone);
+            record[3].push(y);
+        }
+        let mut decimator = Decimator::new(4, b.factor, lowpass(b.factor, fs, band));
+        let mut welch = WelchMatrix::new(4, nperseg / b.factor, fs / b.factor as f64);
+        for t in 0..n {
+            let x = [record[0][t], record[1][t], record[2][t], record[3][t]];
+            if let Some(y) = decimator.push(&x) {
+                welch.push(y);
+            }
+        }
+        let limited = welch.finish();
+        // The full band over the same segments: those the decimated record completed.
+        let step = nperseg / 2;
+        let len = (limited.averages - 1) * step + nperseg;
+        let cut: Vec<Vec<f64>> = record.iter().map(|c| c[..len].to_vec()).collect();
+        let full = welch_record(&cut, nperseg, fs);
+        assert_eq!(full.averages, limited.averages);
+        let (cl, cf) = (condition(&limited), condition(&full));
+        let last = b.last_bin(limited.bins(), fs / nperseg as f64);
+        assert_eq!(last, 20);
+        for k in 1..=last {
+            assert!((limited.frequency_hz(k) - full.frequency_hz(k)).abs() < 1e-9);
+            let mut worst: f64 = (cl.multiple[k] - cf.multiple[k]).abs();
+            for i in 0..3 {
+                worst = worst.max((cl.partial[i][k] - cf.partial[i][k]).abs());
+            }
+            // Bin 1 sits in the window's main lobe around DC, where each segment's mean —
+            // of 128 filtered samples here, of 1024 raw ones there — differs.
+            let tolerance = if k == 1 { 5e-3 } else { 2e-5 };
+            assert!(worst < tolerance, "bin {k}: coherence differs by {worst:e}");
+            let (sl, sf) = (limited.get(k, 3, 3).re, full.get(k, 3, 3).re);
+            assert!((sl - sf).abs() < 1e-3 * sf, "bin {k}: S_yy {sl} vs {sf}");
+        }
+        // And the inputs' coherence is not trivial: the lagged input explains the output.
+        assert!(cf.partial[0][5] > 0.1, "{}", cf.partial[0][5]);
+    }
+}
