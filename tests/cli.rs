@@ -52,6 +52,18 @@ fn every_validation_error_exits_2_with_the_key_and_what_was_expected() {
             &["`solver.dt`", "got -0.0001"],
         ),
         (&["--set", "solver.steps=0"], &["`solver.steps`", "got 0"]),
+        (
+            &["--set", "spectral.band_hz=0"],
+            &["`spectral.band_hz`", "> 0", "got 0"],
+        ),
+        (
+            &["--set", "spectral.band_hz=-50"],
+            &["`spectral.band_hz`", "got -50"],
+        ),
+        (
+            &["--set", "spectral.band_hz=\"low\""],
+            &["`spectral.band_hz`", "expected a number"],
+        ),
         (&["--set", "solver.steps=-5"], &["`solver.steps`", "got -5"]),
         (
             &["--set", "mounts.c1=nan"],
@@ -572,6 +584,56 @@ fn simulate_reports_coherence_of_the_eight_inputs() {
         let rms = c["partial"][name]["rms"].as_f64().unwrap();
         assert!(rms > 0.0 && rms < 1.0);
     }
+}
+
+/// A road job's analysis is band-limited by default, worked by hand: the road's top
+/// frequency 2.83 cycles/m × (60/3.6) m/s = 47.17 Hz is above the engine's second order
+/// (2 × 1300/60 = 43.3 Hz); fₛ = 10 kHz, so D = 32 (10000/32 = 312.5 ≥ 4 × 47.17 > 10000/64),
+/// and the bins of 10000/4096 = 2.44 Hz up to 47.17 Hz are 1 … 19. Set at or above fₛ/2 the
+/// band is the full one, as for the paper's uniform excitation.
+#[test]
+fn a_road_jobs_coherence_is_band_limited_by_default_and_full_band_on_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let road = [
+        "simulate",
+        "--set",
+        "excitation.frame.kind=\"road\"",
+        "--set",
+        "solver.steps=65536",
+        "--json",
+    ];
+    let j = json_of(&mountsweep(&road, dir.path()));
+    let c = &j["coherence"];
+    let band = c["band_hz"].as_f64().unwrap();
+    assert!((band - 2.83 * 60.0 / 3.6).abs() < 1e-9, "{band}");
+    assert_eq!(c["decimation"], 32);
+    assert_eq!(c["nperseg"], 4096);
+    assert_eq!(c["bins_used"]["multiple"], 19);
+    assert_eq!(c["bins_used"]["x0"], 0, "x0 is still under a road");
+    let mut full = road.to_vec();
+    full.extend(["--set", "spectral.band_hz=5000.0"]);
+    let j = json_of(&mountsweep(&full, dir.path()));
+    let c = &j["coherence"];
+    assert_eq!(c["band_hz"], serde_json::Value::Null);
+    assert_eq!(c["decimation"], 1);
+    assert_eq!(c["bins_used"]["multiple"], 2048);
+    // The paper's preset keeps the full band.
+    let j = json_of(&mountsweep(
+        &["simulate", "--set", "solver.steps=8192", "--json"],
+        dir.path(),
+    ));
+    assert_eq!(j["coherence"]["decimation"], 1);
+    assert_eq!(j["coherence"]["band_hz"], serde_json::Value::Null);
+    // A bad band in a model file names the file and the line.
+    std::fs::write(
+        dir.path().join("band.toml"),
+        "[solver]\nsteps = 8192\n\n[spectral]\nband_hz = -3.0\n",
+    )
+    .unwrap();
+    assert_bad_input(
+        &simulate(&["--model", "band.toml"], dir.path()),
+        &["band.toml:5", "`spectral.band_hz`", "got -3"],
+    );
 }
 
 #[test]

@@ -13,8 +13,9 @@
 
 use std::f64::consts::PI;
 
-/// Stopband attenuation of the anti-alias filter (dB).
-const ATTENUATION_DB: f64 = 100.0;
+/// The attenuation the filter is designed for (dB): Kaiser's length estimate is not a
+/// bound, and 105 dB keeps it 100 dB down across the stopband (tested).
+const ATTENUATION_DB: f64 = 105.0;
 
 /// How a job's spectra are band-limited: the band kept and the decimation factor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,16 +106,23 @@ fn bessel_i0(x: f64) -> f64 {
     sum
 }
 
+/// Channels are stored in groups of this many, side by side, so that the filter's
+/// multiply-adds run over a group at once (one AVX-512 register, two AVX2 ones).
+const GROUP: usize = 8;
+
 /// The streaming decimator of several channels: fed one sample vector at a time, it yields
 /// the filtered vector at every D-th sample, centred on it. The filter is symmetric (linear
 /// phase), so its dot product with the samples oldest first is the convolution.
 #[derive(Debug, Clone)]
 pub struct Decimator {
     channels: usize,
+    /// `channels` rounded up to whole groups.
+    width: usize,
     factor: usize,
     taps: Vec<f64>,
-    /// Per channel the last `taps.len()` samples, written twice (at `head` and
-    /// `head + len`) so that they are always one contiguous slice, oldest first.
+    /// The last `taps.len()` sample vectors, row `r` at `history[r * width..]`, each written
+    /// twice (rows `head` and `head + len`) so that they are always one contiguous block,
+    /// oldest first.
     history: Vec<f64>,
     head: usize,
     /// Samples still to come before the next output.
@@ -131,22 +139,23 @@ impl Decimator {
             "an odd, symmetric filter"
         );
         let len = taps.len();
+        let width = channels.div_ceil(GROUP) * GROUP;
         Self {
             channels,
+            width,
             factor,
-            history: vec![0.0; channels * 2 * len],
+            history: vec![0.0; 2 * len * width],
             head: 0,
             // The output at sample 0 needs the samples up to the filter's half length.
             until_output: len / 2 + 1,
             first: true,
-            out: vec![0.0; channels],
+            out: vec![0.0; width],
             taps,
         }
     }
 
     /// Forgets every sample seen.
     pub fn reset(&mut self) {
-        self.history.fill(0.0);
         self.head = 0;
         self.until_output = self.taps.len() / 2 + 1;
         self.first = true;
@@ -157,22 +166,19 @@ impl Decimator {
     }
 
     /// Appends one sample of every channel; returns the filtered sample when one is due.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, sample: &[f64]) -> Option<&[f64]> {
-        let len = self.taps.len();
+        let (len, width) = (self.taps.len(), self.width);
         if self.first {
             // The record extended backwards by its first sample: a signal that starts away
             // from zero does not start with a step.
             self.first = false;
-            for (c, &x) in sample.iter().enumerate() {
-                self.history[c * 2 * len..][..2 * len].fill(x);
+            for row in self.history.chunks_exact_mut(width) {
+                row[..self.channels].copy_from_slice(sample);
             }
         }
-        for (c, &x) in sample.iter().enumerate() {
-            let h = &mut self.history[c * 2 * len..][..2 * len];
-            h[self.head] = x;
-            h[self.head + len] = x;
-        }
+        self.history[self.head * width..][..self.channels].copy_from_slice(sample);
+        self.history[(self.head + len) * width..][..self.channels].copy_from_slice(sample);
         self.head += 1;
         if self.head == len {
             self.head = 0;
@@ -182,30 +188,41 @@ impl Decimator {
             return None;
         }
         self.until_output = self.factor;
-        for c in 0..self.channels {
-            let window = &self.history[c * 2 * len + self.head..][..len];
-            self.out[c] = dot(window, &self.taps);
-        }
-        Some(&self.out)
+        let window = &self.history[self.head * width..][..len * width];
+        filter(window, &self.taps, width, &mut self.out);
+        Some(&self.out[..self.channels])
     }
 }
 
-/// Σ aᵢbᵢ in four interleaved partial sums, combined in a fixed order: the same bits on every
-/// CPU, without waiting on one addition's latency per term.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
+/// out[c] = Σₖ taps[k]·window[k][c] for every channel c, rows of `width`: per channel four
+/// interleaved partial sums (taps k ≡ 0, 1, 2, 3 mod 4) combined in a fixed order, then the
+/// remaining taps in order — the same bits on every CPU, the channels of a group side by side.
+#[inline(always)]
+fn filter(window: &[f64], taps: &[f64], width: usize, out: &mut [f64]) {
+    for g in (0..width).step_by(GROUP) {
+        let mut rows = window.chunks_exact(width).map(|r| &r[g..g + GROUP]);
+        let mut acc = [[0.0f64; GROUP]; 4];
+        let fours = taps.chunks_exact(4);
+        let rest = fours.remainder();
+        for t in fours {
+            for (a, &h) in acc.iter_mut().zip(t) {
+                let row = rows.next().expect("a row per tap");
+                for l in 0..GROUP {
+                    a[l] += h * row[l];
+                }
+            }
+        }
+        let total = &mut out[g..g + GROUP];
+        for l in 0..GROUP {
+            total[l] = (acc[0][l] + acc[2][l]) + (acc[1][l] + acc[3][l]);
+        }
+        for &h in rest {
+            let row = rows.next().expect("a row per tap");
+            for l in 0..GROUP {
+                total[l] += h * row[l];
+            }
         }
     }
-    let mut total = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        total += x * y;
-    }
-    total
 }
 
 #[cfg(test)]
@@ -248,7 +265,7 @@ mod tests {
         let stop = fs / d as f64 - band;
         for k in 0..=400 {
             let f = stop + (fs / 2.0 - stop) * k as f64 / 400.0;
-            assert!(response(f) < 1.2e-5, "stopband {f} Hz: {}", response(f));
+            assert!(response(f) < 1e-5, "stopband {f} Hz: {}", response(f));
         }
     }
 
@@ -256,31 +273,47 @@ mod tests {
     #[test]
     fn the_decimator_is_the_centred_filter_sampled_every_d() {
         let taps: Vec<f64> = (0..9).map(|k| 1.0 + k.min(8 - k) as f64 * 0.25).collect();
-        let x: Vec<f64> = (0..50).map(|n| ((n * 7) % 11) as f64 - 5.0).collect();
-        let mut d = Decimator::new(1, 3, taps.clone());
+        // Nine channels: a whole group of eight and one more.
+        let channels = 9;
+        let x = |n: usize, c: usize| ((n * 7 + c * 3) % 11) as f64 - 5.0 + c as f64;
+        let mut d = Decimator::new(channels, 3, taps.clone());
         let mut got = Vec::new();
-        for &v in &x {
-            if let Some(y) = d.push(&[v]) {
-                got.push(y[0]);
+        for n in 0..50 {
+            let sample: Vec<f64> = (0..channels).map(|c| x(n, c)).collect();
+            if let Some(y) = d.push(&sample) {
+                got.push(y.to_vec());
             }
         }
         let half = 4;
-        let expected: Vec<f64> = (0..)
+        let expected: Vec<Vec<f64>> = (0..)
             .map(|m| m * 3)
-            .take_while(|c| c + half < x.len())
-            .map(|c| {
-                (0..9)
-                    .map(|k| {
-                        let i = (c + half) as isize - k as isize;
-                        taps[k] * x[i.max(0) as usize]
+            .take_while(|c| c + half < 50)
+            .map(|centre| {
+                (0..channels)
+                    .map(|c| {
+                        (0..9)
+                            .map(|k| {
+                                let i = (centre + half) as isize - k as isize;
+                                taps[k] * x(i.max(0) as usize, c)
+                            })
+                            .sum::<f64>()
                     })
-                    .sum::<f64>()
+                    .collect()
             })
             .collect();
         assert_eq!(got.len(), expected.len());
-        for (g, e) in got.iter().zip(&expected) {
+        for (g, e) in got.iter().flatten().zip(expected.iter().flatten()) {
             assert!((g - e).abs() < 1e-12 * e.abs().max(1.0), "{g} vs {e}");
         }
+        // Reset forgets: the same record again gives the same outputs.
+        d.reset();
+        let again: Vec<Vec<f64>> = (0..50)
+            .filter_map(|n| {
+                let sample: Vec<f64> = (0..channels).map(|c| x(n, c)).collect();
+                d.push(&sample).map(<[f64]>::to_vec)
+            })
+            .collect();
+        assert_eq!(again, got);
     }
 
     /// The band-limited estimate against the full-band one on the band's bins, on a record
@@ -300,8 +333,8 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let n = 120_000;
-        let (mut slow, mut record) = (0.0, vec![Vec::with_capacity(n); 4]);
+        let n: usize = 120_000;
+        let (mut slow, mut record) = (0.0, vec![Vec::new(); 4]);
         for t in 0..n {
             slow = 0.98 * slow + noise();
             let white = noise();
