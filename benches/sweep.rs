@@ -1,6 +1,7 @@
 //! A whole sweep through the executor, into a temporary folder, at 1 and 2 threads:
 //! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
-//! 64 paper-length jobs with spectral analysis off and on. Targets (issues 4 and 6): 2 threads ≥ 1.9×
+//! 64 paper-length jobs with spectral analysis off and on, and the same under a road (its
+//! analysis band-limited, or over the full band). Targets (issues 4 and 6): 2 threads ≥ 1.9×
 //! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
 //! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
 //! scalar job's (benches/batch.rs).
@@ -34,6 +35,33 @@ fn paper_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, PAPER_64, threads);
+}
+
+/// The 64 jobs under a class C road at 60 km/h, whose analysis is band-limited by default
+/// (47 Hz, decimation by 32).
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn road_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(
+        bencher,
+        &road(&PAPER_64.replace("= false", "= true")),
+        threads,
+    );
+}
+
+/// The same road jobs analysed over the full band, as before `spectral.band_hz`.
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn road_sweep_64_jobs_spectral_full_band(bencher: divan::Bencher, threads: usize) {
+    let text = PAPER_64.replace("= false", "= true\n\"spectral.band_hz\" = 5000.0");
+    sweep_bench(bencher, &road(&text), threads);
+}
+
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn road_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(bencher, &road(PAPER_64), threads);
+}
+
+fn road(text: &str) -> String {
+    text.replace("[set]\n", "[set]\n\"excitation.frame.kind\" = \"road\"\n")
 }
 
 fn sweep_bench(bencher: divan::Bencher, text: &str, threads: usize) {

@@ -370,3 +370,44 @@ fn a_still_input_has_no_usable_bins() {
     assert_eq!(j["bins_used"]["still"], 0);
     assert_eq!(j["bins_used"]["x1"], 128);
 }
+
+/// Channels that are exactly zero — one for the whole record, one until it wakes in the
+/// middle of a pair of segments — are left out of the transforms and the sums: the matrix is
+/// the plain computation's to 1e-13, and exactly zero wherever a still channel is involved.
+/// An estimator reset after a record in which every channel moved gives the fresh one's bits.
+#[test]
+fn still_channels_cost_nothing_and_change_no_number() {
+    let mut g = Gauss::new(9);
+    let nperseg = 64;
+    let len = 64 + 11 * 32;
+    let mut record: Vec<Vec<f64>> = (0..4).map(|_| g.series(len)).collect();
+    record[1].fill(0.0);
+    // Wakes in segment 5, in the middle of a batch of segments.
+    for x in &mut record[2][..5 * 32 + 10] {
+        *x = 0.0;
+    }
+    let fresh = streamed(&record, nperseg, 50.0);
+    let (segments, plain) = plain_welch(&record, nperseg, 50.0);
+    assert_eq!(fresh.averages, segments);
+    let largest = plain.iter().flatten().map(|z| z.norm()).fold(0.0, f64::max);
+    for (k, row) in plain.iter().enumerate() {
+        for (ij, z) in row.iter().enumerate() {
+            let d = (fresh.matrix[k][ij] - z).norm();
+            assert!(d < 1e-13 * largest, "bin {k}, {ij}: {d:e}");
+            if ij / 4 == 1 || ij % 4 == 1 {
+                assert_eq!(fresh.matrix[k][ij].norm(), 0.0, "bin {k}, {ij}");
+            }
+        }
+    }
+    let mut w = WelchMatrix::new(4, nperseg, 50.0);
+    let moving: Vec<Vec<f64>> = (0..4).map(|_| g.series(len)).collect();
+    for t in 0..len {
+        w.push(&[moving[0][t], moving[1][t], moving[2][t], moving[3][t]]);
+    }
+    w.reset();
+    for t in 0..len {
+        w.push(&[record[0][t], record[1][t], record[2][t], record[3][t]]);
+    }
+    assert_eq!(w.finish(), fresh);
+    assert_eq!(welch_record(&record, nperseg, 50.0), fresh);
+}

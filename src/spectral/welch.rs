@@ -77,6 +77,14 @@ pub struct WelchMatrix {
     sum_re: Vec<Vec<f64>>,
     sum_im: Vec<Vec<f64>>,
     segments: usize,
+    /// Channel c has had a sample other than zero in a segment since the last reset. A channel
+    /// that has not is neither transformed nor summed: its spectra are exactly zero, every
+    /// product with them is a signed zero, and adding one to a sum that started at +0 leaves
+    /// it unchanged, so the sums are the bits they would be (a still frame channel, the
+    /// torque off, cost nothing).
+    live: Vec<bool>,
+    /// `live` as it was at the last transform.
+    transformed: Vec<bool>,
 }
 
 impl std::fmt::Debug for WelchMatrix {
@@ -120,6 +128,8 @@ impl WelchMatrix {
             sum_re: vec![vec![0.0; bins]; pairs],
             sum_im: vec![vec![0.0; bins]; pairs],
             segments: 0,
+            live: vec![false; channels],
+            transformed: vec![false; channels],
         }
     }
 
@@ -139,6 +149,8 @@ impl WelchMatrix {
         self.until_segment = self.nperseg;
         self.segments = 0;
         self.pending = 0;
+        self.live.fill(false);
+        self.transformed.fill(false);
         for s in self.sum_re.iter_mut().chain(self.sum_im.iter_mut()) {
             s.fill(0.0);
         }
@@ -178,7 +190,22 @@ impl WelchMatrix {
     fn transform_segment(&mut self) {
         let n = self.nperseg;
         let slot = self.pending * self.channels;
+        // A channel that came alive in this batch had no spectra in its earlier segments:
+        // zeros, as its transforms would have been.
         for c in 0..self.channels {
+            // Only a channel still asleep is looked at: the ring holds the whole segment.
+            if !self.live[c] {
+                self.live[c] = self.ring[c * self.stride..][..n].iter().any(|&x| x != 0.0);
+            }
+            if self.live[c] && !self.transformed[c] {
+                for s in 0..self.pending {
+                    self.re[s * self.channels + c].fill(0.0);
+                    self.im[s * self.channels + c].fill(0.0);
+                }
+            }
+        }
+        self.transformed.copy_from_slice(&self.live);
+        for c in (0..self.channels).filter(|&c| self.live[c]) {
             let ring = &self.ring[c * self.stride..][..n];
             // Oldest first: the ring from head to its end, then from its start to head.
             let (newer, older) = ring.split_at(self.head);
@@ -202,6 +229,7 @@ impl WelchMatrix {
             im: &self.im,
             channels: self.channels,
             segments: self.pending,
+            live: &self.transformed,
         }
     }
 
@@ -493,6 +521,8 @@ struct Pending<'a> {
     im: &'a [Vec<f64>],
     channels: usize,
     segments: usize,
+    /// The channels transformed; pairs with any other are left out.
+    live: &'a [bool],
 }
 
 /// sum_ij += conj(Xᵢ)·Xⱼ for every pair i ≤ j, over all bins and the pending segments in
@@ -553,12 +583,21 @@ fn accumulate_segments<const S: usize>(
     let bins = sum_re[0].len();
     let at = |s: usize, ch: usize| (first + s) * c + ch;
     let whole = bins / BLOCK * BLOCK;
+    let live = |ch: usize| p.live[ch];
     for start in (0..whole).step_by(BLOCK) {
         let mut pair = 0;
         for i in 0..c {
+            if !live(i) {
+                pair += c - i;
+                continue;
+            }
             let ar: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.re[at(s, i)], start));
             let ai: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.im[at(s, i)], start));
             for j in i..c {
+                if !live(j) {
+                    pair += 1;
+                    continue;
+                }
                 let br: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.re[at(s, j)], start));
                 let bi: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.im[at(s, j)], start));
                 let sr = fixed_mut(&mut sum_re[pair], start);
@@ -582,6 +621,10 @@ fn accumulate_segments<const S: usize>(
         let mut pair = 0;
         for i in 0..c {
             for j in i..c {
+                if !(live(i) && live(j)) {
+                    pair += 1;
+                    continue;
+                }
                 for s in 0..S {
                     let (a, b) = (at(s, i), at(s, j));
                     let (ar, ai, br, bi) = (p.re[a][k], p.im[a][k], p.re[b][k], p.im[b][k]);
