@@ -319,8 +319,8 @@ impl<V: Real> Run<V> {
                 } else {
                     let h = RK4.a[s - 1] * dt;
                     for k in 0..6 {
-                        stage_q[k] = q[k] + k_q[s - 1][k] * h;
-                        stage_qd[k] = qd[k] + r[s - 1].qdd[k] * h;
+                        stage_q[k] = k_q[s - 1][k].mul_add(V::splat(h), q[k]);
+                        stage_qd[k] = r[s - 1].qdd[k].mul_add(V::splat(h), qd[k]);
                     }
                     if let Some(t) = &temps {
                         for i in 0..4 {
@@ -403,11 +403,11 @@ impl<V: Real> Run<V> {
                 let mut dq = k_q[0][k] * RK4.b[0];
                 let mut dqd = r[0].qdd[k] * RK4.b[0];
                 for s in 1..4 {
-                    dq += k_q[s][k] * RK4.b[s];
-                    dqd += r[s].qdd[k] * RK4.b[s];
+                    dq = k_q[s][k].mul_add(V::splat(RK4.b[s]), dq);
+                    dqd = r[s].qdd[k].mul_add(V::splat(RK4.b[s]), dqd);
                 }
-                q[k] += dq * w;
-                qd[k] += dqd * w;
+                q[k] = dq.mul_add(V::splat(w), q[k]);
+                qd[k] = dqd.mul_add(V::splat(w), qd[k]);
                 sum += q[k] + qd[k];
             }
             for s in 0..4 {

@@ -4,9 +4,13 @@
 //! jobs of the same shape advanced together, lane i holding job i's value of every quantity.
 //! Every operation on `Lanes` is the same IEEE operation, in the same order, applied to each
 //! lane, so lane i's numbers are the scalar job's bit for bit: Rust never contracts a
-//! multiply and an add into an FMA, and nothing here reassociates. Whether the compiler turns
-//! the lane loops into AVX-512, AVX2 or SSE2 instructions is decided by the function they are
-//! inlined into ([`Simd`]), not by the build.
+//! multiply and an add into an FMA on its own, and nothing here reassociates. Where the step
+//! fuses them it says so ([`Real::mul_add`]): a fused multiply-add is rounded once, correctly,
+//! on every CPU, so it is the same number everywhere — one instruction where the kernel is
+//! compiled with FMA (the AVX-512 and AVX2 kernels and the scalar one on such a CPU), the
+//! C library's exact software routine elsewhere. Whether the compiler turns the lane loops
+//! into AVX-512, AVX2 or SSE2 instructions is decided by the function they are inlined into
+//! ([`Simd`]), not by the build.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -46,12 +50,20 @@ pub trait Real:
     fn times_pow2(self, n: Self) -> Self;
     /// Whether every lane is finite (one test for the whole batch in the step loop).
     fn all_finite(self) -> bool;
+    /// self·a + b rounded once, lane by lane (IEEE fusedMultiplyAdd: the same bits on every
+    /// CPU; one instruction in a kernel compiled with FMA, a software routine elsewhere).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     /// Whether some lane is greater than the same lane of `other`.
     fn any_greater(self, other: Self) -> bool;
 }
 
 impl Real for f64 {
     const LANES: usize = 1;
+
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -232,6 +244,14 @@ where
     Width<L>: Aligned,
 {
     const LANES: usize = L;
+
+    #[inline(always)]
+    fn mul_add(mut self, a: Self, b: Self) -> Self {
+        for i in 0..L {
+            self.0[i] = self.0[i].mul_add(a.0[i], b.0[i]);
+        }
+        self
+    }
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -421,10 +441,12 @@ impl Simd {
         let mut paths = Vec::new();
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            // The kernels fuse multiplies and adds ([`Real::mul_add`]): each wide path needs FMA.
+            let fma = std::arch::is_x86_feature_detected!("fma");
+            if fma && std::arch::is_x86_feature_detected!("avx512f") {
                 paths.push(Simd::Avx512);
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if fma && std::arch::is_x86_feature_detected!("avx2") {
                 paths.push(Simd::Avx2);
             }
         }
@@ -452,6 +474,22 @@ impl Simd {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// mul_add rounds once: 0.1·10 − 1 is 5.55e-17 fused (0.1 is a little above 1/10) and 0
+    /// rounded twice; every lane and the scalar give the fused value.
+    #[test]
+    fn mul_add_is_fused_in_every_lane() {
+        let fused = 0.1f64.mul_add(10.0, -1.0);
+        assert_eq!(fused, 2f64.powi(-54));
+        assert_eq!(0.1f64 * 10.0 - 1.0, 0.0);
+        assert_eq!(Real::mul_add(0.1f64, 10.0, -1.0), fused);
+        let l = Real::mul_add(
+            Lanes::<8>::splat(0.1),
+            Lanes::<8>::splat(10.0),
+            Lanes::<8>::splat(-1.0),
+        );
+        assert!((0..8).all(|i| l.lane(i) == fused));
+    }
 
     #[test]
     fn lanes_do_what_each_scalar_does() {

@@ -230,18 +230,33 @@ pub fn run_batch_on(
     results
 }
 
+/// The scalar job, with fused multiply-adds as one instruction where the CPU has them (the
+/// same numbers either way: [`Real::mul_add`]).
 fn run_scalar(run: Run<f64>, obs: &mut Observers<f64>) -> Vec<Outcome> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has FMA, checked just above.
+            return unsafe { run_scalar_fma(run, obs) };
+        }
+    }
     run.integrate(obs)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "fma")]
+fn run_scalar_fma(run: Run<f64>, obs: &mut Observers<f64>) -> Vec<Outcome> {
+    run.integrate(obs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
 fn run_avx512(run: Run<Lanes<8>>, obs: &mut Observers<Lanes<8>>) -> Vec<Outcome> {
     run.integrate(obs)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn run_avx2(run: Run<Lanes<4>>, obs: &mut Observers<Lanes<4>>) -> Vec<Outcome> {
     run.integrate(obs)
 }

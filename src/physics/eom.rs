@@ -150,7 +150,7 @@ impl<V: Real> Dynamics<V> {
                 }
                 f[j] = elastic + damping;
                 out.dissipation_w[i][j] = damping * v[j];
-                power += f[j] * v[j];
+                power = f[j].mul_add(v[j], power);
             }
             out.deformation_m[i] = d;
             out.force_n[i] = f;
@@ -169,7 +169,7 @@ impl<V: Real> Dynamics<V> {
         if let Some(engine) = &self.engine {
             let direction = &engine.unit_generalised;
             for k in 0..6 {
-                qf[k] += loads.f_in_n * direction[k];
+                qf[k] = loads.f_in_n.mul_add(direction[k], qf[k]);
             }
             for k in 0..6 {
                 engine_power += loads.f_in_n * direction[k] * qd[k];
@@ -182,7 +182,7 @@ impl<V: Real> Dynamics<V> {
         }
         for r in 0..3 {
             let row = &self.inv_inertia[r];
-            out.qdd[3 + r] = row[0] * qf[3] + row[1] * qf[4] + row[2] * qf[5];
+            out.qdd[3 + r] = row[2].mul_add(qf[5], row[1].mul_add(qf[4], row[0] * qf[3]));
         }
         out.power_w = power;
         out.engine_power_w = engine_power;

@@ -26,13 +26,13 @@ impl<V: Real> KelvinLaw<V> {
     /// Elastic force c₁d + c₂d² + c₃d³ (N) at deformation `d` (m).
     #[inline(always)]
     pub fn elastic(&self, d: V) -> V {
-        d * (self.c1 + d * (self.c2 + d * self.c3))
+        d * d.mul_add(d.mul_add(self.c3, self.c2), self.c1)
     }
 
     /// Damping force k₁v + k₂v|v| (N) at deformation rate `v` (m/s).
     #[inline(always)]
     pub fn damping(&self, v: V) -> V {
-        v * (self.k1 + self.k2 * v.abs())
+        v * self.k2.mul_add(v.abs(), self.k1)
     }
 }
 
@@ -74,9 +74,9 @@ impl<V: Real> Mount<V> {
     pub fn deformation(&self, dq: &[V; 6]) -> [V; 3] {
         let [a, b, c] = self.position_m;
         [
-            dq[0] + b * dq[5] - c * dq[4],
-            dq[1] - a * dq[5] + c * dq[3],
-            dq[2] + a * dq[4] - b * dq[3],
+            b.mul_add(dq[5], dq[0]) - c * dq[4],
+            c.mul_add(dq[3], dq[1]) - a * dq[5],
+            a.mul_add(dq[4], dq[2]) - b * dq[3],
         ]
     }
 }
@@ -104,9 +104,9 @@ pub fn generalised_force<V: Real>([a, b, c]: [V; 3], f: [V; 3]) -> [V; 6] {
         f[0],
         f[1],
         f[2],
-        c * f[1] - b * f[2],
-        -c * f[0] + a * f[2],
-        b * f[0] - a * f[1],
+        c.mul_add(f[1], -(b * f[2])),
+        a.mul_add(f[2], -(c * f[0])),
+        b.mul_add(f[0], -(a * f[1])),
     ]
 }
 
