@@ -261,7 +261,22 @@ fn run_avx2(run: Run<Lanes<4>>, obs: &mut Observers<Lanes<4>>) -> Vec<Outcome> {
     run.integrate(obs)
 }
 
+/// Two lanes in the baseline instruction set, with fused multiply-adds as instructions where
+/// the CPU has them (a batch of two jobs takes this path on any CPU).
 fn run_portable(run: Run<Lanes<2>>, obs: &mut Observers<Lanes<2>>) -> Vec<Outcome> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has FMA, checked just above.
+            return unsafe { run_portable_fma(run, obs) };
+        }
+    }
+    run.integrate(obs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn run_portable_fma(run: Run<Lanes<2>>, obs: &mut Observers<Lanes<2>>) -> Vec<Outcome> {
     run.integrate(obs)
 }
 
