@@ -195,8 +195,9 @@ impl Decimator {
 }
 
 /// out[c] = Σₖ taps[k]·window[k][c] for every channel c, rows of `width`: per channel four
-/// interleaved partial sums (taps k ≡ 0, 1, 2, 3 mod 4) combined in a fixed order, then the
-/// remaining taps in order — the same bits on every CPU, the channels of a group side by side.
+/// interleaved partial sums (taps k ≡ 0, 1, 2, 3 mod 4) of fused multiply-adds combined in a
+/// fixed order, then the remaining taps in order — the same bits on every CPU (one instruction
+/// each in the step's FMA kernels, `lanes`), the channels of a group side by side.
 #[inline(always)]
 fn filter(window: &[f64], taps: &[f64], width: usize, out: &mut [f64]) {
     for g in (0..width).step_by(GROUP) {
@@ -208,7 +209,7 @@ fn filter(window: &[f64], taps: &[f64], width: usize, out: &mut [f64]) {
             for (a, &h) in acc.iter_mut().zip(t) {
                 let row = rows.next().expect("a row per tap");
                 for l in 0..GROUP {
-                    a[l] += h * row[l];
+                    a[l] = h.mul_add(row[l], a[l]);
                 }
             }
         }
@@ -219,7 +220,7 @@ fn filter(window: &[f64], taps: &[f64], width: usize, out: &mut [f64]) {
         for &h in rest {
             let row = rows.next().expect("a row per tap");
             for l in 0..GROUP {
-                total[l] += h * row[l];
+                total[l] = h.mul_add(row[l], total[l]);
             }
         }
     }
