@@ -4,7 +4,7 @@
 use crate::integrate::{Observer, Outcome, Sample, Status};
 use crate::lanes::Real;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
-use crate::spectral::{CoherenceSummary, Conditioning, HeatCoherence};
+use crate::spectral::{CHANNELS, CoherenceSummary, Conditioning, Decimator, HeatCoherence};
 
 use super::JobOptions;
 
@@ -14,6 +14,11 @@ pub(super) struct Observers<V> {
     flux: FluxStats<V>,
     motion: MotionStats<V>,
     spectral: Vec<Option<HeatCoherence>>,
+    /// When every job's analysis is decimated alike: one anti-alias filter for all lanes, fed
+    /// whole vectors (channel c of lane i at `c * LANES + i`), so that a group of the filter's
+    /// multiply-adds is one channel of eight jobs rather than eight channels and a half-empty
+    /// group of one.
+    shared: Option<(Decimator, Vec<f64>)>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
@@ -43,10 +48,21 @@ impl<V: Real> Observers<V> {
         stream: Option<crate::trace::Stream>,
     ) -> Self {
         let scalar = lanes == 1;
+        let first = estimators.first().and_then(Option::as_ref);
+        let alike = estimators.iter().all(|e| {
+            e.as_ref()
+                .zip(first)
+                .is_some_and(|(e, f)| e.band() == f.band() && e.fs_hz() == f.fs_hz())
+        });
+        let shared = first
+            .filter(|_| !scalar && alike)
+            .and_then(|f| f.decimator(lanes))
+            .map(|d| (d, vec![0.0; CHANNELS * lanes]));
         Self {
             flux: FluxStats::default(),
             motion: MotionStats::default(),
             spectral: estimators,
+            shared,
             parked: Vec::new(),
             retired: vec![None; lanes],
             trace: options
@@ -89,9 +105,25 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
-        for (i, c) in self.spectral.iter_mut().enumerate() {
-            if let Some(c) = c {
-                c.observe_lane(s, i);
+        if let Some((decimator, vectors)) = &mut self.shared {
+            for (c, v) in crate::spectral::channels(s).iter().enumerate() {
+                for (i, x) in vectors[c * V::LANES..][..V::LANES].iter_mut().enumerate() {
+                    *x = v.lane(i);
+                }
+            }
+            if let Some(y) = decimator.push(vectors) {
+                for (i, c) in self.spectral.iter_mut().enumerate() {
+                    if let Some(c) = c {
+                        let sample: [f64; CHANNELS] = std::array::from_fn(|k| y[k * V::LANES + i]);
+                        c.push_decimated(&sample);
+                    }
+                }
+            }
+        } else {
+            for (i, c) in self.spectral.iter_mut().enumerate() {
+                if let Some(c) = c {
+                    c.observe_lane(s, i);
+                }
             }
         }
         if let Some(t) = &mut self.trace {

@@ -21,6 +21,9 @@ pub const INPUTS: [&str; 8] = [
     "x0", "y0", "z0", "roll0", "pitch0", "yaw0", "f_in", "torque",
 ];
 
+/// The channels a job's estimator is fed: the inputs and the output.
+pub const CHANNELS: usize = INPUTS.len() + 1;
+
 /// The observer that feeds x₀ … ψ₀, F_in, M and P at every tₙ into a Welch matrix — through
 /// one anti-alias filter and every D-th sample kept, when the band is limited ([`band`]).
 #[derive(Debug)]
@@ -78,6 +81,27 @@ impl HeatCoherence {
         self.band
     }
 
+    /// The sampling frequency of the job's samples (Hz).
+    pub fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
+    /// A decimator with this estimator's filter for `jobs` jobs side by side, channel c of job
+    /// i at `c * jobs + i`; `None` when this estimator does not decimate. Each column is
+    /// filtered as this estimator's own decimator would, bit for bit.
+    pub fn decimator(&self, jobs: usize) -> Option<Decimator> {
+        let limit = self.band.limit_hz?;
+        let d = self.band.factor;
+        (d > 1).then(|| Decimator::new(CHANNELS * jobs, d, band::lowpass(d, self.fs_hz, limit)))
+    }
+
+    /// Feeds a sample that has already been through this estimator's anti-alias filter and
+    /// decimation (by a [`decimator`](Self::decimator) serving several jobs side by side).
+    #[inline(always)]
+    pub fn push_decimated(&mut self, sample: &[f64]) {
+        self.welch.push(sample);
+    }
+
     /// The cross-spectral matrix of what was seen, bins 0 up to the band's edge.
     pub fn spectra(&self) -> CrossSpectra {
         let mut s = self.welch.finish();
@@ -102,7 +126,7 @@ impl HeatCoherence {
     }
 
     #[inline(always)]
-    fn push(&mut self, sample: &[f64; INPUTS.len() + 1]) {
+    fn push(&mut self, sample: &[f64; CHANNELS]) {
         match &mut self.decimator {
             None => self.welch.push(sample),
             Some(d) => {
@@ -118,19 +142,26 @@ impl HeatCoherence {
     /// Feeds lane `lane` of a (batch's) sample.
     #[inline(always)]
     pub fn observe_lane<V: Real>(&mut self, s: &Sample<'_, V>, lane: usize) {
-        let q0 = &s.frame.q0;
-        self.push(&[
-            q0[0].lane(lane),
-            q0[1].lane(lane),
-            q0[2].lane(lane),
-            q0[3].lane(lane),
-            q0[4].lane(lane),
-            q0[5].lane(lane),
-            s.loads.f_in_n.lane(lane),
-            s.loads.torque_nm.lane(lane),
-            s.rates.power_w.lane(lane),
-        ]);
+        let channels = channels(s);
+        self.push(&channels.map(|v| v.lane(lane)));
     }
+}
+
+/// The nine channels of a sample, in the estimator's order, each holding every lane.
+#[inline(always)]
+pub fn channels<V: Real>(s: &Sample<'_, V>) -> [V; CHANNELS] {
+    let q0 = &s.frame.q0;
+    [
+        q0[0],
+        q0[1],
+        q0[2],
+        q0[3],
+        q0[4],
+        q0[5],
+        s.loads.f_in_n,
+        s.loads.torque_nm,
+        s.rates.power_w,
+    ]
 }
 
 impl Observer for HeatCoherence {
