@@ -32,7 +32,11 @@ fn fingerprint(r: &JobResult) -> String {
     text
 }
 
-fn jobs(preset: &str) -> Vec<(Model, u64)> {
+fn jobs(preset: &str, extra: &[&str]) -> Vec<(Model, u64)> {
+    let model = |preset: &str, sets: &[&str]| {
+        let all: Vec<&str> = extra.iter().chain(sets).copied().collect();
+        model(preset, &all)
+    };
     vec![
         (model(preset, &[]), 1),
         (model(preset, &["mounts.c1=900000"]), 2),
@@ -59,8 +63,8 @@ fn jobs(preset: &str) -> Vec<(Model, u64)> {
     ]
 }
 
-fn check_every_path(preset: &str) {
-    let jobs = jobs(preset);
+fn check_every_path(preset: &str, extra: &[&str]) {
+    let jobs = jobs(preset, extra);
     let scalar: Vec<String> = jobs
         .iter()
         .map(|(m, s)| fingerprint(&job::simulate(m, *s, JobOptions::default())))
@@ -93,12 +97,26 @@ fn check_every_path(preset: &str) {
 
 #[test]
 fn lanes_equal_the_scalar_job_bit_for_bit_classic() {
-    check_every_path("paper-classic");
+    check_every_path("paper-classic", &[]);
 }
 
 #[test]
 fn lanes_equal_the_scalar_job_bit_for_bit_hydraulic() {
-    check_every_path("paper-hydraulic");
+    check_every_path("paper-hydraulic", &[]);
+}
+
+/// Under a road the analysis is band-limited, and a batch's jobs share one anti-alias filter
+/// fed their vectors side by side: still the scalar job's bits, with a job diverging in the
+/// batch (its lane's filter column runs on, its estimator stops).
+#[test]
+fn band_limited_road_jobs_share_a_filter_and_equal_the_scalar_job() {
+    check_every_path(
+        "paper-classic",
+        &[
+            "excitation.frame.kind=\"road\"",
+            "excitation.frame.road.class=\"E\"",
+        ],
+    );
 }
 
 #[test]
