@@ -43,13 +43,9 @@ impl HeatCoherence {
         let fs_hz = 1.0 / dt_s;
         let band = Band::choose(nperseg, fs_hz, band_hz);
         let d = band.factor;
-        let decimator = band
-            .limit_hz
-            .filter(|_| d > 1)
-            .map(|limit| Decimator::new(INPUTS.len() + 1, d, band::lowpass(d, fs_hz, limit)));
         Self {
-            welch: WelchMatrix::new(INPUTS.len() + 1, nperseg / d, fs_hz / d as f64),
-            decimator,
+            welch: WelchMatrix::new(CHANNELS, nperseg / d, fs_hz / d as f64),
+            decimator: decimator_for(band, fs_hz, 1),
             band,
             nperseg,
             fs_hz,
@@ -90,9 +86,7 @@ impl HeatCoherence {
     /// i at `c * jobs + i`; `None` when this estimator does not decimate. Each column is
     /// filtered as this estimator's own decimator would, bit for bit.
     pub fn decimator(&self, jobs: usize) -> Option<Decimator> {
-        let limit = self.band.limit_hz?;
-        let d = self.band.factor;
-        (d > 1).then(|| Decimator::new(CHANNELS * jobs, d, band::lowpass(d, self.fs_hz, limit)))
+        decimator_for(self.band, self.fs_hz, jobs)
     }
 
     /// Feeds a sample that has already been through this estimator's anti-alias filter and
@@ -145,6 +139,13 @@ impl HeatCoherence {
         let channels = channels(s);
         self.push(&channels.map(|v| v.lane(lane)));
     }
+}
+
+/// The anti-alias filter and decimation of `band` for `jobs` jobs' channels side by side.
+fn decimator_for(band: Band, fs_hz: f64, jobs: usize) -> Option<Decimator> {
+    let limit = band.limit_hz?;
+    let d = band.factor;
+    (d > 1).then(|| Decimator::new(CHANNELS * jobs, d, band::lowpass(d, fs_hz, limit)))
 }
 
 /// The nine channels of a sample, in the estimator's order, each holding every lane.

@@ -137,12 +137,6 @@ impl WelchMatrix {
         self.channels
     }
 
-    /// Whether this estimator has the given shape (and so can be [`reset`](Self::reset) and
-    /// reused instead of planned and allocated anew).
-    pub fn fits(&self, channels: usize, nperseg: usize, fs_hz: f64) -> bool {
-        self.channels == channels && self.nperseg == nperseg && self.fs_hz == fs_hz
-    }
-
     /// Forgets every sample seen, keeping the FFT plan and the buffers.
     pub fn reset(&mut self) {
         self.head = 0;
