@@ -38,12 +38,11 @@
 //!
 //! Then the two basins. The least heat of that problem lies at either end of the deformation
 //! limit, and local steps find the nearer. Surrogate steps ([`super::surrogate`]: cubic
-//! radial-basis interpolants through every design evaluated) see both: with two model steps and
-//! three surrogate steps a batch (greedy weight 0.95), 96 of the 100 seeds at B = 24 (mean ratio
-//! 0.78), 93 at 32 and 99 at 48. Measured beside it, on the same seeds: one or two surrogate
-//! steps with three model steps 83 and 88; Regis and Shoemaker's cycle of weights 0.3 … 0.95 83
-//! to 88, greedy 0.95 89 to 94; a wider perturbation the same; four or five surrogate steps
-//! with fewer model steps 91 and 87. Unchecked, the surrogate steps cost 2-D Rosenbrock its
+//! radial-basis interpolants through every design evaluated) see both. Two model steps and three
+//! surrogate steps a batch, with the greedy weight 0.95, did best of the mixes measured over
+//! 100 seeds (one or two surrogate steps, Regis and Shoemaker's cycle of weights, a wider
+//! perturbation, four or five surrogate steps); the README's optimize section gives the
+//! figures. Unchecked, the surrogate steps cost 2-D Rosenbrock its
 //! convergence within 1200 evaluations (their greedy picks take the samples' place); stopping
 //! them after five batches in a row without a win keeps every analytic test and cuts
 //! Rosenbrock's evaluations (median 524 against 662 for D = 2, 1384 against 1600 for D = 4,
