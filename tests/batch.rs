@@ -119,6 +119,39 @@ fn band_limited_road_jobs_share_a_filter_and_equal_the_scalar_job() {
     );
 }
 
+/// A batch whose last job diverges: the lanes that pad it are copies of that job and
+/// diverge with it, and retiring them must not touch the estimators of jobs they are not.
+#[test]
+fn a_partial_batch_whose_last_job_diverges() {
+    let jobs = [
+        (model("paper-classic", &[]), 1),
+        (
+            model("paper-classic", &["solver.divergence_limit=0.0004"]),
+            3,
+        ),
+    ];
+    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
+    let scalar: Vec<String> = jobs
+        .iter()
+        .map(|(m, s)| fingerprint(&job::simulate(m, *s, JobOptions::default())))
+        .collect();
+    assert!(
+        scalar[1].contains("\"diverged\""),
+        "the last job must diverge"
+    );
+    for simd in Simd::available() {
+        let batched = job::run_batch_on(
+            Some(simd),
+            &refs,
+            JobOptions::default(),
+            &mut job::Workspace::default(),
+        );
+        for (i, r) in batched.iter().enumerate() {
+            assert_eq!(fingerprint(r), scalar[i], "job {i}, {} path", simd.name());
+        }
+    }
+}
+
 #[test]
 fn heat_capacities_and_a_still_frame_batch_too() {
     let base = [

@@ -624,6 +624,25 @@ fn a_road_jobs_coherence_is_band_limited_by_default_and_full_band_on_request() {
     ));
     assert_eq!(j["coherence"]["decimation"], 1);
     assert_eq!(j["coherence"]["band_hz"], serde_json::Value::Null);
+    // One decimated segment needs the segment's last decimated sample, (4096/32 − 1)·32 =
+    // 4064, and the filter's half length after it: 4064 + 155 + 1 = 4220 steps for the
+    // road's 311 taps. One step fewer is refused, naming the keys.
+    let short = |steps: &str| {
+        let mut args = road.to_vec();
+        args.extend(["--set", steps]);
+        mountsweep(&args, dir.path())
+    };
+    let j = json_of(&short("solver.steps=4220"));
+    assert_eq!(j["coherence"]["averages"], 1);
+    assert_bad_input(
+        &short("solver.steps=4219"),
+        &[
+            "`spectral.nperseg`",
+            "needs 4220 steps",
+            "solver.steps",
+            "spectral.band_hz",
+        ],
+    );
     // A bad band in a model file names the file and the line.
     std::fs::write(
         dir.path().join("band.toml"),

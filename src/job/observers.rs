@@ -136,8 +136,9 @@ impl<V: Real> Observer<V> for Observers<V> {
 
     fn retire(&mut self, lane: usize) {
         self.retired[lane] = Some((self.flux.lane(lane), self.motion.lane(lane)));
-        // A diverged job has no spectra; its estimator stops taking samples.
-        if let Some(c) = self.spectral[lane].take() {
+        // A diverged job has no spectra; its estimator stops taking samples. A lane that pads
+        // a partial batch (a copy of its last job, diverging with it) has none.
+        if let Some(c) = self.spectral.get_mut(lane).and_then(Option::take) {
             self.parked.push(c);
         }
     }

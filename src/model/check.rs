@@ -386,6 +386,21 @@ impl ModelFile {
             }
             None => None,
         };
+        if let (Some(n), Some(b)) = (nperseg, band_hz) {
+            let needed = crate::spectral::band::samples_needed(n, 1.0 / dt_s, Some(b));
+            if needed as u64 > steps && n as u64 <= steps {
+                c.fail(
+                    "spectral.nperseg",
+                    format!(
+                        "a segment of {n} samples analysed up to {b:.1} Hz (spectral.band_hz) is \
+                         decimated through an anti-alias filter and needs {needed} steps, more \
+                         than the record's {steps} (solver.steps); lower spectral.nperseg, raise \
+                         solver.steps, or set spectral.band_hz to {} or more for the full band",
+                        0.5 / dt_s
+                    ),
+                );
+            }
+        }
 
         let thermal = self.thermal.as_ref().map(|th| {
             let ambient_c = c.number(

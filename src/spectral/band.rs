@@ -6,8 +6,8 @@
 //! cancels (|H|² above and below), so filtering changes them only through what the filter
 //! leaves of the frequencies above the band: the stopband is 100 dB down. The segments keep
 //! their duration (nperseg/D decimated samples) and therefore the bin spacing fs/nperseg, and
-//! the filter is centred — output m is the filtered signal at sample m·D, samples before the
-//! record taken as zero — so a decimated segment spans the same samples as the full-band
+//! the filter is centred — output m is the filtered signal at sample m·D, the record extended
+//! backwards by its first sample — so a decimated segment spans the same samples as the full-band
 //! segment it stands for. A segment that would need samples past the record's end (the
 //! filter's half length) is not formed.
 
@@ -30,8 +30,9 @@ impl Band {
     /// The band for segments of `nperseg` samples at `fs_hz` with `band_hz` asked for (or the
     /// full band): D is the largest power of two with fs/D ≥ 4·band_hz — so that the filter's
     /// transition runs from the band's edge to fs/D − band_hz, the first frequency that folds
-    /// into the band, over at least half the decimated rate — that divides the segment's step
-    /// and leaves segments of at least 16 samples.
+    /// into the band, over at least half the decimated rate — such that 2D divides nperseg
+    /// (the decimated segment and its step are then the full-band ones exactly) and segments
+    /// keep at least 16 samples.
     pub fn choose(nperseg: usize, fs_hz: f64, band_hz: Option<f64>) -> Self {
         let Some(band) = band_hz.filter(|&b| b < fs_hz / 2.0) else {
             return Self {
@@ -39,10 +40,11 @@ impl Band {
                 factor: 1,
             };
         };
-        let step = nperseg - nperseg / 2;
+        // nperseg a multiple of 2D: the segment of nperseg/D samples and its step of half that
+        // span exactly the full-band segment and step.
         let mut factor = 1;
         while fs_hz / (2 * factor) as f64 >= 4.0 * band
-            && step.is_multiple_of(2 * factor)
+            && nperseg.is_multiple_of(4 * factor)
             && nperseg / (2 * factor) >= 16
         {
             factor *= 2;
@@ -59,6 +61,19 @@ impl Band {
             Some(band) => ((band / df_hz).floor() as usize).min(bins - 1),
             None => bins - 1,
         }
+    }
+}
+
+/// The samples a record needs for one segment of `nperseg` at `fs_hz` analysed up to
+/// `band_hz`: the segment itself, or, decimated by D, its last decimated sample
+/// ((nperseg/D − 1)·D) and the filter's half length after it.
+pub fn samples_needed(nperseg: usize, fs_hz: f64, band_hz: Option<f64>) -> usize {
+    let band = Band::choose(nperseg, fs_hz, band_hz);
+    match band.limit_hz {
+        Some(limit) if band.factor > 1 => {
+            nperseg - band.factor + lowpass(band.factor, fs_hz, limit).len() / 2 + 1
+        }
+        _ => nperseg,
     }
 }
 
@@ -86,6 +101,10 @@ pub fn lowpass(factor: usize, fs_hz: f64, band_hz: f64) -> Vec<f64> {
             sinc * bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / i0_beta
         })
         .collect();
+    // Mirrored so that the taps are symmetric bit for bit, whatever sin's last bits.
+    for n in 0..half {
+        h[2 * half - n] = h[n];
+    }
     let gain: f64 = h.iter().sum();
     for v in &mut h {
         *v /= gain;
@@ -241,8 +260,10 @@ mod tests {
         assert_eq!(Band::choose(4096, 10_000.0, Some(5000.0)).limit_hz, None);
         // A short segment limits D: 64 samples leave at least 16 → D ≤ 4.
         assert_eq!(Band::choose(64, 10_000.0, Some(10.0)).factor, 4);
-        // An odd step (nperseg 1000 → step 500 = 4·125) allows D = 4 at most.
+        // 1000 = 8·125 allows D = 4 at most (2D must divide it); an odd length, none.
         assert_eq!(Band::choose(1000, 10_000.0, Some(10.0)).factor, 4);
+        assert_eq!(Band::choose(999, 10_000.0, Some(10.0)).factor, 1);
+        assert_eq!(Band::choose(999, 10_000.0, Some(10.0)).limit_hz, Some(10.0));
     }
 
     /// The filter's response, evaluated directly: unit gain at DC, flat through the band,

@@ -53,7 +53,7 @@ impl HeatCoherence {
     }
 
     /// Like [`new`](Self::new), but reusing the estimator of an earlier job when it has the
-    /// same shape: its FFT plan and its buffers (2.5 MB at the full band), which a sweep would
+    /// same shape: its FFT plan and its buffers (3.0 MB at the full band), which a sweep would
     /// otherwise plan and allocate (and fault in) for every job.
     pub fn reuse(earlier: Option<Self>, nperseg: usize, dt_s: f64, band_hz: Option<f64>) -> Self {
         match earlier {

@@ -7,10 +7,10 @@
 //! whole segment are left out, as scipy does.
 //!
 //! **Memory bound.** For C channels and segment length N the estimator holds the ring buffer
-//! (C·N f64), the spectra of the last two segments (2·C·(N/2+1) complex), the upper triangle
-//! of the matrix (C(C+1)/2·(N/2+1) complex) and the FFT's buffers (3·N/2 complex):
+//! (C·N f64), the spectra of the last [`BATCH`] segments (4·C·(N/2+1) complex), the upper
+//! triangle of the matrix (C(C+1)/2·(N/2+1) complex) and the FFT's buffers (3·N/2 complex):
 //! O(C²·N), independent of the record's length. For the job's 9 channels and N = 4096 that is
-//! about 2.5 MB.
+//! about 3.0 MB.
 
 use std::mem::take;
 use std::sync::Arc;
@@ -501,11 +501,13 @@ fn combine(lanes: &[f64; 8]) -> f64 {
 
 /// Segments whose spectra are kept and added to the sums in one pass: the pass is limited by
 /// moving the sums (45 pairs × 2049 bins × 16 bytes, 1.5 MB) through the cache, so doing it
-/// once per two segments halves that. Four and eight measured no faster and hold more.
+/// once per four segments quarters that; in a batch of eight jobs, whose sums do not fit the
+/// L2 together, four was faster than two, and eight no faster than four while holding more.
 const BATCH: usize = 4;
 
-/// Bins per block: a block's spectra (2 segments × 9 channels × 2 × 128 f64, 37 KB) stay in
-/// L1 while all 45 pairs read them and each sum is loaded and stored once.
+/// Bins per block: a block's spectra (4 segments × 9 channels × 2 × 128 f64, 74 KB) stay in
+/// L2, and each sum's block in L1, while all 45 pairs read them; each sum is loaded and
+/// stored once per block.
 const BLOCK: usize = 128;
 
 /// The spectra of `segments` consecutive segments, segment s's channel c at

@@ -16,7 +16,8 @@ use std::sync::Arc;
 use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
-/// engine force's own cosine; 5: 32-bit uniform draws; 6: the `t_fail_s` column); part of
+/// engine force's own cosine; 5: 32-bit uniform draws, and later the `t_fail_s` column; 6: the
+/// band-limited coherence of road, psd and file jobs and the step's fused multiply-adds); part of
 /// every job key, so results of another version are rerun, never mixed in.
 pub const SCHEMA_VERSION: u32 = 6;
 
