@@ -1743,29 +1743,42 @@ pub fn job_pictures(
             .iter()
             .enumerate()
             .map(|(i, input)| {
-                Series::line(
-                    *input,
-                    i,
-                    bands
-                        .iter()
-                        .filter_map(|b| {
-                            let vals: Vec<f64> = b
-                                .clone()
-                                .map(|k| cond.partial[i][k])
-                                .filter(|g| g.is_finite())
-                                .collect();
-                            (!vals.is_empty()).then(|| {
-                                let f = freqs[b.start..b.end].iter().sum::<f64>() / b.len() as f64;
-                                (f, vals.iter().sum::<f64>() / vals.len() as f64)
-                            })
+                let points: Vec<(f64, f64)> = bands
+                    .iter()
+                    .filter_map(|b| {
+                        let vals: Vec<f64> = b
+                            .clone()
+                            .map(|k| cond.partial[i][k])
+                            .filter(|g| g.is_finite())
+                            .collect();
+                        (!vals.is_empty()).then(|| {
+                            let f = freqs[b.start..b.end].iter().sum::<f64>() / b.len() as f64;
+                            (f, vals.iter().sum::<f64>() / vals.len() as f64)
                         })
-                        .collect(),
-                )
+                    })
+                    .collect();
+                // An input that never moved has no usable bin: say so rather than show an
+                // empty legend entry.
+                let label = if points.is_empty() {
+                    format!("{input} (still)")
+                } else {
+                    input.to_string()
+                };
+                Series::line(label, i, points)
             })
             .collect();
+        let band = r
+            .coherence
+            .as_ref()
+            .and_then(|c| c.band_hz.map(|b| (b, c.decimation)));
         let chart = Chart {
             title: format!("{name}: partial coherence of the heat flux with each input"),
-            subtitle: about.to_string(),
+            subtitle: match band {
+                Some((b, d)) => format!(
+                    "{about}; analysed up to {b:.1} Hz (spectral.band_hz), decimated by {d}"
+                ),
+                None => about.to_string(),
+            },
             x_label: "frequency (Hz)".into(),
             y_label: "partial coherence γ², band mean".into(),
             series,
