@@ -56,6 +56,36 @@ fn simulate_draws_heat_flux_and_coherence() {
     assert!(text(&out.stdout).contains("picture: pics/heat.png"));
 }
 
+/// A road job's coherence picture says the band it shows (2.83 cycles/m at 60 km/h =
+/// 47.2 Hz, decimated by 32) and marks the inputs a road leaves still.
+#[test]
+fn a_road_jobs_coherence_picture_names_its_band_and_the_still_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = mountsweep(
+        &[
+            "simulate",
+            "--set",
+            "excitation.frame.kind=\"road\"",
+            "--set",
+            "solver.steps=65536",
+            "--plot",
+            "pics",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_pictures(&dir.path().join("pics"), &["coherence"]);
+    let svg = svg_text(&dir.path().join("pics/coherence.svg"));
+    assert!(
+        svg.contains("analysed up to 47.2 Hz (spectral.band_hz), decimated by 32"),
+        "{svg}"
+    );
+    for still in ["x0 (still)", "y0 (still)", "yaw0 (still)"] {
+        assert!(svg.contains(still), "{still}");
+    }
+    assert!(!svg.contains("z0 (still)"));
+}
+
 #[test]
 fn rank_draws_each_parameter_and_the_pareto_front() {
     let dir = tempfile::tempdir().unwrap();
