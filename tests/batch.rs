@@ -63,20 +63,17 @@ fn jobs(preset: &str, extra: &[&str]) -> Vec<(Model, u64)> {
     ]
 }
 
-fn check_every_path(preset: &str, extra: &[&str]) {
-    let jobs = jobs(preset, extra);
-    let scalar: Vec<String> = jobs
-        .iter()
+/// Each job alone on the scalar path, as fingerprints.
+fn scalar_fingerprints(jobs: &[(Model, u64)]) -> Vec<String> {
+    jobs.iter()
         .map(|(m, s)| fingerprint(&job::simulate(m, *s, JobOptions::default())))
-        .collect();
-    assert!(
-        scalar.iter().any(|f| f.contains("\"diverged\"")),
-        "the set must hold a diverging job"
-    );
-    assert!(scalar.iter().any(|f| f.contains("\"ok\"")));
+        .collect()
+}
+
+/// `jobs` batched on every SIMD path equal `scalar`, job by job.
+fn assert_every_path_equals(jobs: &[(Model, u64)], scalar: &[String], what: &str) {
     let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
     for simd in Simd::available() {
-        // 9 jobs: full batches and a padded last one on every width.
         let batched = job::run_batch_on(
             Some(simd),
             &refs,
@@ -88,11 +85,23 @@ fn check_every_path(preset: &str, extra: &[&str]) {
             assert_eq!(
                 fingerprint(r),
                 scalar[i],
-                "{preset}, job {i}, {} path",
+                "{what}, job {i}, {} path",
                 simd.name()
             );
         }
     }
+}
+
+fn check_every_path(preset: &str, extra: &[&str]) {
+    let jobs = jobs(preset, extra);
+    let scalar = scalar_fingerprints(&jobs);
+    assert!(
+        scalar.iter().any(|f| f.contains("\"diverged\"")),
+        "the set must hold a diverging job"
+    );
+    assert!(scalar.iter().any(|f| f.contains("\"ok\"")));
+    // 9 jobs: full batches and a padded last one on every width.
+    assert_every_path_equals(&jobs, &scalar, preset);
 }
 
 #[test]
@@ -130,26 +139,12 @@ fn a_partial_batch_whose_last_job_diverges() {
             3,
         ),
     ];
-    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
-    let scalar: Vec<String> = jobs
-        .iter()
-        .map(|(m, s)| fingerprint(&job::simulate(m, *s, JobOptions::default())))
-        .collect();
+    let scalar = scalar_fingerprints(&jobs);
     assert!(
         scalar[1].contains("\"diverged\""),
         "the last job must diverge"
     );
-    for simd in Simd::available() {
-        let batched = job::run_batch_on(
-            Some(simd),
-            &refs,
-            JobOptions::default(),
-            &mut job::Workspace::default(),
-        );
-        for (i, r) in batched.iter().enumerate() {
-            assert_eq!(fingerprint(r), scalar[i], "job {i}, {} path", simd.name());
-        }
-    }
+    assert_every_path_equals(&jobs, &scalar, "partial batch");
 }
 
 #[test]
