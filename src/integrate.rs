@@ -2,7 +2,8 @@
 //! (MODEL.md §5), divergence detection, and the observers that watch each step.
 //!
 //! The state is y = (q, q̇, A, A_d,ij, W₀ₖ, W_E, W_M, T₁…T₄), the temperatures when the
-//! model has heat capacities. The work integrals do not feed back into the motion, so carrying
+//! model has heat capacities; for kind `vehicle` also the truck's frame and wheels, the road's
+//! work at each contact and the dampers' heat ([`crate::physics::vehicle`]). The work integrals do not feed back into the motion, so carrying
 //! them through RK4 is the RK4 quadrature of their powers with the stage weights 1, 2, 2, 1:
 //! the heat is exact to the integrator's order. The method is one [`Tableau`], read by the
 //! single stage loop of [`Run::integrate`].
@@ -17,6 +18,9 @@ use crate::lanes::Real;
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, RandomStream};
 use crate::physics::thermal::{Coupling, Heating, factors_in_lanes};
+use crate::physics::vehicle::{
+    Chassis, ChassisLedger, ChassisRates, ChassisState, mounts_on_frame,
+};
 
 /// What an observer sees at the start tₙ of each step n = 0 … N−1: the state there and the
 /// first stage's evaluation of the right-hand side.
@@ -161,6 +165,19 @@ pub struct Outcome {
     /// With [`Run::coupling`]: whether mount i's stiffness (`[i][0]`) or damping (`[i][1]`)
     /// factor was held at the floor at some stage.
     pub floored: [[bool; 2]; 4],
+    /// With [`Run::chassis`]: the truck at the end.
+    pub truck: Option<TruckEnd>,
+}
+
+/// The truck's part of a run's end (kind `vehicle`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruckEnd {
+    /// The frame's and the wheels' last state.
+    pub state: ChassisState,
+    /// The road's work and the dampers' heat up to it.
+    pub ledger: ChassisLedger,
+    /// The road under the contacts at the time of the last state (m).
+    pub road_m: [f64; 4],
 }
 
 /// Everything a run needs besides the observer: the dynamics, the frame, one random stream and
@@ -182,6 +199,9 @@ pub struct Run<V = f64> {
     /// Coefficients that follow the temperatures (MODEL.md §9), one per lane; needs
     /// [`heating`](Self::heating).
     pub coupling: Option<Vec<Coupling>>,
+    /// The truck integrated with the powertrain (kind `vehicle`); then [`frame`](Self::frame)
+    /// gives the road under the contacts.
+    pub chassis: Option<Chassis<V>>,
 }
 
 /// An explicit Runge–Kutta method as data: stage s is evaluated at tₙ + c_s·Δt from
@@ -224,6 +244,7 @@ fn end_of<V: Real>(
     frame: &FrameState<V>,
     temps: &Option<[V; 4]>,
     floored: [[bool; 2]; 4],
+    truck: Option<(&ChassisState<V>, &ChassisLedger<V>, &FrameState<V>)>,
 ) -> Outcome {
     Outcome {
         status,
@@ -234,6 +255,11 @@ fn end_of<V: Real>(
         frame: frame.lane(i),
         temperatures_c: temps.map(|t| t.map(|x| x.lane(i))),
         floored,
+        truck: truck.map(|(state, ledger, road)| TruckEnd {
+            state: state.lane(i),
+            ledger: ledger.lane(i),
+            road_m: [0, 1, 2, 3].map(|c| road.q0[c].lane(i)),
+        }),
     }
 }
 
@@ -242,18 +268,21 @@ impl<V: Real> Run<V> {
     /// start of every step; one outcome per lane.
     #[inline(always)]
     pub fn integrate<O: Observer<V>>(self, observer: &mut O) -> Vec<Outcome> {
-        // Two instances of the step, so that a job without coupling carries no trace of it in
-        // the inner loop (a run-time test there cost a third of the step's speed).
-        if self.coupling.is_some() {
-            self.integrate_as::<O, true>(observer)
-        } else {
-            self.integrate_as::<O, false>(observer)
+        // One instance of the step for each combination of coupling and truck, so that a job
+        // without them carries no trace of them in the inner loop (a run-time test there cost
+        // a third of the step's speed).
+        match (self.coupling.is_some(), self.chassis.is_some()) {
+            (false, false) => self.integrate_as::<O, false, false>(observer),
+            (true, false) => self.integrate_as::<O, true, false>(observer),
+            (false, true) => self.integrate_as::<O, false, true>(observer),
+            (true, true) => self.integrate_as::<O, true, true>(observer),
         }
     }
 
-    /// [`integrate`](Self::integrate), with `COUPLED` = whether [`Run::coupling`] is set.
+    /// [`integrate`](Self::integrate), with `COUPLED` = whether [`Run::coupling`] is set and
+    /// `TRUCK` = whether [`Run::chassis`] is.
     #[inline(always)]
-    fn integrate_as<O: Observer<V>, const COUPLED: bool>(
+    fn integrate_as<O: Observer<V>, const COUPLED: bool, const TRUCK: bool>(
         mut self,
         observer: &mut O,
     ) -> Vec<Outcome> {
@@ -289,6 +318,14 @@ impl<V: Real> Run<V> {
         let mut outcomes: Vec<Option<Outcome>> = vec![None; V::LANES];
         let mut running = V::LANES;
         let limits = V::from_fn(|i| self.divergence_limits_m[i]);
+        // The truck's state, each stage's state (whose velocities are the stage's slopes of
+        // the positions) and rates, its ledger, and the road under the contacts.
+        let mut body = ChassisState::<V>::default();
+        let mut stage_body = [ChassisState::<V>::default(); 4];
+        let mut body_rates = [ChassisRates::<V>::default(); 4];
+        let mut body_ledger = ChassisLedger::<V>::default();
+        let mut road = FrameState::<V>::default();
+        let positions = dyn_.mounts.each_ref().map(|m| &m.position_m);
         // Everything called from here is inlined (`inline(always)`, no closures), so that it
         // is compiled with the instruction set of the kernel that calls `integrate`.
 
@@ -328,12 +365,33 @@ impl<V: Real> Run<V> {
                         }
                     }
                 }
-                // Stages at the same time share the frame and the loads.
+                // Stages at the same time share the frame and the loads (for a truck, the
+                // road under it: its frame is a state like the powertrain).
                 if s == 0 || c != RK4.c[s - 1] {
-                    self.frame.at(t_s, c, &mut frame_state);
+                    let at = if TRUCK { &mut road } else { &mut frame_state };
+                    self.frame.at(t_s, c, at);
                     if s > 0 {
                         loads.f_in_n = engine_force(dyn_, t_s);
                     }
+                }
+                if TRUCK {
+                    stage_body[s] = if s == 0 {
+                        body
+                    } else {
+                        let h = V::splat(RK4.a[s - 1] * dt);
+                        let (slope, rate) = (&stage_body[s - 1], &body_rates[s - 1]);
+                        let mut b = body;
+                        for k in 0..3 {
+                            b.p[k] = slope.pd[k].mul_add(h, body.p[k]);
+                            b.pd[k] = rate.pdd[k].mul_add(h, body.pd[k]);
+                        }
+                        for c in 0..4 {
+                            b.zu[c] = slope.zud[c].mul_add(h, body.zu[c]);
+                            b.zud[c] = rate.zudd[c].mul_add(h, body.zud[c]);
+                        }
+                        b
+                    };
+                    Chassis::frame_state(&stage_body[s], &mut frame_state);
                 }
                 k_q[s] = stage_qd;
                 if COUPLED && let Some(couplings) = &self.coupling {
@@ -343,6 +401,10 @@ impl<V: Real> Run<V> {
                 }
                 let scale = if COUPLED { Some(&factors) } else { None };
                 dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, scale, &mut r[s]);
+                if TRUCK && let Some(chassis) = &self.chassis {
+                    let mounts = mounts_on_frame(positions, &r[s].force_n);
+                    chassis.rates(&stage_body[s], &road, mounts, &mut body_rates[s]);
+                }
                 if let Some(h) = &self.heating {
                     k_t[s] = h.rates(&stage_t, &r[s]);
                 }
@@ -376,6 +438,7 @@ impl<V: Real> Run<V> {
                                 &frame_state,
                                 &temps,
                                 floored[i],
+                                TRUCK.then_some((&body, &body_ledger, &road)),
                             ));
                             observer.retire(i);
                             running -= 1;
@@ -413,6 +476,29 @@ impl<V: Real> Run<V> {
             for s in 0..4 {
                 ledger.add(RK4.b[s] * w, &r[s]);
             }
+            if TRUCK {
+                let step = |x: &mut V, slope: [V; 4]| {
+                    let mut d = slope[0] * RK4.b[0];
+                    for s in 1..4 {
+                        d = slope[s].mul_add(V::splat(RK4.b[s]), d);
+                    }
+                    *x = d.mul_add(V::splat(w), *x);
+                };
+                for k in 0..3 {
+                    step(&mut body.p[k], stage_body.map(|b| b.pd[k]));
+                    step(&mut body.pd[k], body_rates.map(|r| r.pdd[k]));
+                }
+                for c in 0..4 {
+                    step(&mut body.zu[c], stage_body.map(|b| b.zud[c]));
+                    step(&mut body.zud[c], body_rates.map(|r| r.zudd[c]));
+                }
+                for s in 0..4 {
+                    body_ledger.add(RK4.b[s] * w, &body_rates[s]);
+                }
+                sum += body.sum();
+                // The frame at the new state, as the outcome and the next step see it.
+                Chassis::frame_state(&body, &mut frame_state);
+            }
             if let Some(t) = &mut temps {
                 for i in 0..4 {
                     let mut dt_i = k_t[0][i] * RK4.b[0];
@@ -441,6 +527,7 @@ impl<V: Real> Run<V> {
                         &frame_state,
                         &temps,
                         floored[i],
+                        TRUCK.then_some((&body, &body_ledger, &road)),
                     ));
                     observer.retire(i);
                     running -= 1;
@@ -463,6 +550,7 @@ impl<V: Real> Run<V> {
                         &frame_state,
                         &temps,
                         floored[i],
+                        TRUCK.then_some((&body, &body_ledger, &road)),
                     )
                 })
             })

@@ -74,6 +74,12 @@ pub struct MotionStats<V = f64> {
     sum_sq_m2: [[V; 3]; 4],
     force_sum_sq_n2: [V; 3],
     count: u64,
+    /// The vertical velocities ż₀ of the frame and ż of the powertrain at C at the last
+    /// sample, and that sample's time (s).
+    last_velocity: [V; 2],
+    last_t_s: f64,
+    /// Σ of the squared vertical accelerations of frame and powertrain between samples.
+    accel_sum_sq: [V; 2],
 }
 
 impl<V: Real> MotionStats<V> {
@@ -84,6 +90,9 @@ impl<V: Real> MotionStats<V> {
             sum_sq_m2: self.sum_sq_m2.map(|m| m.map(|x| x.lane(i))),
             force_sum_sq_n2: self.force_sum_sq_n2.map(|x| x.lane(i)),
             count: self.count,
+            last_velocity: self.last_velocity.map(|x| x.lane(i)),
+            last_t_s: self.last_t_s,
+            accel_sum_sq: self.accel_sum_sq.map(|x| x.lane(i)),
         }
     }
 }
@@ -109,6 +118,13 @@ impl MotionStats {
         let n = self.count as f64;
         self.force_sum_sq_n2.map(|s| (s / n).sqrt())
     }
+
+    /// RMS of the vertical acceleration at C of the frame (z̈₀) and of the powertrain (z̈)
+    /// (m/s²), each sample's the velocity's change to the next over the time between them.
+    pub fn accel_rms_m_s2(&self) -> [f64; 2] {
+        let n = self.count.saturating_sub(1) as f64;
+        self.accel_sum_sq.map(|s| (s / n).sqrt())
+    }
 }
 
 impl<V: Real> Observer<V> for MotionStats<V> {
@@ -126,6 +142,16 @@ impl<V: Real> Observer<V> for MotionStats<V> {
             let total = f[0][j] + f[1][j] + f[2][j] + f[3][j];
             self.force_sum_sq_n2[j] += total * total;
         }
+        let velocity = [s.frame.qd0[2], s.qd[2]];
+        if self.count > 0 {
+            let per_s = 1.0 / (s.t_s - self.last_t_s);
+            for (k, v) in velocity.into_iter().enumerate() {
+                let a = (v - self.last_velocity[k]) * per_s;
+                self.accel_sum_sq[k] += a * a;
+            }
+        }
+        self.last_velocity = velocity;
+        self.last_t_s = s.t_s;
         self.count += 1;
     }
 }

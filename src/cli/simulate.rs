@@ -7,6 +7,7 @@ use anyhow::anyhow;
 use mountsweep::job::{self, JobOptions, JobResult, Status};
 use mountsweep::model::ModelSource;
 use mountsweep::physics::COORDINATES;
+use mountsweep::physics::vehicle::CONTACTS;
 
 use super::Failure;
 
@@ -376,6 +377,12 @@ fn summary(name: &str, r: &JobResult) -> String {
             sci(f[1]),
             sci(f[2])
         );
+        let a = r.motion.accel_rms_m_s2();
+        let _ = writeln!(
+            s,
+            "  vertical acceleration rms at C: frame {:.3} m/s², powertrain {:.3} m/s²",
+            a[0], a[1]
+        );
         if let Some(ambient) = r.ambient_c {
             let _ = writeln!(
                 s,
@@ -424,15 +431,30 @@ fn summary(name: &str, r: &JobResult) -> String {
 
 /// Where the energy entered (MODEL.md §8): each input's work, mean power and share of the
 /// total; inputs that put in nothing are left out.
+///
+/// For kind `vehicle` the inputs are the road at the four contacts, the engine and the
+/// torque; the frame's channels pass the road's work on to the mounts and are listed apart.
 fn input_table(r: &JobResult, t_total: f64) -> String {
     let works = r.ledger.input_work_j();
-    let total: f64 = works.iter().sum();
+    let total = r.energy.input_j;
+    let truck = r.energy.truck;
     let mut s = String::new();
     let _ = writeln!(
         s,
         "\nenergy in by input          work (J)   mean power (W)   share"
     );
-    for (name, w) in mountsweep::job::INPUTS.iter().zip(works) {
+    let mut rows: Vec<(String, f64)> = Vec::new();
+    if let Some(t) = &truck {
+        for (name, w) in CONTACTS.iter().zip(t.road_work_j) {
+            rows.push((format!("road at {name}"), w));
+        }
+    }
+    for (k, (name, w)) in mountsweep::job::INPUTS.iter().zip(works).enumerate() {
+        if truck.is_none() || k >= 6 {
+            rows.push((name.to_string(), w));
+        }
+    }
+    for (name, w) in rows {
         if w == 0.0 {
             continue;
         }
@@ -444,12 +466,29 @@ fn input_table(r: &JobResult, t_total: f64) -> String {
             100.0 * w / total
         );
     }
+    let held = if truck.is_some() {
+        "(= kinetic + elastic energy at T + A(T) + dampers' heat)"
+    } else {
+        "(= kinetic energy at T + work A(T))"
+    };
     let _ = writeln!(
         s,
-        "  {:<22}{:>12}{:>17}   (= kinetic energy at T + work A(T))",
+        "  {:<22}{:>12}{:>17}   {held}",
         "total",
         sci(total),
         sci(total / t_total)
     );
+    if let Some(t) = &truck {
+        let _ = writeln!(
+            s,
+            "\ntruck: suspension dampers' heat {} J ({} W); the frame passed on to the \
+             powertrain and mounts: z0 {} J, roll0 {} J, pitch0 {} J",
+            sci(t.suspension_heat_j),
+            sci(t.suspension_heat_j / t_total),
+            sci(works[2]),
+            sci(works[3]),
+            sci(works[4])
+        );
+    }
     s
 }

@@ -30,6 +30,7 @@ pub use crate::observe::{Curves, FluxStats, MotionStats, TRACE_COLUMNS, Trace};
 use crate::physics::eom::Dynamics;
 use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
 use crate::physics::thermal::{Coupling, Heating};
+use crate::physics::vehicle::{Chassis, Vehicle};
 use crate::spectral::HeatCoherence;
 
 /// What a job is asked to record besides its result.
@@ -293,6 +294,10 @@ fn batch<V: Real>(
     let dynamics: Vec<Dynamics> = jobs.iter().map(|(m, _)| Dynamics::of(m)).collect();
     let motions: Vec<FrameMotion> = jobs.iter().map(|(m, _)| m.frame.clone()).collect();
     let heating: Vec<Heating> = jobs.iter().filter_map(|(m, _)| Heating::of(m)).collect();
+    let trucks: Vec<Vehicle> = jobs
+        .iter()
+        .filter_map(|(m, _)| m.frame.vehicle().copied())
+        .collect();
     let (model0, _) = jobs[0];
     let mut rngs: Vec<RandomStream> = (0..V::LANES)
         .map(|i| RandomStream::new(lane_job(i).1))
@@ -314,6 +319,7 @@ fn batch<V: Real>(
                 .map(|i| coupling_of(lane_job(i).0).expect("a batch's jobs share their shape"))
                 .collect()
         }),
+        chassis: (!trucks.is_empty()).then(|| Chassis::side_by_side(&trucks)),
     };
     let estimators = jobs.iter().map(|(m, _)| workspace.estimator(m)).collect();
     let mut observers = Observers::new(V::LANES, estimators, model0.steps, options, stream);

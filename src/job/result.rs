@@ -9,6 +9,7 @@ use crate::modal::{self, Modes};
 use crate::model::Model;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
 use crate::physics::AXES;
+use crate::physics::vehicle::{CONTACTS, TruckEnergy};
 use crate::spectral::{CoherenceSummary, Conditioning};
 
 /// The energy balance at the end of a job (J): what went in against where it is.
@@ -18,8 +19,35 @@ pub struct EnergyAudit {
     pub kinetic_j: f64,
     /// Σ ∫₀ᵈ f_el at T: the elastic energy stored in the mounts.
     pub elastic_j: f64,
-    /// Work done by the frame and by the engine's loads.
+    /// Work done by the inputs: the frame's channels (the road's contacts for kind
+    /// `vehicle`) and the engine's loads.
     pub input_j: f64,
+    /// Kind `vehicle`: the truck's part.
+    pub truck: Option<TruckAudit>,
+}
+
+/// The truck's part of a `vehicle` job's energy at T (J).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruckAudit {
+    /// The frame's and wheels' kinetic energy, the suspensions' and tyres' elastic energy.
+    pub stored: TruckEnergy,
+    /// The road's work W_c at each contact (front-left, front-right, rear-left, rear-right).
+    pub road_work_j: [f64; 4],
+    /// The suspension dampers' heat H_s, summed over the corners.
+    pub suspension_heat_j: f64,
+}
+
+impl EnergyAudit {
+    /// Where the inputs' work is at T: the kinetic energy of every body, the elastic energy
+    /// of the truck's springs and tyres, the mounts' work A(T) (`mounts_work_j`: their elastic
+    /// energy and heat) and the dampers' heat. Equal to [`EnergyAudit::input_j`] up to the
+    /// integrator's error.
+    pub fn held_j(&self, mounts_work_j: f64) -> f64 {
+        let truck = self.truck.map_or(0.0, |t| {
+            t.stored.kinetic_j + t.stored.suspension_j + t.stored.tyres_j + t.suspension_heat_j
+        });
+        self.kinetic_j + mounts_work_j + truck
+    }
 }
 
 /// The mounts at the end of a coupled run (MODEL.md §9).
@@ -109,10 +137,23 @@ pub(super) fn finish(
             (0..3).map(|j| m.axes[j].elastic_energy(d[j])).sum::<f64>()
         })
         .sum();
+    let truck = match (&outcome.truck, model.frame.vehicle()) {
+        (Some(end), Some(vehicle)) => Some(TruckAudit {
+            stored: vehicle.energy_j(&end.state, end.road_m),
+            road_work_j: end.ledger.road_work_j,
+            suspension_heat_j: end.ledger.damper_heat_j.iter().sum(),
+        }),
+        _ => None,
+    };
+    let l = &outcome.ledger;
     let energy = EnergyAudit {
         kinetic_j,
         elastic_j,
-        input_j: outcome.ledger.input_work_j().iter().sum(),
+        input_j: match &truck {
+            Some(t) => t.road_work_j.iter().sum::<f64>() + l.engine_work_j + l.torque_work_j,
+            None => l.input_work_j().iter().sum(),
+        },
+        truck,
     };
 
     let t_total = model.steps as f64 * model.dt_s;
@@ -244,14 +285,23 @@ impl JobResult {
         };
         let l = &self.ledger;
         let duration_s = self.steps as f64 * self.dt_s;
-        let input_total: f64 = l.input_work_j().iter().sum();
-        let by_input = |v: [f64; 8]| {
+        let input_total = self.energy.input_j;
+        let truck = self.energy.truck;
+        // For a truck the road is an input and the frame's channels are not: they pass on
+        // what the road put in.
+        let road_j: Option<f64> = truck.map(|t| t.road_work_j.iter().sum());
+        let by_input = |v: [f64; 8], road: Option<f64>, frame_is_input: bool| {
             let mut m = serde_json::Map::new();
-            for (name, x) in crate::integrate::INPUTS.iter().zip(v) {
-                m.insert(name.to_string(), num(x));
+            for (k, (name, x)) in crate::integrate::INPUTS.iter().zip(v).enumerate() {
+                let input = k >= 6 || frame_is_input;
+                m.insert(name.to_string(), if input { num(x) } else { Value::Null });
+            }
+            if let Some(r) = road {
+                m.insert("road".into(), num(r));
             }
             Value::Object(m)
         };
+        let works = l.input_work_j();
         let mut out = json!({
             "status": status,
             "t_fail_s": t_fail,
@@ -272,9 +322,17 @@ impl JobResult {
             "deformation_peak_m": by_axis(self.motion.deformation_peak_m()),
             "deformation_rms_m": by_axis(self.motion.deformation_rms_m()),
             "transmitted_force_rms_n": by_axis(self.motion.force_rms_n()),
-            "work_in_j": by_input(l.input_work_j()),
-            "power_in_w": by_input(l.input_work_j().map(|w| w / duration_s)),
-            "share_in": by_input(l.input_work_j().map(|w| w / input_total)),
+            "accel_rms_m_s2": {
+                "z0": num(self.motion.accel_rms_m_s2()[0]),
+                "z": num(self.motion.accel_rms_m_s2()[1]),
+            },
+            "work_in_j": by_input(works, road_j, true),
+            "power_in_w": by_input(works.map(|w| w / duration_s), road_j.map(|w| w / duration_s), true),
+            "share_in": by_input(
+                works.map(|w| w / input_total),
+                road_j.map(|w| w / input_total),
+                truck.is_none(),
+            ),
             "coherence": self.coherence.as_ref().map_or(Value::Null, |c| c.json()),
             "warnings": self.warnings,
         });
@@ -292,6 +350,19 @@ impl JobResult {
             if let Some(t) = self.temperature_final_rise_k {
                 out["temperature_final_c"] = json!(t.map(|x| num(ambient + x)));
             }
+        }
+        if let Some(t) = truck {
+            let mut road = serde_json::Map::new();
+            for (name, w) in CONTACTS.iter().zip(t.road_work_j) {
+                road.insert(name.to_string(), num(w));
+            }
+            out["vehicle"] = json!({
+                "road_work_j": road,
+                "suspension_heat_j": num(t.suspension_heat_j),
+                "truck_kinetic_j": num(t.stored.kinetic_j),
+                "suspension_elastic_j": num(t.stored.suspension_j),
+                "tyre_elastic_j": num(t.stored.tyres_j),
+            });
         }
         if let Some(h) = &self.hot {
             out["coupling"] = json!({

@@ -2,8 +2,8 @@
 //! Each problem is reported against its dotted key, all of them at once.
 
 use super::file::{
-    Coefficients, CouplingFile, DampingLawName, FrameKind, ModelFile, MountOverride, PerMount,
-    PsdFile, RoadFile, SignalFile, Speed,
+    BodyFile, Coefficients, CouplingFile, DampingLawName, FrameKind, ModelFile, MountOverride,
+    PerMount, PsdFile, RoadFile, SignalFile, Speed,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -16,6 +16,7 @@ use crate::physics::mounts::{KelvinLaw, Mount};
 use crate::physics::road::{self, QuarterCar, Road};
 use crate::physics::synthesis::{self, Grid, PsdTable};
 use crate::physics::thermal::{ABSOLUTE_ZERO_C, Coupling, DampingLaw};
+use crate::physics::vehicle::{FrameBody, Vehicle};
 use crate::signals::Signals;
 
 /// A checked model: everything a job needs, in SI units, with per-mount, per-axis
@@ -468,6 +469,28 @@ impl ModelFile {
             c.plausible("thermal.ambient_c", "thermal.ambient_c", th.ambient_c);
         }
 
+        if c.problems.is_empty()
+            && let FrameMotion::Vehicle { vehicle, .. } = &frame
+        {
+            match vehicle.least_damped_mode(mass_kg, &inertia_kg_m2, &mounts) {
+                None => c.fail(
+                    "excitation.frame.road",
+                    "the truck with the powertrain on its mounts gives a linearised system \
+                     whose modes cannot be computed (values too large or too small to work \
+                     with): check the units of the road.* and mounts.* values",
+                ),
+                Some((ratio, hz)) if ratio <= MIN_TRUCK_DAMPING => c.fail(
+                    "excitation.frame.road.suspension_damping",
+                    format!(
+                        "the truck with the powertrain on its mounts has a mode at {hz:.2} Hz \
+                         with a damping ratio of {ratio:.1e}: nothing damps it, so a run would \
+                         ring at it for as long as it lasts; give road.suspension_damping > 0 \
+                         or damp the mounts (mounts.k1)"
+                    ),
+                ),
+                Some(_) => {}
+            }
+        }
         if !c.problems.is_empty() {
             return Err(c.problems);
         }
@@ -684,7 +707,7 @@ impl ModelFile {
                 ignored("road", f.road.is_some());
                 check_signal_file(c, signals, f.file.as_ref(), duration_s)
             }
-            FrameKind::Psd | FrameKind::Road => {
+            FrameKind::Psd | FrameKind::Road | FrameKind::Vehicle => {
                 ignored("frequencies_hz", f.frequencies_hz.is_some());
                 ignored("phases_rad", f.phases_rad.is_some());
                 ignored("amplitudes", f.amplitudes.is_some());
@@ -697,8 +720,20 @@ impl ModelFile {
                     check_psd(c, f.psd.as_ref(), interval_s, duration_s, warnings)
                 } else {
                     ignored("psd", f.psd.is_some());
-                    let road = f.road.clone().unwrap_or_default();
-                    check_road(c, &road, interval_s, duration_s)
+                    let given = f.road.clone().unwrap_or_default();
+                    let road = check_road(c, &given, interval_s, duration_s);
+                    if f.kind == FrameKind::Vehicle {
+                        let frame = check_frame_body(c, &given, &road, &self.body);
+                        FrameMotion::Vehicle {
+                            vehicle: Vehicle { road, frame },
+                            interval_s,
+                        }
+                    } else {
+                        ignored("road.frame_mass_kg", given.frame_mass_kg.is_some());
+                        ignored("road.frame_inertia", given.frame_inertia.is_some());
+                        ignored("road.frame_position_m", given.frame_position_m.is_some());
+                        FrameMotion::Road { road, interval_s }
+                    }
                 }
             }
         }
@@ -720,6 +755,7 @@ fn default_band_hz(
     let top = match frame {
         FrameMotion::Psd { band_hz, .. } => band_hz.1,
         FrameMotion::Road { road, .. } => road.band_hz().1,
+        FrameMotion::Vehicle { vehicle, .. } => vehicle.road.band_hz().1,
         FrameMotion::File { grid } => 0.125 / grid.interval_s,
         FrameMotion::Uniform { .. } | FrameMotion::Sine { .. } | FrameMotion::None => {
             return None;
@@ -1047,7 +1083,72 @@ fn read_signal_file(
     Ok((grid, t[n - 1] - t[0]))
 }
 
-fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -> FrameMotion {
+/// The frame of kind `vehicle`: as given, or what keeps `road`'s truck with the powertrain of
+/// `body` in it ([`FrameBody::keeping_the_corners`]).
+/// The least damping ratio a mode of kind `vehicle`'s linearised truck may have: below it the
+/// mode is taken for undamped (a ratio computed for an undamped mode is rounding, ≈ 1e-12).
+const MIN_TRUCK_DAMPING: f64 = 1e-6;
+
+fn check_frame_body(c: &mut Checker, r: &RoadFile, road: &Road, body: &BodyFile) -> FrameBody {
+    let key = |k: &str| format!("excitation.frame.road.{k}");
+    let inertia = |i: usize| body.inertia.get(i).copied().unwrap_or(f64::NAN);
+    let kept = FrameBody::keeping_the_corners(road, body.mass, [inertia(0), inertia(1)]);
+    let sprung = 4.0 * road.quarter.sprung_mass_kg;
+    let too_heavy = |what: &str, value: f64, unit: &str| {
+        format!(
+            "the frame left when the powertrain (body.mass = {} kg) is taken out of the sprung \
+             mass 4 × road.sprung_mass_kg = {sprung} kg has {what} {value:.4} {unit}; raise \
+             road.sprung_mass_kg or give road.frame_mass_kg, road.frame_inertia and \
+             road.frame_position_m",
+            body.mass
+        )
+    };
+    let mass_kg = match r.frame_mass_kg {
+        Some(m) => c.positive(&key("frame_mass_kg"), m),
+        None => {
+            if kept.mass_kg <= 0.0 {
+                c.fail(
+                    &key("frame_mass_kg"),
+                    too_heavy("a mass of", kept.mass_kg, "kg"),
+                );
+            }
+            kept.mass_kg
+        }
+    };
+    let inertia_kg_m2 = match &r.frame_inertia {
+        Some(v) => c.vector(
+            &key("frame_inertia"),
+            v,
+            |x| x > 0.0,
+            "a number > 0 (kg m²)",
+        ),
+        None => {
+            for (i, axis) in ["a roll inertia of", "a pitch inertia of"]
+                .iter()
+                .enumerate()
+            {
+                if kept.mass_kg > 0.0 && kept.inertia_kg_m2[i] <= 0.0 {
+                    c.fail(
+                        &key("frame_inertia"),
+                        too_heavy(axis, kept.inertia_kg_m2[i], "kg m²"),
+                    );
+                }
+            }
+            kept.inertia_kg_m2
+        }
+    };
+    let position_m = match r.frame_position_m {
+        Some(x) => c.finite(&key("frame_position_m"), x),
+        None => kept.position_m,
+    };
+    FrameBody {
+        mass_kg,
+        inertia_kg_m2,
+        position_m,
+    }
+}
+
+fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -> Road {
     let key = |k: &str| format!("excitation.frame.road.{k}");
     let gd_n0_m3 = match (&r.class, r.gd_n0) {
         (Some(_), Some(_)) => {
@@ -1100,17 +1201,14 @@ fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -
         interval_s,
         duration_s,
     );
-    FrameMotion::Road {
-        road: Road {
-            gd_n0_m3,
-            speed_m_s,
-            wheelbase_m,
-            track_m: c.positive(&key("track_m"), r.track_m),
-            powertrain_behind_front_m,
-            quarter,
-            band_hz,
-        },
-        interval_s,
+    Road {
+        gd_n0_m3,
+        speed_m_s,
+        wheelbase_m,
+        track_m: c.positive(&key("track_m"), r.track_m),
+        powertrain_behind_front_m,
+        quarter,
+        band_hz,
     }
 }
 
@@ -1121,6 +1219,7 @@ fn kind_name(kind: FrameKind) -> &'static str {
         FrameKind::None => "none",
         FrameKind::Psd => "psd",
         FrameKind::Road => "road",
+        FrameKind::Vehicle => "vehicle",
         FrameKind::File => "file",
     }
 }

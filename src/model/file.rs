@@ -241,6 +241,9 @@ pub enum FrameKind {
     Psd,
     /// An ISO 8608 road through the truck's quarter-vehicles.
     Road,
+    /// The same road, with the truck's frame, suspensions and wheels integrated with the
+    /// powertrain.
+    Vehicle,
     /// A measured signal from CSV or Parquet.
     File,
 }
@@ -360,6 +363,18 @@ pub struct RoadFile {
     /// speed, capped at 1/(8·sample_interval); Hz).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub band_hz: Option<Vec<f64>>,
+    /// Vehicle: the frame's mass without the powertrain (default: 4·sprung_mass_kg − body.mass,
+    /// kg).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_mass_kg: Option<f64>,
+    /// Vehicle: the frame's roll and pitch inertia about its centre of gravity (default: the
+    /// corners' masses', less the powertrain's; kg m²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_inertia: Option<Vec<f64>>,
+    /// Vehicle: the frame's centre of gravity behind the front axle (default: where the sprung
+    /// mass's is midway between the axles; m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_position_m: Option<f64>,
 }
 
 impl Default for RoadFile {
@@ -377,6 +392,9 @@ impl Default for RoadFile {
             suspension_stiffness: 3.0e5,
             suspension_damping: 1.2e4,
             band_hz: None,
+            frame_mass_kg: None,
+            frame_inertia: None,
+            frame_position_m: None,
         }
     }
 }

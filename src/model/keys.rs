@@ -102,6 +102,9 @@ fn full_example() -> ModelFile {
                     class: Some(String::new()),
                     gd_n0: Some(0.0),
                     band_hz: Some(vec![]),
+                    frame_mass_kg: Some(0.0),
+                    frame_inertia: Some(vec![]),
+                    frame_position_m: Some(0.0),
                     ..super::file::RoadFile::default()
                 }),
                 file: Some(super::file::SignalFile {

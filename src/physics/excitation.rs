@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use super::road::Road;
 use super::synthesis::{self, Grid, PsdTable, hermite};
+use super::vehicle::Vehicle;
 use crate::lanes::{Real, gather};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
@@ -45,6 +46,10 @@ pub enum FrameMotion {
     },
     /// An ISO 8608 road through the truck's quarter-vehicles ([`super::road`]).
     Road { road: Road, interval_s: f64 },
+    /// The truck as a body of the system ([`super::vehicle`]): the frame's motion is
+    /// integrated with the powertrain's, and the frame's channels 0–3 here are the road under
+    /// the four contacts ([`synthesis::contact_grid`]), not the frame.
+    Vehicle { vehicle: Vehicle, interval_s: f64 },
     /// A measured signal, made into a grid when the model was checked ([`super::measured`]).
     File { grid: Arc<Grid> },
 }
@@ -105,6 +110,9 @@ pub enum FrameShape {
     Road {
         interval_bits: u64,
     },
+    Vehicle {
+        interval_bits: u64,
+    },
     File {
         interval_bits: u64,
         samples: usize,
@@ -112,6 +120,14 @@ pub enum FrameShape {
 }
 
 impl FrameMotion {
+    /// The truck of kind `vehicle`, for every other kind none.
+    pub fn vehicle(&self) -> Option<&Vehicle> {
+        match self {
+            FrameMotion::Vehicle { vehicle, .. } => Some(vehicle),
+            _ => None,
+        }
+    }
+
     /// The motion's [`FrameShape`].
     pub fn shape(&self) -> FrameShape {
         match self {
@@ -126,6 +142,9 @@ impl FrameMotion {
                 interval_bits: interval_s.to_bits(),
             },
             FrameMotion::Road { interval_s, .. } => FrameShape::Road {
+                interval_bits: interval_s.to_bits(),
+            },
+            FrameMotion::Vehicle { interval_s, .. } => FrameShape::Vehicle {
                 interval_bits: interval_s.to_bits(),
             },
             FrameMotion::File { grid } => FrameShape::File {
@@ -244,7 +263,9 @@ impl<V: Real> Frame<V> {
                 }
             }
             FrameMotion::None => Kind::None,
-            FrameMotion::Psd { interval_s, .. } | FrameMotion::Road { interval_s, .. } => {
+            FrameMotion::Psd { interval_s, .. }
+            | FrameMotion::Road { interval_s, .. }
+            | FrameMotion::Vehicle { interval_s, .. } => {
                 let grids: Vec<Grid> = rngs
                     .iter_mut()
                     .enumerate()
@@ -254,6 +275,9 @@ impl<V: Real> Frame<V> {
                         } => synthesis::psd_grid(tables, *band_hz, *interval_s, duration_s, rng),
                         FrameMotion::Road { road, .. } => {
                             synthesis::road_grid(road, *interval_s, duration_s, rng)
+                        }
+                        FrameMotion::Vehicle { vehicle, .. } => {
+                            synthesis::contact_grid(&vehicle.road, *interval_s, duration_s, rng)
                         }
                         _ => unreachable!("checked above"),
                     })

@@ -9,6 +9,7 @@ pub mod mounts;
 pub mod road;
 pub mod synthesis;
 pub mod thermal;
+pub mod vehicle;
 
 /// Names of the six generalised coordinates, in order (MODEL.md §1).
 pub const COORDINATES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];

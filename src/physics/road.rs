@@ -95,14 +95,19 @@ impl Road {
         self.gd_n0_m3 * N0 * N0 * self.speed_m_s / (f_hz * f_hz)
     }
 
+    /// The rear axle's delay wheelbase/v as a factor at `f_hz`.
+    pub fn delay(&self, f_hz: f64) -> Complex64 {
+        Complex64::from_polar(
+            1.0,
+            -2.0 * std::f64::consts::PI * f_hz * self.wheelbase_m / self.speed_m_s,
+        )
+    }
+
     /// Heave, roll and pitch at the powertrain (spectral amplitudes) for the left and right
     /// profile amplitudes at `f_hz`.
     pub fn frame_response(&self, f_hz: f64, left: Complex64, right: Complex64) -> [Complex64; 3] {
         let h = self.quarter.response(f_hz);
-        let delay = Complex64::from_polar(
-            1.0,
-            -2.0 * std::f64::consts::PI * f_hz * self.wheelbase_m / self.speed_m_s,
-        );
+        let delay = self.delay(f_hz);
         let (fl, fr) = (h * left, h * right);
         let (rl, rr) = (fl * delay, fr * delay);
         let front = (fl + fr) * 0.5;

@@ -180,6 +180,38 @@ pub fn road_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut Random
     grid_from_spectra(n, interval_s, &spectra)
 }
 
+/// Kind `vehicle`: the road under the four tyre contacts, channels 0–3 in the order of
+/// [`super::vehicle::CONTACTS`] (front-left, front-right, rear-left, rear-right; channels 4 and
+/// 5 still). The profiles are those of [`road_grid`] for the same stream, drawn the same way,
+/// so a `vehicle` job drives over the road of the `road` job of its seed; the rear contacts
+/// see the front ones' profile wheelbase/v later.
+pub fn contact_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut RandomStream) -> Grid {
+    let n = grid_len(duration_s, interval_s);
+    let df = 1.0 / (n as f64 * interval_s);
+    let (first, last) = band_bins(n, interval_s, road.band_hz());
+    let bins = n / 2 + 1;
+    let mut left = phases(rng, bins, first, last);
+    let mut right = phases(rng, bins, first, last);
+    for j in first..=last {
+        let a = 0.5 * (2.0 * road.profile_psd(j as f64 * df) * df).sqrt();
+        left[j] *= a;
+        right[j] *= a;
+    }
+    let delayed = |track: &[Complex64]| -> Vec<Complex64> {
+        track
+            .iter()
+            .enumerate()
+            .map(|(j, &x)| x * road.delay(j as f64 * df))
+            .collect()
+    };
+    let mut spectra: [Option<Vec<Complex64>>; 6] = std::array::from_fn(|_| None);
+    spectra[2] = Some(delayed(&left));
+    spectra[3] = Some(delayed(&right));
+    spectra[0] = Some(left);
+    spectra[1] = Some(right);
+    grid_from_spectra(n, interval_s, &spectra)
+}
+
 /// The road profile of one track alone on an N-point grid (for checking the class): bins
 /// in the band with amplitude √(2 G_d df) and phases from `rng`.
 pub fn road_profile(

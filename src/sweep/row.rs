@@ -233,6 +233,18 @@ pub const COLUMNS: &[ResultColumn] = &[
         Some(r.motion.force_rms_n()[2])
     }),
     column(
+        "accel_rms_z0_m_s2",
+        "m/s²",
+        "RMS of the frame's vertical acceleration at the powertrain's C, z̈₀",
+        |r| Some(r.motion.accel_rms_m_s2()[0]),
+    ),
+    column(
+        "accel_rms_z_m_s2",
+        "m/s²",
+        "RMS of the powertrain's vertical acceleration at C, z̈",
+        |r| Some(r.motion.accel_rms_m_s2()[1]),
+    ),
+    column(
         "work_in_x0_j",
         "J",
         "work the frame's x₀ channel put into the system, ∫ (Q_mounts)ₓ ẋ₀ dt (MODEL.md §8; can be negative)",
@@ -279,6 +291,18 @@ pub const COLUMNS: &[ResultColumn] = &[
         "J",
         "work of the drive torque, ∫ Q_torque·q̇ dt",
         |r| Some(r.ledger.input_work_j()[7]),
+    ),
+    column(
+        "work_in_road_j",
+        "J",
+        "work of the road at the four tyre contacts, Σ ∫ F_t ṙ dt (kind vehicle only)",
+        |r| Some(r.energy.truck?.road_work_j.iter().sum()),
+    ),
+    column(
+        "heat_suspension_j",
+        "J",
+        "heat of the four suspension dampers, Σ ∫ c_s (ż_u − ż_c)² dt (kind vehicle only)",
+        |r| Some(r.energy.truck?.suspension_heat_j),
     ),
     modal(
         "f_z_hz",
