@@ -128,6 +128,19 @@ fn band_limited_road_jobs_share_a_filter_and_equal_the_scalar_job() {
     );
 }
 
+/// The truck of kind `vehicle` is integrated with the powertrain on every path: its frame,
+/// wheels, road work and dampers' heat are the scalar job's bits, a job diverging among them.
+#[test]
+fn vehicle_jobs_equal_the_scalar_job_bit_for_bit() {
+    check_every_path(
+        "paper-hydraulic",
+        &[
+            "excitation.frame.kind=\"vehicle\"",
+            "excitation.frame.road.class=\"E\"",
+        ],
+    );
+}
+
 /// A batch whose last job diverges: the lanes that pad it are copies of that job and
 /// diverge with it, and retiring them must not touch the estimators of jobs they are not.
 #[test]

@@ -206,7 +206,7 @@ fn model_file_errors_name_the_file_and_the_line() {
     );
 }
 
-const CONTRACT_KEYS: [&str; 24] = [
+const CONTRACT_KEYS: [&str; 25] = [
     "status",
     "t_fail_s",
     "seed",
@@ -226,6 +226,7 @@ const CONTRACT_KEYS: [&str; 24] = [
     "deformation_peak_m",
     "deformation_rms_m",
     "transmitted_force_rms_n",
+    "accel_rms_m_s2",
     "work_in_j",
     "power_in_w",
     "share_in",
@@ -236,6 +237,56 @@ const CONTRACT_KEYS: [&str; 24] = [
 fn json_of(out: &Output) -> serde_json::Value {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+/// Kind `vehicle` adds the truck's object and the road as an input; the frame's channels are
+/// then transfers, with works but no share, and the shares of road, engine and torque sum to 1.
+#[test]
+fn a_vehicle_jobs_json_has_the_truck_and_the_road_as_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json_of(&simulate(
+        &[
+            "--json",
+            "--set",
+            "excitation.frame.kind=\"vehicle\"",
+            "--set",
+            "solver.steps=20000",
+        ],
+        dir.path(),
+    ));
+    let mut keys: Vec<&str> = j.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    let mut want = CONTRACT_KEYS.to_vec();
+    want.push("vehicle");
+    want.sort();
+    assert_eq!(keys, want);
+    let v = &j["vehicle"];
+    let mut truck: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    truck.sort();
+    assert_eq!(
+        truck,
+        [
+            "road_work_j",
+            "suspension_elastic_j",
+            "suspension_heat_j",
+            "truck_kinetic_j",
+            "tyre_elastic_j"
+        ]
+    );
+    let contacts: f64 = ["fl", "fr", "rl", "rr"]
+        .iter()
+        .map(|c| v["road_work_j"][c].as_f64().unwrap())
+        .sum();
+    assert_eq!(j["work_in_j"]["road"].as_f64().unwrap(), contacts);
+    assert!(contacts > 0.0);
+    let share = |k: &str| j["share_in"][k].as_f64().unwrap();
+    assert!((share("road") + share("engine") + share("torque") - 1.0).abs() < 1e-12);
+    for frame in ["x0", "y0", "z0", "roll0", "pitch0", "yaw0"] {
+        assert!(j["share_in"][frame].is_null(), "{frame}");
+        assert!(j["work_in_j"][frame].is_number(), "{frame}");
+    }
+    let a = &j["accel_rms_m_s2"];
+    assert!(a["z0"].as_f64().unwrap() > 0.0 && a["z"].as_f64().unwrap() > 0.0);
 }
 
 #[test]
@@ -697,6 +748,7 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
     let psd = "excitation.frame.kind=\"psd\"";
     let road = "excitation.frame.kind=\"road\"";
+    let vehicle = "excitation.frame.kind=\"vehicle\"";
     let cases: &[(&[&str], &[&str])] = &[
         (
             &[
@@ -766,6 +818,73 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
             &["--set", "excitation.frame.road.sped_kmh=40"],
             &["excitation.frame.road.sped_kmh", "speed_kmh"],
         ),
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "excitation.frame.road.frame_mass_kg=0",
+            ],
+            &["`excitation.frame.road.frame_mass_kg`", "> 0", "got 0"],
+        ),
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "excitation.frame.road.frame_inertia=[9000.0, -1.0]",
+            ],
+            &["`excitation.frame.road.frame_inertia`", "item 2", "got -1"],
+        ),
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "excitation.frame.road.frame_inertia=[9000.0]",
+            ],
+            &["`excitation.frame.road.frame_inertia`", "2 numbers"],
+        ),
+        // The default frame is the sprung mass less the powertrain: none is left.
+        (
+            &["--set", vehicle, "--set", "body.mass=12000"],
+            &[
+                "`excitation.frame.road.frame_mass_kg`",
+                "body.mass = 12000 kg",
+                "10000 kg",
+                "-2000",
+            ],
+        ),
+        // Enough mass left, but not enough pitch inertia for a powertrain this far forward.
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "body.mass=6000",
+                "--set",
+                "excitation.frame.road.powertrain_position_m=0",
+            ],
+            &["`excitation.frame.road.frame_inertia`", "pitch inertia"],
+        ),
+        // Nothing damps the truck's modes.
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "excitation.frame.road.suspension_damping=0",
+                "--set",
+                "mounts.k1=0",
+                "--set",
+                "mounts.k2=0",
+            ],
+            &[
+                "`excitation.frame.road.suspension_damping`",
+                "nothing damps it",
+                "Hz",
+            ],
+        ),
     ];
     for (args, needles) in cases {
         let out = simulate(args, dir.path());
@@ -779,6 +898,22 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
     .unwrap();
     let out = simulate(&["--model", "m.toml"], dir.path());
     assert_bad_input(&out, &["m.toml", ":5", "excitation.frame.psd.z0"]);
+    std::fs::write(
+        dir.path().join("v.toml"),
+        "[excitation.frame]\nkind = \"vehicle\"\n\n[excitation.frame.road]\nclass = \"C\"\n\
+         frame_mass_kg = -8000.0\n",
+    )
+    .unwrap();
+    let out = simulate(&["--model", "v.toml"], dir.path());
+    assert_bad_input(
+        &out,
+        &[
+            "v.toml",
+            ":6",
+            "excitation.frame.road.frame_mass_kg",
+            "got -8000",
+        ],
+    );
 }
 
 #[test]

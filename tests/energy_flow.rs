@@ -45,6 +45,13 @@ fn frame_kinds() -> Vec<(&'static str, Vec<String>)> {
         ),
         ("road", vec!["excitation.frame.kind=\"road\"".into()]),
         (
+            "vehicle",
+            vec![
+                "excitation.frame.kind=\"vehicle\"".into(),
+                "excitation.frame.road.class=\"E\"".into(),
+            ],
+        ),
+        (
             "file",
             vec![
                 "excitation.frame.kind=\"file\"".into(),
@@ -55,7 +62,10 @@ fn frame_kinds() -> Vec<(&'static str, Vec<String>)> {
     ]
 }
 
-/// (Σ inputs' work − (kinetic + A(T))) / (kinetic + A(T)) of one 4 s run at step `dt`.
+/// (Σ inputs' work − what holds it) / what holds it, for one 4 s run at step `dt`: kinetic
+/// energy + A(T), and for kind `vehicle` the truck's kinetic and elastic energy and its
+/// dampers' heat too (the inputs then being the road's four contacts, the engine and the
+/// torque).
 fn balance(preset: &str, sets: &[String], dt: f64) -> f64 {
     let steps = (4.0 / dt).round() as u64;
     let mut all: Vec<String> = vec![
@@ -67,8 +77,22 @@ fn balance(preset: &str, sets: &[String], dt: f64) -> f64 {
     let refs: Vec<&str> = all.iter().map(String::as_str).collect();
     let r = run(&model(preset, &refs), 3);
     assert_eq!(r.status, Status::Ok, "{preset} {sets:?}");
-    let inputs: f64 = r.ledger.input_work_j().iter().sum();
-    let held = r.energy.kinetic_j + r.ledger.work_j;
+    let (inputs, held) = match r.energy.truck {
+        Some(t) => {
+            let road: f64 = t.road_work_j.iter().sum();
+            let truck = t.stored.kinetic_j + t.stored.suspension_j + t.stored.tyres_j;
+            (
+                road + r.ledger.engine_work_j + r.ledger.torque_work_j,
+                r.energy.kinetic_j + r.ledger.work_j + truck + t.suspension_heat_j,
+            )
+        }
+        None => (
+            r.ledger.input_work_j().iter().sum(),
+            r.energy.kinetic_j + r.ledger.work_j,
+        ),
+    };
+    assert_eq!(r.energy.input_j, inputs, "{preset} {sets:?}");
+    assert!((r.energy.held_j(r.ledger.work_j) - held).abs() <= 1e-12 * held.abs());
     (inputs - held) / held.abs()
 }
 

@@ -197,10 +197,74 @@ fn the_quarter_vehicle_matches_its_frequency_response() {
     }
 }
 
+/// Kind `vehicle` with the powertrain locked to the frame (mounts a thousand times stiffer
+/// than the road's modes can feel) is the truck `road` assumes: the default frame keeps the
+/// corners' mass, centre and inertia, and a rigid frame with a dynamic index of 1 moves as
+/// the least-squares plane through four independent quarter-vehicles. So its integrated
+/// frame must follow the `road` kind's, computed in the frequency domain from the same road
+/// (the same seed draws the same profiles), once the start from rest has died away.
+#[test]
+fn the_vehicle_with_the_powertrain_locked_moves_as_the_road_kinds_frame() {
+    let steps = 100_000; // 10 s
+    let sets = |kind: &str| {
+        vec![
+            format!("excitation.frame.kind=\"{kind}\""),
+            "mounts.c1=1e10".into(),
+            "mounts.c2=0".into(),
+            "mounts.c3=0".into(),
+            "engine.enabled=false".into(),
+            "torque.enabled=false".into(),
+            "spectral.enabled=false".into(),
+            format!("solver.steps={steps}"),
+        ]
+    };
+    let frame = |kind: &str| {
+        let sets = sets(kind);
+        let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let options = JobOptions {
+            trace_every: Some(10),
+            curves: false,
+        };
+        let r = job::simulate(&model(&refs), 11, options);
+        assert!(r.is_ok(), "{kind}");
+        r.trace.expect("a trace").columns
+    };
+    let (road, vehicle) = (frame("road"), frame("vehicle"));
+    // From 4 s on: the slowest mode (1.6 Hz, ζ ≈ 0.24) has decayed by e⁻¹⁰ by then. Each
+    // kind starts its signals at 0 in its own way (`road` takes off the frame's first value,
+    // `vehicle` each contact's), which leaves constant offsets apart: means are taken off.
+    let from = 4_000;
+    let centred = |x: &[f64]| {
+        let mean = x.iter().sum::<f64>() / x.len() as f64;
+        x.iter().map(|v| v - mean).collect::<Vec<f64>>()
+    };
+    for (column, name) in [(9, "z0"), (10, "roll0"), (11, "pitch0")] {
+        let (a, b) = (
+            &centred(&road[column][from..]),
+            &centred(&vehicle[column][from..]),
+        );
+        let rms = (a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64).sqrt();
+        let diff =
+            (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+        eprintln!("{name}: RMS {rms:.4e}, RMS difference {diff:.2e}");
+        assert!(rms > 0.0);
+        // Measured: 5e-5 to 7e-5 of the RMS (the mounts are not infinitely stiff).
+        assert!(
+            diff < 3e-4 * rms,
+            "{name}: {diff:e} against an RMS of {rms:e}"
+        );
+    }
+}
+
 /// The shipped sweeps' first job (the file one reads sweeps/frame-signal.csv) at Δt and at Δt/2: the heat moves by less than 0.1 %.
 #[test]
 fn synthesised_kinds_converge_in_the_time_step() {
-    for sweep in ["sweeps/psd.toml", "sweeps/road.toml", "sweeps/file.toml"] {
+    for sweep in [
+        "sweeps/psd.toml",
+        "sweeps/road.toml",
+        "sweeps/vehicle.toml",
+        "sweeps/file.toml",
+    ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(sweep);
         let text = std::fs::read_to_string(&path).unwrap();
         let plan = Plan::expand(SweepFile::parse(&path, &text).unwrap()).unwrap();

@@ -181,7 +181,13 @@ fn fixtures() -> PathBuf {
 fn corpus() -> Vec<(Kind, Vec<u8>)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut out = Vec::new();
-    for name in ["grid.toml", "paper.toml", "psd.toml", "road.toml"] {
+    for name in [
+        "grid.toml",
+        "paper.toml",
+        "psd.toml",
+        "road.toml",
+        "vehicle.toml",
+    ] {
         if let Ok(bytes) = std::fs::read(root.join("sweeps").join(name)) {
             out.push((Kind::Sweep, bytes));
         }
