@@ -1,7 +1,8 @@
 //! A whole sweep through the executor, into a temporary folder, at 1 and 2 threads:
 //! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
 //! 64 paper-length jobs with spectral analysis off and on, and the same under a road (its
-//! analysis band-limited, or over the full band). Targets (issues 4 and 6): 2 threads ≥ 1.9×
+//! analysis band-limited, or over the full band) and with the truck coupled (kind
+//! `vehicle`). Targets (issues 4 and 6): 2 threads ≥ 1.9×
 //! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
 //! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
 //! scalar job's (benches/batch.rs).
@@ -58,6 +59,17 @@ fn road_sweep_64_jobs_spectral_full_band(bencher: divan::Bencher, threads: usize
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn road_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, &road(PAPER_64), threads);
+}
+
+/// The same 64 jobs with the truck coupled (kind `vehicle`): the frame and wheels are states
+/// of the step; what the truck costs over `road` is the difference.
+#[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
+fn vehicle_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(
+        bencher,
+        &road(PAPER_64).replace("\"road\"", "\"vehicle\""),
+        threads,
+    );
 }
 
 fn road(text: &str) -> String {

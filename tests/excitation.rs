@@ -256,6 +256,43 @@ fn the_vehicle_with_the_powertrain_locked_moves_as_the_road_kinds_frame() {
     }
 }
 
+/// Coupling the truck in beside `road` left the prescribed frame's numbers where they were:
+/// `simulate --json` of two road jobs equals, key by key and bit for bit, what a build from
+/// before kind `vehicle` printed (tests/fixtures/road-before-vehicle.json, made by
+/// tests/fixtures/make_road_fixture.py). Keys added since are not in the fixture.
+#[test]
+fn the_road_kind_is_unchanged_by_the_vehicle_kind() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/road-before-vehicle.json"
+    );
+    let fixture: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for case in fixture.as_array().unwrap() {
+        let seed = case["seed"].to_string();
+        let mut args = vec![
+            "simulate",
+            "--json",
+            "--preset",
+            case["preset"].as_str().unwrap(),
+            "--seed",
+            &seed,
+        ];
+        for s in case["set"].as_array().unwrap() {
+            args.extend(["--set", s.as_str().unwrap()]);
+        }
+        let out = common::mountsweep(&args, dir.path());
+        assert!(out.status.success(), "{}", common::text(&out.stderr));
+        let now: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let before = case["json"].as_object().unwrap();
+        assert!(before.len() > 20);
+        for (key, value) in before {
+            assert_eq!(&now[key], value, "{} seed {seed}: {key}", case["preset"]);
+        }
+    }
+}
+
 /// The shipped sweeps' first job (the file one reads sweeps/frame-signal.csv) at Δt and at Δt/2: the heat moves by less than 0.1 %.
 #[test]
 fn synthesised_kinds_converge_in_the_time_step() {
