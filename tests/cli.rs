@@ -266,6 +266,8 @@ fn a_vehicle_jobs_json_has_the_truck_and_the_road_as_an_input() {
     assert_eq!(
         truck,
         [
+            "damping_ratios",
+            "natural_frequencies_hz",
             "road_work_j",
             "suspension_elastic_j",
             "suspension_heat_j",
@@ -273,6 +275,7 @@ fn a_vehicle_jobs_json_has_the_truck_and_the_road_as_an_input() {
             "tyre_elastic_j"
         ]
     );
+    assert_eq!(v["natural_frequencies_hz"].as_array().unwrap().len(), 13);
     let contacts: f64 = ["fl", "fr", "rl", "rr"]
         .iter()
         .map(|c| v["road_work_j"][c].as_f64().unwrap())

@@ -230,7 +230,7 @@ fn the_vehicle_with_the_powertrain_locked_moves_as_the_road_kinds_frame() {
         r.trace.expect("a trace").columns
     };
     let (road, vehicle) = (frame("road"), frame("vehicle"));
-    // From 4 s on: the slowest mode (1.6 Hz, ζ ≈ 0.24) has decayed by e⁻¹⁰ by then. Each
+    // From 4 s on: the slowest mode (1.63 Hz, ζ = 0.17) has decayed by e⁻⁷ by then. Each
     // kind starts its signals at 0 in its own way (`road` takes off the frame's first value,
     // `vehicle` each contact's), which leaves constant offsets apart: means are taken off.
     let from = 4_000;

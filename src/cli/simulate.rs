@@ -348,6 +348,17 @@ fn summary(name: &str, r: &JobResult) -> String {
             r.modes.energy_pct[k][d]
         );
     }
+    if let Some(modes) = &r.truck_modes {
+        let listed: Vec<String> = modes
+            .iter()
+            .map(|(f, z)| format!("{f:.2} ({z:.3})"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "\ntruck with the powertrain, linearised: f (Hz) (damping ratio)\n  {}",
+            listed.join(", ")
+        );
+    }
     if r.is_ok() {
         let p = r.motion.deformation_peak_m();
         let q = r.motion.deformation_rms_m();

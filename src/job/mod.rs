@@ -18,7 +18,7 @@ mod result;
 use std::time::Instant;
 
 use observers::Observers;
-pub use result::{EnergyAudit, JobResult};
+pub use result::{EnergyAudit, JobResult, TruckAudit, TruckModes};
 
 pub use crate::integrate::{Divergence, HeatLedger, INPUTS, Status};
 use crate::integrate::{Outcome, Run};

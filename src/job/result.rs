@@ -37,6 +37,10 @@ pub struct TruckAudit {
     pub suspension_heat_j: f64,
 }
 
+/// The modes of kind `vehicle`'s linearised truck with the powertrain on its mounts, as
+/// (frequency (Hz), damping ratio), ascending.
+pub type TruckModes = Vec<(f64, f64)>;
+
 impl EnergyAudit {
     /// Where the inputs' work is at T: the kinetic energy of every body, the elastic energy
     /// of the truck's springs and tyres, the mounts' work A(T) (`mounts_work_j`: their elastic
@@ -95,6 +99,8 @@ pub struct JobResult {
     pub curves: Option<Curves>,
     /// With [`super::JobOptions::curves`] and spectral analysis: γ²(f) and the bin frequencies (Hz).
     pub spectra: Option<(Vec<f64>, Conditioning)>,
+    /// Kind `vehicle`: the coupled truck's modes, which depend on the model alone.
+    pub truck_modes: Option<TruckModes>,
 }
 
 /// A job's result from its outcome and what its observers saw.
@@ -242,6 +248,10 @@ pub(super) fn finish(
         trace: seen.trace,
         curves: seen.curves,
         spectra: seen.spectra,
+        truck_modes: model
+            .frame
+            .vehicle()
+            .and_then(|v| v.modes(model.mass_kg, &model.inertia_kg_m2, &model.mounts)),
     }
 }
 
@@ -362,6 +372,8 @@ impl JobResult {
                 "truck_kinetic_j": num(t.stored.kinetic_j),
                 "suspension_elastic_j": num(t.stored.suspension_j),
                 "tyre_elastic_j": num(t.stored.tyres_j),
+                "natural_frequencies_hz": self.truck_modes.as_ref().map(|m| m.iter().map(|x| x.0).collect::<Vec<_>>()),
+                "damping_ratios": self.truck_modes.as_ref().map(|m| m.iter().map(|x| x.1).collect::<Vec<_>>()),
             });
         }
         if let Some(h) = &self.hot {

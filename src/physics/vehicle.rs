@@ -184,15 +184,16 @@ impl Vehicle {
         [m, c, k]
     }
 
-    /// The least damped mode of [`Vehicle::linear_system`]: its damping ratio −Re λ/|λ| and
-    /// its frequency |λ|/2π (Hz), over the eigenvalues λ of the first-order system; `None`
-    /// when the system is not finite or its eigenvalues do not converge.
-    pub fn least_damped_mode(
+    /// The modes of [`Vehicle::linear_system`], each as (frequency |λ|/2π (Hz), damping ratio
+    /// −Re λ/|λ|) over the eigenvalues λ of the first-order system, a complex pair once, by
+    /// ascending frequency; `None` when the system is not finite or its eigenvalues do not
+    /// converge.
+    pub fn modes(
         &self,
         mass_kg: f64,
         inertia_kg_m2: &[[f64; 3]; 3],
         mounts: &[Mount; 4],
-    ) -> Option<(f64, f64)> {
+    ) -> Option<Vec<(f64, f64)>> {
         let [m, c, k] = self.linear_system(mass_kg, inertia_kg_m2, mounts);
         let n = m.nrows();
         let inv = m.try_inverse()?;
@@ -205,18 +206,30 @@ impl Vehicle {
         }
         // A bound on the iterations, so that no input can keep the model check waiting.
         let schur = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 100_000)?;
-        let least = schur
+        let mut modes: Vec<(f64, f64)> = schur
             .complex_eigenvalues()
             .iter()
-            .map(|l| (-l.re / l.norm(), l.norm() / (2.0 * std::f64::consts::PI)))
-            .fold((f64::INFINITY, 0.0), |least, mode| {
-                if mode.0 < least.0 || mode.0.is_nan() {
-                    mode
-                } else {
-                    least
-                }
-            });
-        least.0.is_finite().then_some(least)
+            .filter(|l| l.im >= 0.0)
+            .map(|l| (l.norm() / (2.0 * std::f64::consts::PI), -l.re / l.norm()))
+            .collect();
+        if modes.iter().any(|(f, z)| !(f.is_finite() && z.is_finite())) {
+            return None;
+        }
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Some(modes)
+    }
+
+    /// The least damped of [`Vehicle::modes`]: its damping ratio and frequency (Hz).
+    pub fn least_damped_mode(
+        &self,
+        mass_kg: f64,
+        inertia_kg_m2: &[[f64; 3]; 3],
+        mounts: &[Mount; 4],
+    ) -> Option<(f64, f64)> {
+        self.modes(mass_kg, inertia_kg_m2, mounts)?
+            .into_iter()
+            .map(|(f, z)| (z, f))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
     }
 }
 
