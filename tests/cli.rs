@@ -268,6 +268,7 @@ fn a_vehicle_jobs_json_has_the_truck_and_the_road_as_an_input() {
         [
             "damping_ratios",
             "natural_frequencies_hz",
+            "powertrain_kinetic_j",
             "road_work_j",
             "suspension_elastic_j",
             "suspension_heat_j",
@@ -851,11 +852,34 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
         // The default frame is the sprung mass less the powertrain: none is left.
         (
             &["--set", vehicle, "--set", "body.mass=12000"],
+            &["`body.mass`", "body.mass = 12000 kg", "10000 kg", "-2000"],
+        ),
+        // Given a frame, a heavy powertrain is no longer a problem of the frame's.
+        (
             &[
-                "`excitation.frame.road.frame_mass_kg`",
-                "body.mass = 12000 kg",
-                "10000 kg",
-                "-2000",
+                "--set",
+                vehicle,
+                "--set",
+                "body.mass=12000",
+                "--set",
+                "excitation.frame.road.frame_mass_kg=0",
+            ],
+            &["`excitation.frame.road.frame_mass_kg`", "got 0"],
+        ),
+        // A grid too large to hold is refused before it is made.
+        (
+            &[
+                "--set",
+                vehicle,
+                "--set",
+                "solver.steps=10000000",
+                "--set",
+                "excitation.frame.sample_interval=1e-7",
+            ],
+            &[
+                "`excitation.frame.sample_interval`",
+                "grid points",
+                "4194304",
             ],
         ),
         // Enough mass left, but not enough pitch inertia for a powertrain this far forward.
@@ -868,25 +892,30 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
                 "--set",
                 "excitation.frame.road.powertrain_position_m=0",
             ],
-            &["`excitation.frame.road.frame_inertia`", "pitch inertia"],
+            &["`body.mass`", "pitch inertia"],
         ),
-        // Nothing damps the truck's modes.
+        // Without suspension damping the wheels' warp mode is undamped, whatever the mounts.
         (
             &[
                 "--set",
                 vehicle,
                 "--set",
                 "excitation.frame.road.suspension_damping=0",
+            ],
+            &["`excitation.frame.road.suspension_damping`", "warp mode"],
+        ),
+        // Undamped mounts leave the powertrain's modes in x, y and yaw undamped: the frame
+        // does not move in them.
+        (
+            &[
+                "--set",
+                vehicle,
                 "--set",
                 "mounts.k1=0",
                 "--set",
                 "mounts.k2=0",
             ],
-            &[
-                "`excitation.frame.road.suspension_damping`",
-                "nothing damps it",
-                "Hz",
-            ],
+            &["`mounts.k1`", "Hz", "practically undamped"],
         ),
     ];
     for (args, needles) in cases {

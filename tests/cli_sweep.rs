@@ -148,6 +148,15 @@ fn bad_sweep_files_exit_2_naming_file_line_and_key_and_write_nothing() {
             axis("key = \"solver.dt\"\nvalues = [1e-4, -1e-4]"),
             vec!["dtaxis.toml:", "`solver.dt`", "got -0.0001"],
         ),
+        // A powertrain too heavy for the truck's sprung mass is the axis's doing.
+        (
+            "truck",
+            format!(
+                "{SHORT}\"excitation.frame.kind\" = \"vehicle\"\n[[axis]]\nkey = \"body.mass\"\n\
+                 values = [1680.0, 12000.0]\n"
+            ),
+            vec!["truck.toml:6", "`body.mass`", "sprung body"],
+        ),
     ];
     for (name, body, needles) in &cases {
         let file = small_sweep(dir.path(), name, body);

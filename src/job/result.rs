@@ -369,6 +369,7 @@ impl JobResult {
             out["vehicle"] = json!({
                 "road_work_j": road,
                 "suspension_heat_j": num(t.suspension_heat_j),
+                "powertrain_kinetic_j": num(self.energy.kinetic_j),
                 "truck_kinetic_j": num(t.stored.kinetic_j),
                 "suspension_elastic_j": num(t.stored.suspension_j),
                 "tyre_elastic_j": num(t.stored.tyres_j),

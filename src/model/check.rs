@@ -472,24 +472,15 @@ impl ModelFile {
         if c.problems.is_empty()
             && let FrameMotion::Vehicle { vehicle, .. } = &frame
         {
-            match vehicle.least_damped_mode(mass_kg, &inertia_kg_m2, &mounts) {
-                None => c.fail(
-                    "excitation.frame.road",
-                    "the truck with the powertrain on its mounts gives a linearised system \
-                     whose modes cannot be computed (values too large or too small to work \
-                     with): check the units of the road.* and mounts.* values",
-                ),
-                Some((ratio, hz)) if ratio <= MIN_TRUCK_DAMPING => c.fail(
-                    "excitation.frame.road.suspension_damping",
-                    format!(
-                        "the truck with the powertrain on its mounts has a mode at {hz:.2} Hz \
-                         with a damping ratio of {ratio:.1e}: nothing damps it, so a run would \
-                         ring at it for as long as it lasts; give road.suspension_damping > 0 \
-                         or damp the mounts (mounts.k1)"
-                    ),
-                ),
-                Some(_) => {}
-            }
+            check_truck_modes(
+                &mut c,
+                vehicle,
+                mass_kg,
+                &inertia_kg_m2,
+                &mounts,
+                dt_s,
+                &mut warnings,
+            );
         }
         if !c.problems.is_empty() {
             return Err(c.problems);
@@ -715,6 +706,23 @@ impl ModelFile {
                     "excitation.frame.sample_interval",
                     f.sample_interval.unwrap_or(1e-3),
                 );
+                if interval_s > 0.0 && duration_s.is_finite() && duration_s > 0.0 {
+                    // Each grid point holds six channels' displacement and velocity, for every
+                    // lane of a batch: bounded before anything is allocated.
+                    let points = (duration_s / interval_s).ceil();
+                    if points + 2.0 > MAX_GRID_POINTS as f64 {
+                        c.fail(
+                            "excitation.frame.sample_interval",
+                            format!(
+                                "a run of {duration_s:.6} s on a grid of {interval_s:e} s needs \
+                                 {points:.3e} grid points, more than the {MAX_GRID_POINTS} a job \
+                                 may hold ({} MB a job, eight times that for a batch); raise \
+                                 excitation.frame.sample_interval or shorten the run",
+                                MAX_GRID_POINTS * 96 / 1_000_000
+                            ),
+                        );
+                    }
+                }
                 if f.kind == FrameKind::Psd {
                     ignored("road", f.road.is_some());
                     check_psd(c, f.psd.as_ref(), interval_s, duration_s, warnings)
@@ -1085,6 +1093,71 @@ fn read_signal_file(
 
 /// The frame of kind `vehicle`: as given, or what keeps `road`'s truck with the powertrain of
 /// `body` in it ([`FrameBody::keeping_the_corners`]).
+/// Kind `vehicle`'s truck must damp every mode, and its step must resolve them.
+///
+/// Without suspension damping the wheels' warp mode (front-left and rear-right against the
+/// other two) is undamped whatever the mounts do: it moves neither the rigid frame nor the
+/// powertrain. With it, and every mount axis damped (k₁ > 0), no mode escapes damping (an
+/// undamped mode would move nothing that is damped, so nothing at all); only when some mount
+/// axis has k₁ = 0 is the linearised truck's spectrum needed to tell.
+fn check_truck_modes(
+    c: &mut Checker,
+    vehicle: &Vehicle,
+    mass_kg: f64,
+    inertia_kg_m2: &[[f64; 3]; 3],
+    mounts: &[Mount; 4],
+    dt_s: f64,
+    warnings: &mut Vec<String>,
+) {
+    if vehicle.road.quarter.suspension_damping_n_s_m == 0.0 {
+        c.fail(
+            "excitation.frame.road.suspension_damping",
+            "kind `vehicle` needs suspension damping > 0: without it the wheels' warp mode \
+             (front-left and rear-right against the other two), which moves neither the frame \
+             nor the powertrain, is undamped, and a run would ring at it for as long as it lasts",
+        );
+        return;
+    }
+    let modes = vehicle.modes(mass_kg, inertia_kg_m2, mounts);
+    let undamped_possible = mounts
+        .iter()
+        .any(|m| m.axes.iter().any(|law| law.k1 == 0.0));
+    if undamped_possible
+        && let Some((ratio, hz)) = vehicle.least_damped_mode(mass_kg, inertia_kg_m2, mounts)
+        && ratio <= MIN_TRUCK_DAMPING
+    {
+        c.fail(
+            "mounts.k1",
+            format!(
+                "the truck with the powertrain on its mounts has a mode at {hz:.2} Hz with a \
+                 damping ratio of {ratio:.1e}, below {MIN_TRUCK_DAMPING:e}: the mounts' \
+                 undamped axes (k1 = 0) leave it practically undamped, so a run would ring at \
+                 it for as long as it lasts; damp those axes (mounts.k1 > 0)"
+            ),
+        );
+    }
+    // RK4 is stable to ωΔt ≈ 2.8 but loses accuracy well before; the mounts' own modes are
+    // the user's design, the truck's stiff ones (tyres) are easy to miss.
+    if let Some(top) = modes.and_then(|m| m.last().copied()) {
+        let steps_per_period = 1.0 / (top.0 * dt_s);
+        if steps_per_period < MIN_STEPS_PER_PERIOD {
+            warnings.push(format!(
+                "the truck's highest mode, {:.1} Hz, gets only {steps_per_period:.1} steps of \
+                 solver.dt = {dt_s:e} s per period: its motion and the energies it carries lose \
+                 accuracy (the mounts' heat may not show it); lower solver.dt below {:.1e} s",
+                top.0,
+                1.0 / (top.0 * MIN_STEPS_PER_PERIOD)
+            ));
+        }
+    }
+}
+
+/// Below this many steps per period of the truck's highest mode, kind `vehicle` warns.
+const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// The most points a synthesised frame grid may hold (2²²: 70 minutes at the default 1 ms).
+const MAX_GRID_POINTS: usize = 1 << 22;
+
 /// The least damping ratio a mode of kind `vehicle`'s linearised truck may have: below it the
 /// mode is taken for undamped (a ratio computed for an undamped mode is rounding, ≈ 1e-12).
 const MIN_TRUCK_DAMPING: f64 = 1e-6;
@@ -1092,29 +1165,35 @@ const MIN_TRUCK_DAMPING: f64 = 1e-6;
 fn check_frame_body(c: &mut Checker, r: &RoadFile, road: &Road, body: &BodyFile) -> FrameBody {
     let key = |k: &str| format!("excitation.frame.road.{k}");
     let inertia = |i: usize| body.inertia.get(i).copied().unwrap_or(f64::NAN);
-    let kept = FrameBody::keeping_the_corners(road, body.mass, [inertia(0), inertia(1)]);
-    let sprung = 4.0 * road.quarter.sprung_mass_kg;
+    let mass_kg = r
+        .frame_mass_kg
+        .map(|m| c.positive(&key("frame_mass_kg"), m));
+    let position_m = r
+        .frame_position_m
+        .map(|x| c.finite(&key("frame_position_m"), x));
+    let kept = FrameBody::keeping_the_corners(
+        road,
+        body.mass,
+        [inertia(0), inertia(1)],
+        mass_kg,
+        position_m,
+    );
+    // What is left of the frame when the powertrain is taken out of the sprung body: the
+    // powertrain is what is too heavy, so the problem is reported against its mass.
+    let sprung = mass_kg.map_or(4.0 * road.quarter.sprung_mass_kg, |m| m + body.mass);
     let too_heavy = |what: &str, value: f64, unit: &str| {
         format!(
             "the frame left when the powertrain (body.mass = {} kg) is taken out of the sprung \
-             mass 4 × road.sprung_mass_kg = {sprung} kg has {what} {value:.4} {unit}; raise \
-             road.sprung_mass_kg or give road.frame_mass_kg, road.frame_inertia and \
-             road.frame_position_m",
+             body of {sprung} kg (4 × road.sprung_mass_kg, or road.frame_mass_kg + body.mass) \
+             has {what} {value:.1} {unit}; lighten the powertrain, raise \
+             road.sprung_mass_kg, or give the frame (road.frame_mass_kg, road.frame_inertia, \
+             road.frame_position_m)",
             body.mass
         )
     };
-    let mass_kg = match r.frame_mass_kg {
-        Some(m) => c.positive(&key("frame_mass_kg"), m),
-        None => {
-            if kept.mass_kg <= 0.0 {
-                c.fail(
-                    &key("frame_mass_kg"),
-                    too_heavy("a mass of", kept.mass_kg, "kg"),
-                );
-            }
-            kept.mass_kg
-        }
-    };
+    if mass_kg.is_none() && kept.mass_kg <= 0.0 {
+        c.fail("body.mass", too_heavy("a mass of", kept.mass_kg, "kg"));
+    }
     let inertia_kg_m2 = match &r.frame_inertia {
         Some(v) => c.vector(
             &key("frame_inertia"),
@@ -1128,23 +1207,15 @@ fn check_frame_body(c: &mut Checker, r: &RoadFile, road: &Road, body: &BodyFile)
                 .enumerate()
             {
                 if kept.mass_kg > 0.0 && kept.inertia_kg_m2[i] <= 0.0 {
-                    c.fail(
-                        &key("frame_inertia"),
-                        too_heavy(axis, kept.inertia_kg_m2[i], "kg m²"),
-                    );
+                    c.fail("body.mass", too_heavy(axis, kept.inertia_kg_m2[i], "kg m²"));
                 }
             }
             kept.inertia_kg_m2
         }
     };
-    let position_m = match r.frame_position_m {
-        Some(x) => c.finite(&key("frame_position_m"), x),
-        None => kept.position_m,
-    };
     FrameBody {
-        mass_kg,
         inertia_kg_m2,
-        position_m,
+        ..kept
     }
 }
 

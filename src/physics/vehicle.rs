@@ -39,26 +39,30 @@ pub struct FrameBody {
 }
 
 impl FrameBody {
-    /// The frame that keeps `road`'s truck **(decision)**: the sprung mass is the corners'
-    /// 4·m_s with the powertrain (mass `powertrain_kg`, roll and pitch inertia
-    /// `powertrain_inertia`) in it, its centre of gravity midway between the axles, and its
-    /// inertia that of the corners' masses about that centre (a dynamic index of 1). The
-    /// values may be non-positive for a powertrain too heavy for the corners; the model check
-    /// refuses them.
+    /// The frame that keeps `road`'s truck **(decision)**: the sprung body is the frame with
+    /// the powertrain (mass `powertrain_kg`, roll and pitch inertia `powertrain_inertia`) in
+    /// it, of the corners' 4·m_s unless the frame's mass is given (`mass_kg`); its centre of
+    /// gravity is midway between the axles unless the frame's own is given (`position_m`), and
+    /// its inertia about that centre is that of its mass at the corners (a dynamic index of 1).
+    /// The values may be non-positive for a powertrain too heavy for the corners; the model
+    /// check refuses them.
     pub fn keeping_the_corners(
         road: &Road,
         powertrain_kg: f64,
         powertrain_inertia: [f64; 2],
+        mass_kg: Option<f64>,
+        position_m: Option<f64>,
     ) -> Self {
-        let sprung = 4.0 * road.quarter.sprung_mass_kg;
+        let mass_kg = mass_kg.unwrap_or(4.0 * road.quarter.sprung_mass_kg - powertrain_kg);
+        let sprung = mass_kg + powertrain_kg;
         let (half_l, half_t) = (road.wheelbase_m / 2.0, road.track_m / 2.0);
         let l = road.powertrain_behind_front_m;
-        let mass_kg = sprung - powertrain_kg;
-        let position_m = (sprung * half_l - powertrain_kg * l) / mass_kg;
+        let position_m = position_m.unwrap_or((sprung * half_l - powertrain_kg * l) / mass_kg);
+        let centre = (mass_kg * position_m + powertrain_kg * l) / sprung;
         let pitch = sprung * half_l * half_l
             - powertrain_inertia[1]
-            - powertrain_kg * (l - half_l).powi(2)
-            - mass_kg * (position_m - half_l).powi(2);
+            - powertrain_kg * (l - centre).powi(2)
+            - mass_kg * (position_m - centre).powi(2);
         let roll = sprung * half_t * half_t - powertrain_inertia[0];
         Self {
             mass_kg,
@@ -474,7 +478,7 @@ mod tests {
     #[test]
     fn the_default_frame_with_the_powertrain_is_the_corners_truck() {
         let road = truck();
-        let f = FrameBody::keeping_the_corners(&road, 1680.0, [85.0, 35.0]);
+        let f = FrameBody::keeping_the_corners(&road, 1680.0, [85.0, 35.0], None, None);
         assert_eq!(f.mass_kg, 8320.0);
         assert!((f.position_m - 20484.0 / 8320.0).abs() < 1e-12);
         assert!((f.inertia_kg_m2[0] - 9915.0).abs() < 1e-9);
@@ -494,6 +498,34 @@ mod tests {
         assert!((pitch_about_mid - 10_000.0 * 2.25 * 2.25).abs() < 1e-7);
     }
 
+    /// A frame of a given mass keeps the sprung body's centre midway and its dynamic index of
+    /// 1, with the sprung mass now frame + powertrain; a given centre of the frame keeps the
+    /// index about the sprung body's centre wherever that falls.
+    #[test]
+    fn a_given_frame_mass_or_centre_keeps_the_corners_truck_around_it() {
+        let road = truck();
+        let (m, l, half) = (12_000.0, 1.2, 2.25);
+        for position in [None, Some(3.0)] {
+            let f = FrameBody::keeping_the_corners(&road, m, [85.0, 35.0], Some(8000.0), position);
+            assert_eq!(f.mass_kg, 8000.0);
+            let total = 8000.0 + m;
+            let centre = (8000.0 * f.position_m + m * l) / total;
+            if position.is_none() {
+                // (20 000 · 2.25 − 12 000 · 1.2) / 8000.
+                assert!((f.position_m - 3.825).abs() < 1e-12);
+                assert!((centre - half).abs() < 1e-12);
+            } else {
+                assert_eq!(f.position_m, 3.0);
+            }
+            let pitch_about_centre = f.inertia_kg_m2[1]
+                + 8000.0 * (f.position_m - centre).powi(2)
+                + 35.0
+                + m * (l - centre).powi(2);
+            assert!((pitch_about_centre - total * half * half).abs() < 1e-8 * total);
+            assert!((f.inertia_kg_m2[0] + 85.0 - total).abs() < 1e-9);
+        }
+    }
+
     /// A frame heaving and pitching as a rigid body with the wheels following its corners
     /// stretches no suspension; the tyres then carry the road's difference.
     #[test]
@@ -501,7 +533,7 @@ mod tests {
         let road = truck();
         let v = Vehicle {
             road,
-            frame: FrameBody::keeping_the_corners(&road, 1680.0, [85.0, 35.0]),
+            frame: FrameBody::keeping_the_corners(&road, 1680.0, [85.0, 35.0], None, None),
         };
         let chassis = Chassis::<f64>::side_by_side(&[v]);
         let p = [0.01, 0.002, -0.003];
