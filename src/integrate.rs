@@ -2,8 +2,9 @@
 //! (MODEL.md §5), divergence detection, and the observers that watch each step.
 //!
 //! The state is y = (q, q̇, A, A_d,ij, W₀ₖ, W_E, W_M, T₁…T₄), the temperatures when the
-//! model has heat capacities; for kind `vehicle` also the truck's frame and wheels, the road's
-//! work at each contact and the dampers' heat ([`crate::physics::vehicle`]). The work integrals do not feed back into the motion, so carrying
+//! model has heat capacities; for kind `vehicle` also the truck's frame and wheels, the
+//! road's work at each contact, the dampers' heat and the torque counter-moment's work
+//! ([`crate::physics::vehicle`]). The work integrals do not feed back into the motion, so carrying
 //! them through RK4 is the RK4 quadrature of their powers with the stage weights 1, 2, 2, 1:
 //! the heat is exact to the integrator's order. The method is one [`Tableau`], read by the
 //! single stage loop of [`Run::integrate`].
@@ -270,7 +271,7 @@ impl<V: Real> Run<V> {
     pub fn integrate<O: Observer<V>>(self, observer: &mut O) -> Vec<Outcome> {
         // One instance of the step for each combination of coupling and truck, so that a job
         // without them carries no trace of them in the inner loop (a run-time test there cost
-        // a third of the step's speed).
+        // much of the step's speed).
         match (self.coupling.is_some(), self.chassis.is_some()) {
             (false, false) => self.integrate_as::<O, false, false>(observer),
             (true, false) => self.integrate_as::<O, true, false>(observer),
@@ -403,7 +404,13 @@ impl<V: Real> Run<V> {
                 dyn_.rates(&stage_q, &stage_qd, &frame_state, loads, scale, &mut r[s]);
                 if TRUCK && let Some(chassis) = &self.chassis {
                     let mounts = mounts_on_frame(positions, &r[s].force_n);
-                    chassis.rates(&stage_body[s], &road, mounts, &mut body_rates[s]);
+                    chassis.rates(
+                        &stage_body[s],
+                        &road,
+                        mounts,
+                        loads.torque_nm,
+                        &mut body_rates[s],
+                    );
                 }
                 if let Some(h) = &self.heating {
                     k_t[s] = h.rates(&stage_t, &r[s]);

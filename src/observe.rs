@@ -120,7 +120,8 @@ impl MotionStats {
     }
 
     /// RMS of the vertical acceleration at C of the frame (z̈₀) and of the powertrain (z̈)
-    /// (m/s²), each sample's the velocity's change to the next over the time between them.
+    /// (m/s²), taking for each sample the change of the velocity to the next sample over the
+    /// time between them.
     pub fn accel_rms_m_s2(&self) -> [f64; 2] {
         let n = self.count.saturating_sub(1) as f64;
         self.accel_sum_sq.map(|s| (s / n).sqrt())

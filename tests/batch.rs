@@ -141,6 +141,42 @@ fn vehicle_jobs_equal_the_scalar_job_bit_for_bit() {
     );
 }
 
+/// Trucks that differ in every corner and frame parameter, side by side: a lane that read
+/// another's truck would show here.
+#[test]
+fn vehicle_jobs_of_different_trucks_equal_the_scalar_job() {
+    let base = [
+        "excitation.frame.kind=\"vehicle\"",
+        "excitation.frame.road.class=\"E\"",
+    ];
+    let varied = [
+        "excitation.frame.road.suspension_damping=9000",
+        "excitation.frame.road.unsprung_mass_kg=520",
+        "excitation.frame.road.tyre_stiffness=2.2e6",
+        "excitation.frame.road.powertrain_position_m=2.0",
+        "excitation.frame.road.frame_mass_kg=7000",
+        "excitation.frame.road.frame_position_m=2.8",
+        "excitation.frame.road.track_m=1.8",
+        "excitation.frame.road.suspension_stiffness=4e5",
+        "excitation.frame.road.speed_kmh=80",
+    ];
+    let mut jobs: Vec<(Model, u64)> = varied
+        .iter()
+        .enumerate()
+        .map(|(i, set)| {
+            let mut all = base.to_vec();
+            all.push(set);
+            (model("paper-classic", &all), 40 + i as u64)
+        })
+        .collect();
+    let mut diverging = base.to_vec();
+    diverging.push("solver.divergence_limit=0.0004");
+    jobs.insert(3, (model("paper-hydraulic", &diverging), 39));
+    let scalar = scalar_fingerprints(&jobs);
+    assert!(scalar.iter().any(|f| f.contains("\"diverged\"")));
+    assert_every_path_equals(&jobs, &scalar, "different trucks");
+}
+
 /// A batch whose last job diverges: the lanes that pad it are copies of that job and
 /// diverge with it, and retiring them must not touch the estimators of jobs they are not.
 #[test]

@@ -248,7 +248,7 @@ fn the_vehicle_with_the_powertrain_locked_moves_as_the_road_kinds_frame() {
             (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
         eprintln!("{name}: RMS {rms:.4e}, RMS difference {diff:.2e}");
         assert!(rms > 0.0);
-        // Measured: 5e-5 to 7e-5 of the RMS (the mounts are not infinitely stiff).
+        // The mounts are stiff, not rigid: the difference is small, not zero.
         assert!(
             diff < 3e-4 * rms,
             "{name}: {diff:e} against an RMS of {rms:e}"

@@ -77,6 +77,8 @@ pub struct JobResult {
     pub dt_s: f64,
     /// Wall time of the integration (s).
     pub elapsed_s: f64,
+    /// The work integrals; for kind `vehicle` the torque's includes its counter-moment's on
+    /// the frame.
     pub ledger: HeatLedger,
     pub flux: FluxStats,
     pub motion: MotionStats,
@@ -151,7 +153,12 @@ pub(super) fn finish(
         }),
         _ => None,
     };
-    let l = &outcome.ledger;
+    // For a truck the torque's work includes its counter-moment's on the frame.
+    let mut ledger = outcome.ledger;
+    if let Some(end) = &outcome.truck {
+        ledger.torque_work_j += end.ledger.torque_work_j;
+    }
+    let l = &ledger;
     let energy = EnergyAudit {
         kinetic_j,
         elastic_j,
@@ -231,7 +238,7 @@ pub(super) fn finish(
         steps: model.steps,
         dt_s: model.dt_s,
         elapsed_s,
-        ledger: outcome.ledger,
+        ledger,
         flux: seen.flux,
         motion: seen.motion,
         modes,

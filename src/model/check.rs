@@ -731,7 +731,7 @@ impl ModelFile {
                     let given = f.road.clone().unwrap_or_default();
                     let road = check_road(c, &given, interval_s, duration_s);
                     if f.kind == FrameKind::Vehicle {
-                        let frame = check_frame_body(c, &given, &road, &self.body);
+                        let frame = check_frame_body(c, &given, &road, &self.body, warnings);
                         FrameMotion::Vehicle {
                             vehicle: Vehicle { road, frame },
                             interval_s,
@@ -1091,8 +1091,6 @@ fn read_signal_file(
     Ok((grid, t[n - 1] - t[0]))
 }
 
-/// The frame of kind `vehicle`: as given, or what keeps `road`'s truck with the powertrain of
-/// `body` in it ([`FrameBody::keeping_the_corners`]).
 /// Kind `vehicle`'s truck must damp every mode, and its step must resolve them.
 ///
 /// Without suspension damping the wheels' warp mode (front-left and rear-right against the
@@ -1119,10 +1117,13 @@ fn check_truck_modes(
         return;
     }
     let modes = vehicle.modes(mass_kg, inertia_kg_m2, mounts);
-    let undamped_possible = mounts
-        .iter()
-        .any(|m| m.axes.iter().any(|law| law.k1 == 0.0));
-    if undamped_possible
+    // An axis with quadratic damping (k₂ > 0) is damped, though not in the linearisation.
+    let undamped: Vec<String> = (0..4)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .filter(|&(i, j)| mounts[i].axes[j].k1 == 0.0 && mounts[i].axes[j].k2 == 0.0)
+        .map(|(i, j)| format!("mount {} {}", i + 1, crate::physics::AXES[j]))
+        .collect();
+    if !undamped.is_empty()
         && let Some((ratio, hz)) = vehicle.least_damped_mode(mass_kg, inertia_kg_m2, mounts)
         && ratio <= MIN_TRUCK_DAMPING
     {
@@ -1130,21 +1131,27 @@ fn check_truck_modes(
             "mounts.k1",
             format!(
                 "the truck with the powertrain on its mounts has a mode at {hz:.2} Hz with a \
-                 damping ratio of {ratio:.1e}, below {MIN_TRUCK_DAMPING:e}: the mounts' \
-                 undamped axes (k1 = 0) leave it practically undamped, so a run would ring at \
-                 it for as long as it lasts; damp those axes (mounts.k1 > 0)"
+                 damping ratio of {ratio:.1e}, below {MIN_TRUCK_DAMPING:e}: the mounts' axes \
+                 without damping ({}) leave it practically undamped, so a run would ring at it \
+                 for as long as it lasts; damp those axes (k1 > 0 or k2 > 0)",
+                undamped.join(", ")
             ),
         );
     }
-    // RK4 is stable to ωΔt ≈ 2.8 but loses accuracy well before; the mounts' own modes are
+    // RK4 is stable to |λ|Δt ≈ 2.8 but loses accuracy well before; the mounts' own modes are
     // the user's design, the truck's stiff ones (tyres) are easy to miss.
     if let Some(top) = modes.and_then(|m| m.last().copied()) {
         let steps_per_period = 1.0 / (top.0 * dt_s);
         if steps_per_period < MIN_STEPS_PER_PERIOD {
+            let verdict = if 2.0 * std::f64::consts::PI * top.0 * dt_s > 2.7 {
+                "RK4 is unstable there, so the job will diverge"
+            } else {
+                "its motion and the energies it carries lose accuracy (the mounts' heat may not \
+                 show it)"
+            };
             warnings.push(format!(
                 "the truck's highest mode, {:.1} Hz, gets only {steps_per_period:.1} steps of \
-                 solver.dt = {dt_s:e} s per period: its motion and the energies it carries lose \
-                 accuracy (the mounts' heat may not show it); lower solver.dt below {:.1e} s",
+                 solver.dt = {dt_s:e} s per period: {verdict}; lower solver.dt below {:.1e} s",
                 top.0,
                 1.0 / (top.0 * MIN_STEPS_PER_PERIOD)
             ));
@@ -1159,10 +1166,18 @@ const MIN_STEPS_PER_PERIOD: f64 = 20.0;
 const MAX_GRID_POINTS: usize = 1 << 22;
 
 /// The least damping ratio a mode of kind `vehicle`'s linearised truck may have: below it the
-/// mode is taken for undamped (a ratio computed for an undamped mode is rounding, ≈ 1e-12).
+/// mode is taken for undamped (a ratio computed for an undamped mode is rounding).
 const MIN_TRUCK_DAMPING: f64 = 1e-6;
 
-fn check_frame_body(c: &mut Checker, r: &RoadFile, road: &Road, body: &BodyFile) -> FrameBody {
+/// The frame of kind `vehicle`: as given, or what keeps `road`'s truck with the powertrain of
+/// `body` in it ([`FrameBody::keeping_the_corners`]).
+fn check_frame_body(
+    c: &mut Checker,
+    r: &RoadFile,
+    road: &Road,
+    body: &BodyFile,
+    warnings: &mut Vec<String>,
+) -> FrameBody {
     let key = |k: &str| format!("excitation.frame.road.{k}");
     let inertia = |i: usize| body.inertia.get(i).copied().unwrap_or(f64::NAN);
     let mass_kg = r
@@ -1207,12 +1222,31 @@ fn check_frame_body(c: &mut Checker, r: &RoadFile, road: &Road, body: &BodyFile)
                 .enumerate()
             {
                 if kept.mass_kg > 0.0 && kept.inertia_kg_m2[i] <= 0.0 {
-                    c.fail("body.mass", too_heavy(axis, kept.inertia_kg_m2[i], "kg m²"));
+                    let value = kept.inertia_kg_m2[i];
+                    if i == 1 && position_m.is_some() {
+                        c.fail(
+                            &key("frame_position_m"),
+                            format!(
+                                "a frame centre this far from the sprung body's leaves the \
+                                 frame a pitch inertia of {value:.1} kg m² for a dynamic index \
+                                 of 1; give road.frame_inertia too"
+                            ),
+                        );
+                    } else {
+                        c.fail("body.mass", too_heavy(axis, value, "kg m²"));
+                    }
                 }
             }
             kept.inertia_kg_m2
         }
     };
+    if mass_kg.is_some() && r.frame_inertia.is_some() && position_m.is_some() {
+        warnings.push(
+            "excitation.frame.road.sprung_mass_kg is ignored by kind `vehicle` when the frame \
+             is given whole (road.frame_mass_kg, road.frame_inertia, road.frame_position_m)"
+                .into(),
+        );
+    }
     FrameBody {
         inertia_kg_m2,
         ..kept

@@ -43,7 +43,8 @@ impl FrameBody {
     /// the powertrain (mass `powertrain_kg`, roll and pitch inertia `powertrain_inertia`) in
     /// it, of the corners' 4·m_s unless the frame's mass is given (`mass_kg`); its centre of
     /// gravity is midway between the axles unless the frame's own is given (`position_m`), and
-    /// its inertia about that centre is that of its mass at the corners (a dynamic index of 1).
+    /// its inertia about that centre is that of its mass split between the axles (a dynamic
+    /// index of 1).
     /// The values may be non-positive for a powertrain too heavy for the corners; the model
     /// check refuses them.
     pub fn keeping_the_corners(
@@ -59,7 +60,9 @@ impl FrameBody {
         let l = road.powertrain_behind_front_m;
         let position_m = position_m.unwrap_or((sprung * half_l - powertrain_kg * l) / mass_kg);
         let centre = (mass_kg * position_m + powertrain_kg * l) / sprung;
-        let pitch = sprung * half_l * half_l
+        // A dynamic index of 1: the pitch inertia about the centre is that of the sprung mass
+        // split between the axles, m·a·b with a, b the centre's distances to them.
+        let pitch = sprung * centre * (road.wheelbase_m - centre)
             - powertrain_inertia[1]
             - powertrain_kg * (l - centre).powi(2)
             - mass_kg * (position_m - centre).powi(2);
@@ -75,7 +78,9 @@ impl FrameBody {
 /// The truck around the powertrain: the road and corners of kind `road`, and the frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Vehicle {
+    /// The road and the corners (suspensions, tyres, wheels), as kind `road` has them.
     pub road: Road,
+    /// The frame between the corners.
     pub frame: FrameBody,
 }
 
@@ -189,9 +194,10 @@ impl Vehicle {
     }
 
     /// The modes of [`Vehicle::linear_system`], each as (frequency |λ|/2π (Hz), damping ratio
-    /// −Re λ/|λ|) over the eigenvalues λ of the first-order system, a complex pair once, by
-    /// ascending frequency; `None` when the system is not finite or its eigenvalues do not
-    /// converge.
+    /// −Re λ/|λ|) over the eigenvalues λ of the first-order system, a complex pair once (an
+    /// overdamped mode's two real eigenvalues twice), by ascending frequency; a rigid mode
+    /// (|λ| at rounding level, e.g. an axis without stiffness) has frequency 0 and ratio NaN.
+    /// `None` when the system is not finite or its eigenvalues do not converge.
     pub fn modes(
         &self,
         mass_kg: f64,
@@ -210,20 +216,28 @@ impl Vehicle {
         }
         // A bound on the iterations, so that no input can keep the model check waiting.
         let schur = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 100_000)?;
-        let mut modes: Vec<(f64, f64)> = schur
-            .complex_eigenvalues()
-            .iter()
-            .filter(|l| l.im >= 0.0)
-            .map(|l| (l.norm() / (2.0 * std::f64::consts::PI), -l.re / l.norm()))
-            .collect();
-        if modes.iter().any(|(f, z)| !(f.is_finite() && z.is_finite())) {
+        let eigenvalues = schur.complex_eigenvalues();
+        let largest = eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        if !largest.is_finite() {
             return None;
         }
+        let mut modes: Vec<(f64, f64)> = eigenvalues
+            .iter()
+            .filter(|l| l.im >= 0.0)
+            .map(|l| {
+                if l.norm() <= 1e-9 * largest {
+                    (0.0, f64::NAN)
+                } else {
+                    (l.norm() / (2.0 * std::f64::consts::PI), -l.re / l.norm())
+                }
+            })
+            .collect();
         modes.sort_by(|a, b| a.0.total_cmp(&b.0));
         Some(modes)
     }
 
-    /// The least damped of [`Vehicle::modes`]: its damping ratio and frequency (Hz).
+    /// The least damped of [`Vehicle::modes`] that oscillate or decay (rigid modes left
+    /// out): its damping ratio and frequency (Hz).
     pub fn least_damped_mode(
         &self,
         mass_kg: f64,
@@ -232,6 +246,7 @@ impl Vehicle {
     ) -> Option<(f64, f64)> {
         self.modes(mass_kg, inertia_kg_m2, mounts)?
             .into_iter()
+            .filter(|(_, z)| !z.is_nan())
             .map(|(f, z)| (z, f))
             .min_by(|a, b| a.0.total_cmp(&b.0))
     }
@@ -291,6 +306,8 @@ pub struct ChassisRates<V = f64> {
     pub road_power_w: [V; 4],
     /// The suspension damper's dissipation c_s (ż_u,c − ż_c)² at each corner (W).
     pub damper_power_w: [V; 4],
+    /// The power of the drive torque's counter-moment on the frame, −M φ̇₀ (W).
+    pub torque_power_w: V,
 }
 
 /// The truck's work integrals, integrated with the motion (J).
@@ -300,6 +317,9 @@ pub struct ChassisLedger<V = f64> {
     pub road_work_j: [V; 4],
     /// ∫ c_s (ż_u,c − ż_c)² dt: each suspension damper's heat.
     pub damper_heat_j: [V; 4],
+    /// ∫ −M φ̇₀ dt: the work of the drive torque's counter-moment on the frame (with the
+    /// powertrain's ∫ M φ̇ dt, the torque's whole work).
+    pub torque_work_j: V,
 }
 
 impl<V: Real> ChassisLedger<V> {
@@ -310,6 +330,7 @@ impl<V: Real> ChassisLedger<V> {
             self.road_work_j[c] += r.road_power_w[c] * w;
             self.damper_heat_j[c] += r.damper_power_w[c] * w;
         }
+        self.torque_work_j += r.torque_power_w * w;
     }
 
     /// Lane `i`'s ledger.
@@ -317,6 +338,7 @@ impl<V: Real> ChassisLedger<V> {
         ChassisLedger {
             road_work_j: self.road_work_j.map(|x| x.lane(i)),
             damper_heat_j: self.damper_heat_j.map(|x| x.lane(i)),
+            torque_work_j: self.torque_work_j.lane(i),
         }
     }
 }
@@ -340,22 +362,23 @@ pub struct Chassis<V = f64> {
 impl Vehicle {
     /// The vehicle's dynamics, one job.
     fn dynamics(&self) -> [f64; 19] {
-        let m = self.frame_mass_matrix();
-        let inv = nalgebra::Matrix3::from_fn(|r, c| m[r][c])
-            .try_inverse()
-            .expect("a checked frame has a positive definite mass matrix");
+        // M_F⁻¹ in closed form: the (z₀, θ₀) block's determinant is m_F·I_θF, so for a checked
+        // frame (m_F, I > 0) no cancellation can make it singular.
+        let m = self.frame.mass_kg;
+        let [roll, pitch] = self.frame.inertia_kg_m2;
+        let a = self.road.powertrain_behind_front_m - self.frame.position_m;
         let corners = self.corners_m();
         let q = &self.road.quarter;
         [
-            inv[(0, 0)],
-            inv[(0, 1)],
-            inv[(0, 2)],
-            inv[(1, 0)],
-            inv[(1, 1)],
-            inv[(1, 2)],
-            inv[(2, 0)],
-            inv[(2, 1)],
-            inv[(2, 2)],
+            1.0 / m + a * a / pitch,
+            0.0,
+            -a / pitch,
+            0.0,
+            1.0 / roll,
+            0.0,
+            -a / pitch,
+            0.0,
+            1.0 / pitch,
             corners[0][0],
             corners[1][0],
             corners[2][0],
@@ -402,17 +425,23 @@ impl<V: Real> Chassis<V> {
     }
 
     /// Evaluates the truck's right-hand side at state `s`, with the road `road` under the
-    /// contacts (r_c in `q0[c]`, ṙ_c in `qd0[c]`) and the mounts' reaction on the frame
-    /// `mounts` = (Σᵢ Jᵢᵀ fᵢ) in (z, φ, θ), writing into `out`.
+    /// contacts (r_c in `q0[c]`, ṙ_c in `qd0[c]`), the mounts' reaction on the frame
+    /// `mounts` = (Σᵢ Jᵢᵀ fᵢ) in (z, φ, θ) and the drive torque M (N m) that the powertrain
+    /// takes on its roll coordinate, writing into `out`. The driveline hands the frame the
+    /// torque's counter-moment −M about x (through the driven axle) **(decision)**, so the
+    /// truck as a whole takes no external roll moment from its own engine.
     #[inline(always)]
     pub fn rates(
         &self,
         s: &ChassisState<V>,
         road: &FrameState<V>,
         mounts: [V; 3],
+        torque_nm: V,
         out: &mut ChassisRates<V>,
     ) {
         let mut force = mounts;
+        force[1] -= torque_nm;
+        out.torque_power_w = -(torque_nm * s.pd[1]);
         for c in 0..4 {
             let (a, b) = (self.corner_a[c], self.corner_b[c]);
             let corner = a.mul_add(s.p[2], s.p[0]) - b * s.p[1];
@@ -521,7 +550,9 @@ mod tests {
                 + 8000.0 * (f.position_m - centre).powi(2)
                 + 35.0
                 + m * (l - centre).powi(2);
-            assert!((pitch_about_centre - total * half * half).abs() < 1e-8 * total);
+            // Dynamic index I/(m·a·b) = 1, a and b the centre's distances to the axles.
+            let index = pitch_about_centre / (total * centre * (2.0 * half - centre));
+            assert!((index - 1.0).abs() < 1e-12, "{index}");
             assert!((f.inertia_kg_m2[0] + 85.0 - total).abs() < 1e-9);
         }
     }
@@ -546,7 +577,7 @@ mod tests {
         };
         let road_state = FrameState::default();
         let mut out = ChassisRates::default();
-        chassis.rates(&s, &road_state, [0.0; 3], &mut out);
+        chassis.rates(&s, &road_state, [0.0; 3], 0.0, &mut out);
         for c in 0..4 {
             let expected = -1.8e6 * zu[c] / 450.0;
             assert!((out.zudd[c] - expected).abs() < 1e-9 * expected.abs());
