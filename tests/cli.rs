@@ -822,6 +822,20 @@ fn bad_psd_and_road_settings_exit_2_naming_the_key() {
             &["--set", "excitation.frame.road.sped_kmh=40"],
             &["excitation.frame.road.sped_kmh", "speed_kmh"],
         ),
+        // A default band that fails is the fault of what it was made from.
+        (
+            &["--set", road, "--set", "solver.steps=100"],
+            &["`solver.steps`", "too short for the default band"],
+        ),
+        (
+            &[
+                "--set",
+                road,
+                "--set",
+                "excitation.frame.road.speed_kmh=1e300",
+            ],
+            &["`excitation.frame.road.speed_kmh`", "default band"],
+        ),
         (
             &[
                 "--set",

@@ -779,12 +779,15 @@ fn default_band_hz(
 }
 
 /// The band `key` as given, or `default`; inside (0, 1/(2Δ)) and holding at least one bin of
-/// the synthesis grid.
+/// the synthesis grid. A default band that fails is reported against what it was made from:
+/// `default_from` (the key it follows, e.g. the road's speed), or `solver.steps` when the run
+/// is too short to hold one of its bins; nothing is checked when the run's length or the grid
+/// interval is already reported as invalid.
 fn check_band(
     c: &mut Checker,
     key: &str,
     given: Option<&Vec<f64>>,
-    default: (f64, f64),
+    (default, default_from): ((f64, f64), &str),
     interval_s: f64,
     duration_s: f64,
 ) -> (f64, f64) {
@@ -795,6 +798,37 @@ fn check_band(
         }
         None => default,
     };
+    let valid = |x: f64| x.is_finite() && x > 0.0;
+    if !(valid(interval_s) && valid(duration_s)) || (given.is_none() && !(valid(lo) && valid(hi))) {
+        return (lo, hi);
+    }
+    if given.is_none() && hi < 0.5 / interval_s {
+        let df = 1.0 / (synthesis::grid_len(duration_s, interval_s) as f64 * interval_s);
+        let problem = if lo >= hi {
+            Some((
+                default_from,
+                format!(
+                    "makes the default band {key} empty ([{lo:.4e}, {hi:.4e}] Hz, its top at most \
+                     1/(8·excitation.frame.sample_interval)); give {key} or check the value"
+                ),
+            ))
+        } else if (hi / df).floor() < (lo / df).ceil().max(1.0) {
+            Some((
+                "solver.steps",
+                format!(
+                    "a run of {duration_s:.4e} s is too short for the default band {key} \
+                     ([{lo:.4e}, {hi:.4e}] Hz): the synthesis grid's spacing is {df:.3e} Hz; \
+                     lengthen the run or give {key}"
+                ),
+            ))
+        } else {
+            None
+        };
+        if let Some((at, message)) = problem {
+            c.fail(at, message);
+        }
+        return (lo, hi);
+    }
     let nyquist = 0.5 / interval_s;
     let df = 1.0 / (synthesis::grid_len(duration_s, interval_s) as f64 * interval_s);
     if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
@@ -895,7 +929,7 @@ fn check_psd(
         c,
         "excitation.frame.psd.band_hz",
         psd.band_hz.as_ref(),
-        span,
+        (span, "excitation.frame.psd"),
         interval_s,
         duration_s,
     );
@@ -1302,7 +1336,7 @@ fn check_road(c: &mut Checker, r: &RoadFile, interval_s: f64, duration_s: f64) -
         c,
         &key("band_hz"),
         r.band_hz.as_ref(),
-        default_band,
+        (default_band, &key("speed_kmh")),
         interval_s,
         duration_s,
     );
