@@ -149,10 +149,19 @@ pub fn psd_grid(
     grid_from_spectra(n, interval_s, &spectra)
 }
 
-/// Kind `road`: the left and right tracks' profiles (ISO 8608), each wheel through its
-/// quarter-vehicle, the rear delayed by wheelbase/speed; the frame's heave, roll and pitch at
-/// the powertrain from the four corners (see [`Road`]).
-pub fn road_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut RandomStream) -> Grid {
+/// The left and right tracks' profiles of a road on an N-point grid, as one-sided spectra:
+/// amplitude √(2 G_d df) per bin in the band (bins `first ..= last`), phases drawn for the left
+/// track, then the right.
+struct Tracks {
+    n: usize,
+    df: f64,
+    first: usize,
+    last: usize,
+    left: Vec<Complex64>,
+    right: Vec<Complex64>,
+}
+
+fn tracks(road: &Road, interval_s: f64, duration_s: f64, rng: &mut RandomStream) -> Tracks {
     let n = grid_len(duration_s, interval_s);
     let df = 1.0 / (n as f64 * interval_s);
     let (first, last) = band_bins(n, interval_s, road.band_hz());
@@ -164,6 +173,29 @@ pub fn road_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut Random
         left[j] *= a;
         right[j] *= a;
     }
+    Tracks {
+        n,
+        df,
+        first,
+        last,
+        left,
+        right,
+    }
+}
+
+/// Kind `road`: the left and right tracks' profiles (ISO 8608), each wheel through its
+/// quarter-vehicle, the rear delayed by wheelbase/speed; the frame's heave, roll and pitch at
+/// the powertrain from the four corners (see [`Road`]).
+pub fn road_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut RandomStream) -> Grid {
+    let Tracks {
+        n,
+        df,
+        first,
+        last,
+        left,
+        right,
+    } = tracks(road, interval_s, duration_s, rng);
+    let bins = n / 2 + 1;
     let mut heave = vec![Complex64::new(0.0, 0.0); bins];
     let mut roll = heave.clone();
     let mut pitch = heave.clone();
@@ -186,17 +218,9 @@ pub fn road_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut Random
 /// so a `vehicle` job drives over the road of the `road` job of its seed; the rear contacts
 /// see the front ones' profile wheelbase/v later.
 pub fn contact_grid(road: &Road, interval_s: f64, duration_s: f64, rng: &mut RandomStream) -> Grid {
-    let n = grid_len(duration_s, interval_s);
-    let df = 1.0 / (n as f64 * interval_s);
-    let (first, last) = band_bins(n, interval_s, road.band_hz());
-    let bins = n / 2 + 1;
-    let mut left = phases(rng, bins, first, last);
-    let mut right = phases(rng, bins, first, last);
-    for j in first..=last {
-        let a = 0.5 * (2.0 * road.profile_psd(j as f64 * df) * df).sqrt();
-        left[j] *= a;
-        right[j] *= a;
-    }
+    let Tracks {
+        n, df, left, right, ..
+    } = tracks(road, interval_s, duration_s, rng);
     let delayed = |track: &[Complex64]| -> Vec<Complex64> {
         track
             .iter()
