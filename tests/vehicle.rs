@@ -923,30 +923,19 @@ fn a_free_decay_dissipates_the_energy_it_starts_with() {
 }
 
 /// Kind `road`, rubber mounts (`paper-classic`, k₁ = 620 N s/m), linear.
-///
-/// Measured with 256 seeds of 524 288 steps: 16.176 ± 0.130 W against the closed form's
-/// 16.222 W (stationary 16.376 W, start −8.07 J); the start term checked on its own at
-/// shorter runs (−10.19 J predicted and −9.65 ± 0.71 J measured over 1024 seeds of
-/// 32 768 steps, +0.867 J and +0.820 ± 0.108 J over 2048 seeds of 8192 steps).
 #[test]
 fn road_heat_of_rubber_mounts_is_the_closed_form() {
     compare("paper-classic", CLASSIC, Kind::Road, SEEDS_RUBBER);
 }
 
 /// Kind `road`, hydraulic mounts (`paper-hydraulic`, k₁ = 62 000 N s/m), linear.
-///
-/// Measured with 256 seeds of 524 288 steps: 5.8150 ± 0.0123 W against the closed form's
-/// 5.8122 W (stationary 5.7634 W, start +2.558 J: mostly the powertrain, at rest, caught up
-/// by the frame's initial velocity through the dampers); the start term checked on its own
-/// at shorter runs (+2.607 J predicted and +2.561 ± 0.125 J measured over 1024 seeds of
-/// 32 768 steps, +1.902 J and +1.912 ± 0.064 J over 2048 seeds of 8192 steps).
 #[test]
 fn road_heat_of_hydraulic_mounts_is_the_closed_form() {
     compare("paper-hydraulic", HYDRAULIC, Kind::Road, SEEDS_HYDRAULIC);
 }
 
-/// Kind `vehicle`, rubber mounts, linear: the 13-degree-of-freedom truck. Written before the
-/// kind existed; its seeds and tolerance are those measured for `road`.
+/// Kind `vehicle`, rubber mounts, linear: the 13-degree-of-freedom truck, with the seeds and
+/// tolerance of `road`.
 #[test]
 fn vehicle_heat_of_rubber_mounts_is_the_closed_form() {
     compare("paper-classic", CLASSIC, Kind::Vehicle, SEEDS_RUBBER);
