@@ -78,17 +78,19 @@ impl<V: Real> Observers<V> {
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
         let finished = outcome.status == Status::Ok;
-        let estimator = self.spectral[i].as_ref().filter(|_| finished);
+        let mut estimator = self.spectral[i].as_mut().filter(|_| finished);
         let curves = if i == 0 { self.curves.take() } else { None };
+        let coherence = estimator.as_mut().map(|c| c.summary());
+        let spectra = estimator.filter(|_| curves.is_some()).map(|c| {
+            let s = c.spectra();
+            let freqs = (0..s.bins()).map(|k| s.frequency_hz(k)).collect();
+            (freqs, c.conditioning())
+        });
         Seen {
             flux,
             motion,
-            coherence: estimator.map(HeatCoherence::summary),
-            spectra: estimator.filter(|_| curves.is_some()).map(|c| {
-                let s = c.spectra();
-                let freqs = (0..s.bins()).map(|k| s.frequency_hz(k)).collect();
-                (freqs, c.conditioning())
-            }),
+            coherence,
+            spectra,
             trace: if i == 0 { self.trace.take() } else { None },
             curves,
         }

@@ -97,7 +97,7 @@ impl HeatCoherence {
     }
 
     /// The cross-spectral matrix of what was seen, bins 0 up to the band's edge.
-    pub fn spectra(&self) -> CrossSpectra {
+    pub fn spectra(&mut self) -> CrossSpectra {
         let mut s = self.welch.finish();
         let last = self.band.last_bin(s.bins(), s.fs_hz / s.nperseg as f64);
         s.matrix.truncate(last + 1);
@@ -105,13 +105,13 @@ impl HeatCoherence {
     }
 
     /// The conditioned spectra, bin by bin (for pictures of γ²(f)).
-    pub fn conditioning(&self) -> Conditioning {
+    pub fn conditioning(&mut self) -> Conditioning {
         condition(&self.spectra())
     }
 
     /// The partial and multiple coherences of the heat flux with the eight inputs, over the
     /// band's bins.
-    pub fn summary(&self) -> CoherenceSummary {
+    pub fn summary(&mut self) -> CoherenceSummary {
         let s = self.spectra();
         let mut summary = condition(&s).summary(&INPUTS, self.nperseg, s.averages);
         summary.band_hz = self.band.limit_hz;

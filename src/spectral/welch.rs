@@ -6,13 +6,22 @@
 //! doubled), mean over segments, S_ij = mean of conj(Xᵢ)·Xⱼ × scale. Samples after the last
 //! whole segment are left out, as scipy does.
 //!
-//! **Memory bound.** For C channels and segment length N the estimator holds the ring buffer
-//! (C·N f64), the spectra of the last [`BATCH`] segments (4·C·(N/2+1) complex), the upper
-//! triangle of the matrix (C(C+1)/2·(N/2+1) complex) and the FFT's buffers (3·N/2 complex):
-//! O(C²·N), independent of the record's length. For the job's 9 channels and N = 4096 that is
-//! about 3.0 MB.
+//! **Where the time goes.** The sums of conj(Xᵢ)Xⱼ (C² numbers a bin: the C(C+1)/2 real parts
+//! and the C(C−1)/2 imaginary parts off the diagonal) are too large for the L2 cache once a
+//! batch's jobs each hold theirs, so adding a segment to them is limited by moving them, not
+//! by the arithmetic. The estimator therefore keeps the samples of [`BATCH`] segments and
+//! transforms them together, adding all of them to the sums in one pass; the spectra of
+//! those segments live only during the pass, in one buffer per thread that the estimators
+//! of a batch share, so it stays in L2 from one job's pass to the next; and the sums are one
+//! array ordered block of bins by block, which the pass reads straight through.
+//!
+//! **Memory bound.** For C channels and segment length N the estimator holds the samples of
+//! the segments not yet transformed (C·(N + (BATCH − 1)·N/2) f64), the sums (C²·(N/2 + 1)
+//! f64) and the FFT's buffers (3·N/2 complex); each thread holds one buffer of the spectra of
+//! [`BATCH`] segments (2·BATCH·C·(N/2 + 1) f64): O(C²·N), independent of the record's length.
+//! For the job's 9 channels and N = 4096 that is about 2.2 MB a job and 1.2 MB a thread.
 
-use std::mem::take;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 use realfft::num_complex::Complex64;
@@ -49,33 +58,28 @@ impl CrossSpectra {
     }
 }
 
-/// The streaming estimator: fed one sample vector at a time, it transforms each full segment
-/// as it completes and keeps only the running sums.
+/// The streaming estimator: fed one sample vector at a time, it transforms the segments
+/// [`BATCH`] at a time as they complete and keeps only the running sums.
 pub struct WelchMatrix {
     channels: usize,
     nperseg: usize,
     step: usize,
     fs_hz: f64,
     window: Vec<f64>,
-    /// Ring buffer, channel-major: `ring[c * stride + slot]`.
-    ring: Vec<f64>,
-    /// nperseg rounded up to whole cache lines, plus one line: with channels a power of two
-    /// apart, every sample's stores would fall in one L1 set.
+    /// The samples from the start of the first segment not yet transformed, channel-major:
+    /// `record[c * stride + t]` for t < `filled`.
+    record: Vec<f64>,
+    /// `capacity` rounded up to whole cache lines, plus one line: with channels a power of
+    /// two apart, every sample's stores would fall in one L1 set.
     stride: usize,
-    /// Next slot to write; also the oldest sample once the ring is full.
-    head: usize,
-    /// Samples still to come before the next segment is complete.
-    until_segment: usize,
+    /// Samples a channel holds when [`BATCH`] segments are complete: N + (BATCH − 1)·step.
+    capacity: usize,
+    filled: usize,
     transform: Transform,
-    /// The spectra of the last [`BATCH`] segments, split into real and imaginary parts so
-    /// that the accumulation loops vectorise: segment s's channel c at `re[s * channels + c]`.
-    re: Vec<Vec<f64>>,
-    im: Vec<Vec<f64>>,
-    /// Segments transformed but not yet in the sums.
-    pending: usize,
-    /// Upper-triangle sums of conj(Xᵢ)Xⱼ, pair p = (i, j ≥ i) in row order.
-    sum_re: Vec<Vec<f64>>,
-    sum_im: Vec<Vec<f64>>,
+    /// The sums of conj(Xᵢ)Xⱼ, block of bins by block ([`SumLayout`]).
+    sums: Vec<f64>,
+    layout: SumLayout,
+    /// Segments added to the sums.
     segments: usize,
     /// Channel c has had a sample other than zero in a segment since the last reset. A channel
     /// that has not is neither transformed nor summed: its spectra are exactly zero, every
@@ -108,25 +112,23 @@ impl WelchMatrix {
     /// `channels` ≥ 1 series sampled at `fs_hz`, segments of `nperseg` ≥ 2 samples.
     pub fn new(channels: usize, nperseg: usize, fs_hz: f64) -> Self {
         assert!(channels >= 1 && nperseg >= 2, "validated by the caller");
-        let bins = nperseg / 2 + 1;
-        let pairs = channels * (channels + 1) / 2;
-        let stride = nperseg.div_ceil(8) * 8 + 8;
+        let step = nperseg - nperseg / 2;
+        let capacity = nperseg + (BATCH - 1) * step;
+        let stride = capacity.div_ceil(8) * 8 + 8;
+        let layout = SumLayout::new(channels, nperseg / 2 + 1);
         Self {
             channels,
             nperseg,
-            step: nperseg - nperseg / 2,
+            step,
             fs_hz,
             window: hann(nperseg),
-            ring: vec![0.0; channels * stride],
+            record: vec![0.0; channels * stride],
             stride,
-            head: 0,
-            until_segment: nperseg,
+            capacity,
+            filled: 0,
             transform: Transform::new(nperseg),
-            re: vec![vec![0.0; bins]; BATCH * channels],
-            im: vec![vec![0.0; bins]; BATCH * channels],
-            pending: 0,
-            sum_re: vec![vec![0.0; bins]; pairs],
-            sum_im: vec![vec![0.0; bins]; pairs],
+            sums: vec![0.0; layout.len()],
+            layout,
             segments: 0,
             live: vec![false; channels],
             transformed: vec![false; channels],
@@ -139,20 +141,25 @@ impl WelchMatrix {
 
     /// Forgets every sample seen, keeping the FFT plan and the buffers.
     pub fn reset(&mut self) {
-        self.head = 0;
-        self.until_segment = self.nperseg;
+        self.filled = 0;
         self.segments = 0;
-        self.pending = 0;
         self.live.fill(false);
         self.transformed.fill(false);
-        for s in self.sum_re.iter_mut().chain(self.sum_im.iter_mut()) {
-            s.fill(0.0);
-        }
+        self.sums.fill(0.0);
     }
 
     /// Segments completed so far.
     pub fn segments(&self) -> usize {
-        self.segments
+        self.segments + self.complete()
+    }
+
+    /// Whole segments among the samples not yet transformed.
+    fn complete(&self) -> usize {
+        if self.filled < self.nperseg {
+            0
+        } else {
+            (self.filled - self.nperseg) / self.step + 1
+        }
     }
 
     /// Appends one sample of every channel.
@@ -160,17 +167,11 @@ impl WelchMatrix {
     pub fn push(&mut self, sample: &[f64]) {
         debug_assert_eq!(sample.len(), self.channels);
         for (c, &x) in sample.iter().enumerate() {
-            self.ring[c * self.stride + self.head] = x;
+            self.record[c * self.stride + self.filled] = x;
         }
-        self.head += 1;
-        if self.head == self.nperseg {
-            self.head = 0;
-        }
-        // A countdown rather than `seen % step`, which divided at every sample.
-        self.until_segment -= 1;
-        if self.until_segment == 0 {
-            self.until_segment = self.step;
-            self.transform_segment();
+        self.filled += 1;
+        if self.filled == self.capacity {
+            self.flush();
         }
     }
 
@@ -181,63 +182,83 @@ impl WelchMatrix {
         }
     }
 
-    fn transform_segment(&mut self) {
-        let n = self.nperseg;
-        let slot = self.pending * self.channels;
+    /// Transforms the whole segments held and adds them to the sums, [`BATCH`] at a time, then
+    /// keeps the samples from the start of the next segment on.
+    fn flush(&mut self) {
+        let complete = self.complete();
+        if complete == 0 {
+            return;
+        }
+        let (channels, lane) = (self.channels, self.layout.lane);
+        SPECTRA.with_borrow_mut(|spectra| {
+            let needed = BATCH * channels * 2 * lane;
+            if spectra.len() < needed {
+                spectra.resize(needed, 0.0);
+            }
+            let mut first = 0;
+            while first < complete {
+                let count = BATCH.min(complete - first);
+                for s in 0..count {
+                    self.transform_segment((first + s) * self.step, s, spectra);
+                }
+                let pending = Pending {
+                    spectra,
+                    lane,
+                    channels,
+                    segments: count,
+                    live: &self.transformed,
+                };
+                accumulate(&pending, &self.layout, &mut self.sums);
+                first += count;
+            }
+        });
+        self.segments += complete;
+        let keep = complete * self.step;
+        for c in 0..channels {
+            let row = c * self.stride;
+            self.record.copy_within(row + keep..row + self.filled, row);
+        }
+        self.filled -= keep;
+    }
+
+    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`.
+    fn transform_segment(&mut self, start: usize, slot: usize, spectra: &mut [f64]) {
+        let (n, lane, channels) = (self.nperseg, self.layout.lane, self.channels);
+        let at = |s: usize, c: usize| (s * channels + c) * 2 * lane;
         // A channel that came alive in this batch had no spectra in its earlier segments:
         // zeros, as its transforms would have been.
-        for c in 0..self.channels {
-            // Only a channel still asleep is looked at: the ring holds the whole segment.
+        for c in 0..channels {
+            // Only a channel still asleep is looked at: the record holds the whole segment.
             if !self.live[c] {
-                self.live[c] = self.ring[c * self.stride..][..n].iter().any(|&x| x != 0.0);
+                let segment = &self.record[c * self.stride + start..][..n];
+                self.live[c] = segment.iter().any(|&x| x != 0.0);
             }
             if self.live[c] && !self.transformed[c] {
-                for s in 0..self.pending {
-                    self.re[s * self.channels + c].fill(0.0);
-                    self.im[s * self.channels + c].fill(0.0);
+                for s in 0..slot {
+                    spectra[at(s, c)..][..2 * lane].fill(0.0);
                 }
             }
         }
         self.transformed.copy_from_slice(&self.live);
-        for c in (0..self.channels).filter(|&c| self.live[c]) {
-            let ring = &self.ring[c * self.stride..][..n];
-            // Oldest first: the ring from head to its end, then from its start to head.
-            let (newer, older) = ring.split_at(self.head);
-            let (re, im) = (&mut self.re[slot + c], &mut self.im[slot + c]);
-            self.transform.run(older, newer, &self.window, re, im);
-        }
-        self.segments += 1;
-        self.pending += 1;
-        if self.pending == BATCH {
-            // The sums are moved out for the pass so that `pending()` may borrow the rest.
-            let (mut sum_re, mut sum_im) = (take(&mut self.sum_re), take(&mut self.sum_im));
-            accumulate(&self.pending(), &mut sum_re, &mut sum_im);
-            (self.sum_re, self.sum_im) = (sum_re, sum_im);
-            self.pending = 0;
+        for c in (0..channels).filter(|&c| self.live[c]) {
+            let segment = &self.record[c * self.stride + start..][..n];
+            let (re, im) = spectra[at(slot, c)..][..2 * lane].split_at_mut(lane);
+            let bins = n / 2 + 1;
+            self.transform
+                .run(segment, &self.window, &mut re[..bins], &mut im[..bins]);
         }
     }
 
-    fn pending(&self) -> Pending<'_> {
-        Pending {
-            re: &self.re,
-            im: &self.im,
-            channels: self.channels,
-            segments: self.pending,
-            live: &self.transformed,
-        }
-    }
-
-    /// The averaged, scaled matrix of the segments so far.
-    pub fn finish(&self) -> CrossSpectra {
+    /// The averaged, scaled matrix of the segments so far (those still held are transformed
+    /// and added first).
+    pub fn finish(&mut self) -> CrossSpectra {
+        self.flush();
         let c = self.channels;
         let bins = self.nperseg / 2 + 1;
         let wsum: f64 = self.window.iter().map(|w| w * w).sum();
         let scale = 1.0 / (self.fs_hz * wsum);
         let averages = self.segments.max(1) as f64;
         let nyquist_doubled = self.nperseg % 2 == 1;
-        // The segments still waiting for a whole batch, added to a copy of the sums.
-        let (mut sum_re, mut sum_im) = (self.sum_re.clone(), self.sum_im.clone());
-        accumulate(&self.pending(), &mut sum_re, &mut sum_im);
         let mut matrix = vec![vec![Complex64::new(0.0, 0.0); c * c]; bins];
         for (k, row) in matrix.iter_mut().enumerate() {
             let one_sided = if k == 0 || (k == bins - 1 && !nyquist_doubled) {
@@ -246,10 +267,18 @@ impl WelchMatrix {
                 2.0
             };
             let factor = scale * one_sided / averages;
+            let (block, width, offset) = self.layout.block_of(k);
+            let sums = &self.sums[block..];
             let mut p = 0;
             for i in 0..c {
                 for j in i..c {
-                    let z = Complex64::new(sum_re[p][k], sum_im[p][k]) * factor;
+                    let re = sums[self.layout.re(p) * width + offset];
+                    let im = match self.layout.im(p) {
+                        Some(a) => sums[a * width + offset],
+                        // conj(Xᵢ)·Xᵢ has an imaginary part of ar·ai − ai·ar = +0 exactly.
+                        None => 0.0,
+                    };
+                    let z = Complex64::new(re, im) * factor;
                     row[i * c + j] = z;
                     row[j * c + i] = z.conj();
                     p += 1;
@@ -266,7 +295,7 @@ impl WelchMatrix {
     }
 }
 
-/// One segment's real FFT, from the ring's two halves to the split spectrum.
+/// One segment's real FFT, from its samples to the split spectrum.
 ///
 /// Even lengths (every power of two) take realfft's own route — the N/2-point complex FFT of
 /// the samples read in pairs, then its twiddle pass — with that pass written here so that it
@@ -323,16 +352,9 @@ impl Transform {
         }
     }
 
-    /// The spectrum of the segment `older` ++ `newer`, its mean removed and windowed, into
-    /// `re`, `im` (N/2 + 1 bins each).
-    fn run(
-        &mut self,
-        older: &[f64],
-        newer: &[f64],
-        window: &[f64],
-        re: &mut [f64],
-        im: &mut [f64],
-    ) {
+    /// The spectrum of `segment`, its mean removed and windowed, into `re`, `im` (N/2 + 1
+    /// bins each).
+    fn run(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Even {
                 fft,
@@ -342,18 +364,18 @@ impl Transform {
                 output,
                 scratch,
             } => {
-                window_into(older, newer, window, as_reals(pairs));
+                window_into(segment, window, as_reals(pairs));
                 fft.process_outofplace_with_scratch(pairs, output, scratch);
                 untangle(output, twiddles_re, twiddles_im, re, im);
             }
             Self::Odd {
                 fft,
-                segment,
+                segment: windowed,
                 output,
                 scratch,
             } => {
-                window_into(older, newer, window, segment);
-                fft.process_with_scratch(segment, output, scratch)
+                window_into(segment, window, windowed);
+                fft.process_with_scratch(windowed, output, scratch)
                     .expect("buffers made by the plan have its sizes");
                 for ((r, i), z) in re.iter_mut().zip(im.iter_mut()).zip(output.iter()) {
                     *r = z.re;
@@ -371,23 +393,10 @@ fn as_reals(z: &mut [Complex64]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(z.as_mut_ptr().cast::<f64>(), 2 * z.len()) }
 }
 
-/// `out` = (x − mean)·w over the segment `older` ++ `newer`, the mean being
-/// [`sum`] of the segment over its length.
-fn window_into(older: &[f64], newer: &[f64], window: &[f64], out: &mut [f64]) {
-    let n = out.len();
-    let mean = if older.len().is_multiple_of(8) {
-        sum_of_two(older, newer) / n as f64
-    } else {
-        out[..older.len()].copy_from_slice(older);
-        out[older.len()..].copy_from_slice(newer);
-        sum(out) / n as f64
-    };
-    let (w_old, w_new) = window.split_at(older.len());
-    let (o_old, o_new) = out.split_at_mut(older.len());
-    for ((o, &x), &w) in o_old.iter_mut().zip(older).zip(w_old) {
-        *o = (x - mean) * w;
-    }
-    for ((o, &x), &w) in o_new.iter_mut().zip(newer).zip(w_new) {
+/// `out` = (x − mean)·w over the segment x, the mean being [`sum`] of x over its length.
+fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
+    let mean = sum(x) / x.len() as f64;
+    for ((o, &x), &w) in out.iter_mut().zip(x).zip(window) {
         *o = (x - mean) * w;
     }
 }
@@ -465,16 +474,8 @@ fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64]
 /// A sum of f64 in eight interleaved partial sums: a fixed order (so reproducible) that does
 /// not wait on one addition's latency per element.
 fn sum(x: &[f64]) -> f64 {
-    sum_of_two(&[], x)
-}
-
-/// [`sum`] of `a` ++ `b` without joining them, for `a.len()` a multiple of eight (so that
-/// every element lands in the partial sum it would have in the joined slice).
-fn sum_of_two(a: &[f64], b: &[f64]) -> f64 {
-    debug_assert_eq!(a.len() % 8, 0);
     let mut lanes = [0.0f64; 8];
-    add_chunks(&mut lanes, a);
-    let rest = add_chunks(&mut lanes, b);
+    let rest = add_chunks(&mut lanes, x);
     let mut total = combine(&lanes);
     for &r in rest {
         total += r;
@@ -499,133 +500,229 @@ fn combine(lanes: &[f64; 8]) -> f64 {
         + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]))
 }
 
-/// Segments whose spectra are kept and added to the sums in one pass: the pass is limited by
-/// moving the sums (45 pairs × 2049 bins × 16 bytes, 1.5 MB) through the cache, so doing it
-/// once per four segments quarters that; in a batch of eight jobs, whose sums do not fit the
-/// L2 together, four was faster than two, and eight no faster than four while holding more.
+/// Segments transformed together and added to the sums in one pass: the pass is limited by
+/// moving the sums through the cache, so doing it once per four segments quarters that, while
+/// four segments' spectra (1.2 MB for the job's nine channels) still fit the L2 with the
+/// block of sums being added to.
 const BATCH: usize = 4;
 
 /// Bins per block: a block's spectra (4 segments × 9 channels × 2 × 128 f64, 74 KB) stay in
-/// L2, and each sum's block in L1, while all 45 pairs read them; each sum is loaded and
+/// L2, and each sum's block in L1, while all the pairs read them; each sum is loaded and
 /// stored once per block.
 const BLOCK: usize = 128;
 
-/// The spectra of `segments` consecutive segments, segment s's channel c at
-/// `re[s * channels + c]`.
+thread_local! {
+    /// The spectra of the segments of one [`WelchMatrix::flush`], segment s's channel c at
+    /// `(s * channels + c) * 2 * lane` (real parts, then imaginary parts). A flush adds every
+    /// one of them to its sums before it returns, so no estimator's spectra outlive it, and
+    /// the estimators of a thread share the buffer: a batch's eight jobs, flushing in turn,
+    /// find it in L2 rather than each fetching a buffer of its own.
+    static SPECTRA: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Where the sums are: the bins in blocks of [`BLOCK`] (the last one shorter), each block
+/// holding C² arrays of its width — the real part of pair p = (i, j ≥ i), in row order, in
+/// array p; the imaginary part of each pair off the diagonal after the C(C+1)/2 real parts.
+/// The diagonal's imaginary part, ar·ai − ai·ar, is +0 exactly and is not kept.
+#[derive(Debug, Clone)]
+struct SumLayout {
+    bins: usize,
+    arrays: usize,
+    /// Length of one spectrum in the shared buffer: the bins rounded up to whole cache
+    /// lines, plus one, so that the arrays a block reads do not share L1 sets.
+    lane: usize,
+    /// The array of pair p's imaginary part.
+    im: Vec<Option<usize>>,
+}
+
+impl SumLayout {
+    fn new(channels: usize, bins: usize) -> Self {
+        let pairs = channels * (channels + 1) / 2;
+        let mut next = pairs;
+        let mut im = Vec::with_capacity(pairs);
+        for i in 0..channels {
+            for j in i..channels {
+                im.push((j > i).then(|| {
+                    next += 1;
+                    next - 1
+                }));
+            }
+        }
+        Self {
+            bins,
+            arrays: channels * channels,
+            lane: bins.div_ceil(8) * 8 + 8,
+            im,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.arrays * self.bins
+    }
+
+    /// Bin k's block: where it starts, its width and k's place in it.
+    fn block_of(&self, k: usize) -> (usize, usize, usize) {
+        let start = k / BLOCK * BLOCK;
+        (
+            start * self.arrays,
+            BLOCK.min(self.bins - start),
+            k - start,
+        )
+    }
+
+    fn re(&self, pair: usize) -> usize {
+        pair
+    }
+
+    fn im(&self, pair: usize) -> Option<usize> {
+        self.im[pair]
+    }
+}
+
+/// The spectra of `segments` consecutive segments in the shared buffer.
 struct Pending<'a> {
-    re: &'a [Vec<f64>],
-    im: &'a [Vec<f64>],
+    spectra: &'a [f64],
+    lane: usize,
     channels: usize,
     segments: usize,
     /// The channels transformed; pairs with any other are left out.
     live: &'a [bool],
 }
 
+impl Pending<'_> {
+    /// Segment s's channel c, real parts (`part` 0) or imaginary (1), from bin `start` on.
+    fn spectrum(&self, s: usize, c: usize, part: usize, start: usize) -> &[f64] {
+        &self.spectra[((s * self.channels + c) * 2 + part) * self.lane + start..]
+    }
+}
+
 /// sum_ij += conj(Xᵢ)·Xⱼ for every pair i ≤ j, over all bins and the pending segments in
 /// order: each sum sees the same additions in the same order as when segments are added one
 /// at a time.
-fn accumulate(pending: &Pending<'_>, sum_re: &mut [Vec<f64>], sum_im: &mut [Vec<f64>]) {
+fn accumulate(pending: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F, checked just above.
-            unsafe { accumulate_avx512(pending, sum_re, sum_im) };
+            unsafe { accumulate_avx512(pending, layout, sums) };
             return;
         }
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { accumulate_avx2(pending, sum_re, sum_im) };
+            unsafe { accumulate_avx2(pending, layout, sums) };
             return;
         }
     }
-    accumulate_portable(pending, sum_re, sum_im);
+    accumulate_portable(pending, layout, sums);
 }
 
 /// The same loop compiled for AVX-512F, without FMA like the others.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn accumulate_avx512(p: &Pending<'_>, sum_re: &mut [Vec<f64>], sum_im: &mut [Vec<f64>]) {
-    accumulate_portable(p, sum_re, sum_im);
+unsafe fn accumulate_avx512(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
+    accumulate_portable(p, layout, sums);
 }
 
 /// The same loop compiled for AVX2. No FMA is enabled, so the results are the portable
 /// path's bit for bit (LLVM does not contract a·b + c without it being asked to).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2(p: &Pending<'_>, sum_re: &mut [Vec<f64>], sum_im: &mut [Vec<f64>]) {
-    accumulate_portable(p, sum_re, sum_im);
+unsafe fn accumulate_avx2(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
+    accumulate_portable(p, layout, sums);
 }
 
 #[inline(always)]
-fn accumulate_portable(p: &Pending<'_>, sum_re: &mut [Vec<f64>], sum_im: &mut [Vec<f64>]) {
-    if p.segments == BATCH {
-        accumulate_segments::<BATCH>(p, 0, sum_re, sum_im);
-    } else {
-        for s in 0..p.segments {
-            accumulate_segments::<1>(p, s, sum_re, sum_im);
+fn accumulate_portable(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
+    let whole = layout.bins / BLOCK;
+    let (blocks, tail) = sums.split_at_mut(whole * BLOCK * layout.arrays);
+    for (b, block) in blocks.chunks_exact_mut(BLOCK * layout.arrays).enumerate() {
+        if p.segments == BATCH {
+            add_block::<BATCH>(p, 0, b * BLOCK, layout, block);
+        } else {
+            for s in 0..p.segments {
+                add_block::<1>(p, s, b * BLOCK, layout, block);
+            }
         }
     }
+    add_tail(p, whole * BLOCK, layout, tail);
 }
 
-/// Adds the S segments from `first` on, block by block of bins.
+/// Adds the S segments from `first` on to the block of bins from `start`.
 #[inline(always)]
-fn accumulate_segments<const S: usize>(
+fn add_block<const S: usize>(
     p: &Pending<'_>,
     first: usize,
-    sum_re: &mut [Vec<f64>],
-    sum_im: &mut [Vec<f64>],
+    start: usize,
+    layout: &SumLayout,
+    block: &mut [f64],
 ) {
     let c = p.channels;
-    let bins = sum_re[0].len();
-    let at = |s: usize, ch: usize| (first + s) * c + ch;
-    let whole = bins / BLOCK * BLOCK;
-    let live = |ch: usize| p.live[ch];
-    for start in (0..whole).step_by(BLOCK) {
-        let mut pair = 0;
-        for i in 0..c {
-            if !live(i) {
-                pair += c - i;
+    let spectra = |ch: usize, part: usize| -> [&[f64; BLOCK]; S] {
+        std::array::from_fn(|s| fixed(p.spectrum(first + s, ch, part, start)))
+    };
+    let mut pair = 0;
+    for i in 0..c {
+        if !p.live[i] {
+            pair += c - i;
+            continue;
+        }
+        let (ar, ai) = (spectra(i, 0), spectra(i, 1));
+        let sr = fixed_mut(&mut block[layout.re(pair) * BLOCK..]);
+        // conj(a)·a = ar·ar + ai·ai, real.
+        for k in 0..BLOCK {
+            let mut r = sr[k];
+            for s in 0..S {
+                r += ar[s][k] * ar[s][k] + ai[s][k] * ai[s][k];
+            }
+            sr[k] = r;
+        }
+        pair += 1;
+        for j in i + 1..c {
+            if !p.live[j] {
+                pair += 1;
                 continue;
             }
-            let ar: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.re[at(s, i)], start));
-            let ai: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.im[at(s, i)], start));
-            for j in i..c {
-                if !live(j) {
-                    pair += 1;
-                    continue;
+            let (br, bi) = (spectra(j, 0), spectra(j, 1));
+            let im = layout.im(pair).expect("off the diagonal");
+            let (low, high) = block.split_at_mut(im * BLOCK);
+            let sr = fixed_mut(&mut low[layout.re(pair) * BLOCK..]);
+            let si = fixed_mut(high);
+            for k in 0..BLOCK {
+                let (mut r, mut m) = (sr[k], si[k]);
+                for s in 0..S {
+                    // conj(a)·b = (ar·br + ai·bi) + i(ar·bi − ai·br)
+                    r += ar[s][k] * br[s][k] + ai[s][k] * bi[s][k];
+                    m += ar[s][k] * bi[s][k] - ai[s][k] * br[s][k];
                 }
-                let br: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.re[at(s, j)], start));
-                let bi: [&[f64; BLOCK]; S] = std::array::from_fn(|s| fixed(&p.im[at(s, j)], start));
-                let sr = fixed_mut(&mut sum_re[pair], start);
-                let si = fixed_mut(&mut sum_im[pair], start);
-                for k in 0..BLOCK {
-                    let (mut r, mut m) = (sr[k], si[k]);
-                    for s in 0..S {
-                        // conj(a)·b = (ar·br + ai·bi) + i(ar·bi − ai·br)
-                        r += ar[s][k] * br[s][k] + ai[s][k] * bi[s][k];
-                        m += ar[s][k] * bi[s][k] - ai[s][k] * br[s][k];
-                    }
-                    sr[k] = r;
-                    si[k] = m;
-                }
-                pair += 1;
+                sr[k] = r;
+                si[k] = m;
             }
+            pair += 1;
         }
     }
-    // The bins after the last whole block (one, for a power-of-two nperseg).
-    for k in whole..bins {
+}
+
+/// The bins after the last whole block (one, for a power-of-two nperseg), from `start`.
+fn add_tail(p: &Pending<'_>, start: usize, layout: &SumLayout, tail: &mut [f64]) {
+    let width = layout.bins - start;
+    let c = p.channels;
+    for k in 0..width {
         let mut pair = 0;
         for i in 0..c {
             for j in i..c {
-                if !(live(i) && live(j)) {
+                if !(p.live[i] && p.live[j]) {
                     pair += 1;
                     continue;
                 }
-                for s in 0..S {
-                    let (a, b) = (at(s, i), at(s, j));
-                    let (ar, ai, br, bi) = (p.re[a][k], p.im[a][k], p.re[b][k], p.im[b][k]);
-                    sum_re[pair][k] += ar * br + ai * bi;
-                    sum_im[pair][k] += ar * bi - ai * br;
+                for s in 0..p.segments {
+                    let ar = p.spectrum(s, i, 0, start + k)[0];
+                    let ai = p.spectrum(s, i, 1, start + k)[0];
+                    let br = p.spectrum(s, j, 0, start + k)[0];
+                    let bi = p.spectrum(s, j, 1, start + k)[0];
+                    tail[layout.re(pair) * width + k] += ar * br + ai * bi;
+                    if let Some(im) = layout.im(pair) {
+                        tail[im * width + k] += ar * bi - ai * br;
+                    }
                 }
                 pair += 1;
             }
@@ -633,14 +730,12 @@ fn accumulate_segments<const S: usize>(
     }
 }
 
-fn fixed(v: &[f64], start: usize) -> &[f64; BLOCK] {
-    v[start..start + BLOCK].try_into().expect("a whole block")
+fn fixed(v: &[f64]) -> &[f64; BLOCK] {
+    v[..BLOCK].try_into().expect("a whole block")
 }
 
-fn fixed_mut(v: &mut [f64], start: usize) -> &mut [f64; BLOCK] {
-    (&mut v[start..start + BLOCK])
-        .try_into()
-        .expect("a whole block")
+fn fixed_mut(v: &mut [f64]) -> &mut [f64; BLOCK] {
+    (&mut v[..BLOCK]).try_into().expect("a whole block")
 }
 
 /// The same estimate from a whole record held in memory, `record[c]` the series of channel c:
@@ -648,36 +743,40 @@ fn fixed_mut(v: &mut [f64], start: usize) -> &mut [f64; BLOCK] {
 pub fn welch_record(record: &[Vec<f64>], nperseg: usize, fs_hz: f64) -> CrossSpectra {
     let mut w = WelchMatrix::new(record.len(), nperseg, fs_hz);
     let len = record.iter().map(Vec::len).min().unwrap_or(0);
-    let step = w.step;
-    let mut start = 0;
-    while start + nperseg <= len {
+    let mut t = 0;
+    while t < len {
+        let take = (w.capacity - w.filled).min(len - t);
         for (c, series) in record.iter().enumerate() {
-            w.ring[c * w.stride..][..nperseg].copy_from_slice(&series[start..start + nperseg]);
+            let row = c * w.stride + w.filled;
+            w.record[row..row + take].copy_from_slice(&series[t..t + take]);
         }
-        w.head = 0;
-        w.transform_segment();
-        start += step;
+        w.filled += take;
+        t += take;
+        if w.filled == w.capacity {
+            w.flush();
+        }
     }
     w.finish()
 }
 
 /// About the bytes [`welch_record`] and then [`condition`](super::condition) take for
-/// `channels` series at `nperseg`: the estimator's sums of the c(c+1)/2 pairs, the spectral
-/// matrix and the conditioning's transfer functions (c² per bin each, the terms that grow with
+/// `channels` series at `nperseg`: the estimator's sums (c² per bin), the spectral matrix and
+/// the conditioning's transfer functions (c² per bin each, the terms that grow with
 /// columns²), and the buffers linear in c. Saturates rather than overflows, so a count that
 /// could never be allocated still compares as too large.
 pub fn analysis_bytes(channels: usize, nperseg: usize) -> u64 {
     let c = channels as u64;
-    let bins = (nperseg / 2 + 1) as u64;
+    let n = nperseg as u64;
+    let bins = n / 2 + 1;
     let square = c.saturating_mul(c).saturating_mul(bins);
-    let pairs = (c.saturating_mul(c.saturating_add(1)) / 2).saturating_mul(bins);
-    let sums = pairs.saturating_mul(2 * 8);
+    let sums = square.saturating_mul(8);
     let matrix = square.saturating_mul(16);
     let transfer = square.saturating_mul(16);
+    let held = n.saturating_add((BATCH as u64 - 1).saturating_mul(n - n / 2));
     let linear = c
         .saturating_mul(bins)
         .saturating_mul((2 * BATCH as u64 + 4) * 8)
-        .saturating_add(c.saturating_mul(nperseg as u64 + 16).saturating_mul(8));
+        .saturating_add(c.saturating_mul(held.saturating_add(16)).saturating_mul(8));
     sums.saturating_add(matrix)
         .saturating_add(transfer)
         .saturating_add(linear)
@@ -709,20 +808,20 @@ mod tests {
             let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
             let mut expected = fft.make_output_vec();
             fft.process(&mut segment, &mut expected).unwrap();
-            for split in [0, n / 2, 3] {
+            {
                 let mut transform = Transform::new(n);
                 let (mut re, mut im) = (vec![0.0; n / 2 + 1], vec![0.0; n / 2 + 1]);
-                transform.run(&x[..split], &x[split..], &window, &mut re, &mut im);
+                transform.run(&x, &window, &mut re, &mut im);
                 for (k, z) in expected.iter().enumerate() {
                     assert_eq!(
                         re[k].to_bits(),
                         z.re.to_bits(),
-                        "n {n} split {split} bin {k} re"
+                        "n {n} bin {k} re"
                     );
                     assert_eq!(
                         im[k].to_bits(),
                         z.im.to_bits(),
-                        "n {n} split {split} bin {k} im"
+                        "n {n} bin {k} im"
                     );
                 }
             }
