@@ -321,3 +321,52 @@ fn synthesised_frames_batch_too() {
         }
     }
 }
+
+/// Under common random numbers a sweep batches one replicate of several designs: the same
+/// seed in every lane, so the frame's motion, the engine's force and the torque are the same
+/// numbers in every job, and the analysis transforms and sums them once for the batch. Each
+/// job is still the scalar job's bits — designs that differ in their mounts only (every input
+/// shared), one diverging partway; designs that differ in the engine's speed, the torque or
+/// the frame's amplitude too (those channels then not shared); and under a road, whose
+/// analysis is band-limited through the batch's one filter.
+#[test]
+fn jobs_of_one_replicate_share_their_inputs_and_equal_the_scalar_job() {
+    let mounts: [&[&str]; 9] = [
+        &[],
+        &["mounts.c1=900000"],
+        &["solver.divergence_limit=0.0004"],
+        &["mounts.k1=300"],
+        &["mounts.c3=1e7"],
+        &["mounts.c2=0"],
+        &["mounts.k2=50"],
+        &["mounts.c1=2e6"],
+        &["mounts.k1=900"],
+    ];
+    let mixed: [&[&str]; 5] = [
+        &[],
+        &["engine.speed_rpm=[800, 3000]"],
+        &["torque.modulation=0.3"],
+        &["mounts.k1=300"],
+        &["excitation.frame.amplitude=0.02"],
+    ];
+    let road = [
+        "excitation.frame.kind=\"road\"",
+        "excitation.frame.road.class=\"E\"",
+    ];
+    for (what, sets, extra) in [
+        ("mounts only", &mounts[..], &[][..]),
+        ("mixed", &mixed[..], &[][..]),
+        ("road", &mounts[..], &road[..]),
+    ] {
+        let jobs: Vec<(Model, u64)> = sets
+            .iter()
+            .map(|s| {
+                let all: Vec<&str> = extra.iter().chain(s.iter()).copied().collect();
+                (model("paper-classic", &all), 11)
+            })
+            .collect();
+        let scalar = scalar_fingerprints(&jobs);
+        assert!(scalar.iter().filter(|f| f.contains("\"ok\"")).count() > 1);
+        assert_every_path_equals(&jobs, &scalar, what);
+    }
+}

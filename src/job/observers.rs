@@ -4,6 +4,7 @@
 use crate::integrate::{Observer, Outcome, Sample, Status};
 use crate::lanes::Real;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
+use crate::spectral::welch::{Common, WelchMatrix, flush_together};
 use crate::spectral::{CHANNELS, CoherenceSummary, Conditioning, Decimator, HeatCoherence};
 
 use super::JobOptions;
@@ -19,6 +20,9 @@ pub(super) struct Observers<V> {
     /// multiply-adds is one channel of eight jobs rather than eight channels and a half-empty
     /// group of one.
     shared: Option<(Decimator, Vec<f64>)>,
+    /// When the estimators are alike and more than one: what their jobs have in common, the
+    /// estimators being fed without transforming and flushed together.
+    together: Option<Common>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
@@ -58,11 +62,20 @@ impl<V: Real> Observers<V> {
             .filter(|_| !scalar && alike)
             .and_then(|f| f.decimator(lanes))
             .map(|d| (d, vec![0.0; CHANNELS * lanes]));
+        let mut real = estimators.iter().flatten();
+        let together = real.next().filter(|f| {
+            let others: Vec<_> = real.collect();
+            !others.is_empty() && others.iter().all(|e| e.welch_alike(f))
+        });
+        let together = together
+            .filter(|f| f.band().factor == 1 || shared.is_some())
+            .map(|f| Common::new(CHANNELS, f.welch_nperseg()));
         Self {
             flux: FluxStats::default(),
             motion: MotionStats::default(),
             spectral: estimators,
             shared,
+            together,
             parked: Vec::new(),
             retired: vec![None; lanes],
             trace: options
@@ -75,6 +88,11 @@ impl<V: Real> Observers<V> {
 
     /// What the observers saw of lane `i`'s job, which ended in `outcome`.
     pub fn of_lane(&mut self, i: usize, outcome: &Outcome) -> Seen {
+        if let Some(mut common) = self.together.take() {
+            let mut group = group(&mut self.spectral);
+            flush_together(&mut group, &mut common);
+            common.settle(&mut group);
+        }
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
         let finished = outcome.status == Status::Ok;
@@ -107,12 +125,38 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
-        if let Some((decimator, vectors)) = &mut self.shared {
-            for (c, v) in crate::spectral::channels(s).iter().enumerate() {
-                for (i, x) in vectors[c * V::LANES..][..V::LANES].iter_mut().enumerate() {
-                    *x = v.lane(i);
+        if let Some(common) = &mut self.together {
+            let mut full = false;
+            let mut reference = None;
+            let mut hold = |sample: &[f64; CHANNELS], c: &mut HeatCoherence| {
+                match reference {
+                    None => reference = Some(*sample),
+                    Some(r) => common.compare(&r, sample),
+                }
+                full |= c.welch_mut().hold(sample);
+            };
+            if let Some((decimator, vectors)) = &mut self.shared {
+                fill(vectors, s);
+                if let Some(y) = decimator.push(vectors) {
+                    for (i, c) in self.spectral.iter_mut().enumerate() {
+                        if let Some(c) = c {
+                            hold(&std::array::from_fn(|k| y[k * V::LANES + i]), c);
+                        }
+                    }
+                }
+            } else {
+                let channels = crate::spectral::channels(s);
+                for (i, c) in self.spectral.iter_mut().enumerate() {
+                    if let Some(c) = c {
+                        hold(&channels.map(|v| v.lane(i)), c);
+                    }
                 }
             }
+            if full {
+                flush_together(&mut group(&mut self.spectral), common);
+            }
+        } else if let Some((decimator, vectors)) = &mut self.shared {
+            fill(vectors, s);
             if let Some(y) = decimator.push(vectors) {
                 for (i, c) in self.spectral.iter_mut().enumerate() {
                     if let Some(c) = c {
@@ -144,4 +188,23 @@ impl<V: Real> Observer<V> for Observers<V> {
             self.parked.push(c);
         }
     }
+}
+
+/// The batch's channels as whole vectors, channel c of lane i at `c * LANES + i`.
+#[inline(always)]
+fn fill<V: Real>(vectors: &mut [f64], s: &Sample<'_, V>) {
+    for (c, v) in crate::spectral::channels(s).iter().enumerate() {
+        for (i, x) in vectors[c * V::LANES..][..V::LANES].iter_mut().enumerate() {
+            *x = v.lane(i);
+        }
+    }
+}
+
+/// The estimators still fed, in lane order.
+fn group(spectral: &mut [Option<HeatCoherence>]) -> Vec<&mut WelchMatrix> {
+    spectral
+        .iter_mut()
+        .flatten()
+        .map(HeatCoherence::welch_mut)
+        .collect()
 }

@@ -96,6 +96,22 @@ impl HeatCoherence {
         self.welch.push(sample);
     }
 
+    /// The estimator itself, for feeding it with others ([`welch::flush_together`]).
+    pub fn welch_mut(&mut self) -> &mut WelchMatrix {
+        &mut self.welch
+    }
+
+    /// Whether `other`'s estimator has this one's shape: the same segments of the same
+    /// samples (band, step and segment length), so that the two can be flushed together.
+    pub fn welch_alike(&self, other: &Self) -> bool {
+        self.band == other.band && self.fs_hz == other.fs_hz && self.nperseg == other.nperseg
+    }
+
+    /// The estimator's segment length (samples after decimation).
+    pub fn welch_nperseg(&self) -> usize {
+        self.nperseg / self.band.factor
+    }
+
     /// The cross-spectral matrix of what was seen, bins 0 up to the band's edge.
     pub fn spectra(&mut self) -> CrossSpectra {
         let mut s = self.welch.finish();

@@ -66,12 +66,10 @@ pub struct WelchMatrix {
     step: usize,
     fs_hz: f64,
     window: Vec<f64>,
-    /// The samples from the start of the first segment not yet transformed, channel-major:
-    /// `record[c * stride + t]` for t < `filled`.
+    /// The samples from the start of the first segment not yet transformed, as they come:
+    /// `record[t * channels + c]` for t < `filled`. One stream of stores per job, where one
+    /// per channel made a batch's 72 streams outrun the prefetchers.
     record: Vec<f64>,
-    /// `capacity` rounded up to whole cache lines, plus one line: with channels a power of
-    /// two apart, every sample's stores would fall in one L1 set.
-    stride: usize,
     /// Samples a channel holds when [`BATCH`] segments are complete: N + (BATCH − 1)·step.
     capacity: usize,
     filled: usize,
@@ -114,7 +112,6 @@ impl WelchMatrix {
         assert!(channels >= 1 && nperseg >= 2, "validated by the caller");
         let step = nperseg - nperseg / 2;
         let capacity = nperseg + (BATCH - 1) * step;
-        let stride = capacity.div_ceil(8) * 8 + 8;
         let layout = SumLayout::new(channels, nperseg / 2 + 1);
         Self {
             channels,
@@ -122,8 +119,7 @@ impl WelchMatrix {
             step,
             fs_hz,
             window: hann(nperseg),
-            record: vec![0.0; channels * stride],
-            stride,
+            record: vec![0.0; channels * capacity],
             capacity,
             filled: 0,
             transform: Transform::new(nperseg),
@@ -166,9 +162,8 @@ impl WelchMatrix {
     #[inline]
     pub fn push(&mut self, sample: &[f64]) {
         debug_assert_eq!(sample.len(), self.channels);
-        for (c, &x) in sample.iter().enumerate() {
-            self.record[c * self.stride + self.filled] = x;
-        }
+        let c = self.channels;
+        self.record[self.filled * c..][..c].copy_from_slice(sample);
         self.filled += 1;
         if self.filled == self.capacity {
             self.flush();
@@ -182,47 +177,31 @@ impl WelchMatrix {
         }
     }
 
-    /// Transforms the whole segments held and adds them to the sums, [`BATCH`] at a time, then
-    /// keeps the samples from the start of the next segment on.
-    fn flush(&mut self) {
-        let complete = self.complete();
-        if complete == 0 {
-            return;
-        }
-        let (channels, lane) = (self.channels, self.layout.lane);
-        SPECTRA.with_borrow_mut(|spectra| {
-            let needed = BATCH * channels * 2 * lane;
-            if spectra.len() < needed {
-                spectra.resize(needed, 0.0);
-            }
-            let mut first = 0;
-            while first < complete {
-                let count = BATCH.min(complete - first);
-                for s in 0..count {
-                    self.transform_segment((first + s) * self.step, s, spectra);
-                }
-                let pending = Pending {
-                    spectra,
-                    lane,
-                    channels,
-                    segments: count,
-                    live: &self.transformed,
-                };
-                accumulate(&pending, &self.layout, &mut self.sums);
-                first += count;
-            }
-        });
-        self.segments += complete;
-        let keep = complete * self.step;
-        for c in 0..channels {
-            let row = c * self.stride;
-            self.record.copy_within(row + keep..row + self.filled, row);
-        }
-        self.filled -= keep;
+    /// Appends one sample of every channel without transforming anything; true when the
+    /// segments held are complete and [`flush_together`] is due (before the next sample).
+    #[inline]
+    pub fn hold(&mut self, sample: &[f64]) -> bool {
+        debug_assert_eq!(sample.len(), self.channels);
+        let c = self.channels;
+        self.record[self.filled * c..][..c].copy_from_slice(sample);
+        self.filled += 1;
+        self.filled == self.capacity
     }
 
-    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`.
-    fn transform_segment(&mut self, start: usize, slot: usize, spectra: &mut [f64]) {
+    /// Transforms the whole segments held and adds them to the sums.
+    fn flush(&mut self) {
+        flush_group(&mut [self], None);
+    }
+
+    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`: of the
+    /// channels `mine` says, of every live one when `mine` is `None`.
+    fn transform_segment(
+        &mut self,
+        start: usize,
+        slot: usize,
+        spectra: &mut [f64],
+        mine: Option<&[bool]>,
+    ) {
         let (n, lane, channels) = (self.nperseg, self.layout.lane, self.channels);
         let at = |s: usize, c: usize| (s * channels + c) * 2 * lane;
         // A channel that came alive in this batch had no spectra in its earlier segments:
@@ -230,8 +209,8 @@ impl WelchMatrix {
         for c in 0..channels {
             // Only a channel still asleep is looked at: the record holds the whole segment.
             if !self.live[c] {
-                let segment = &self.record[c * self.stride + start..][..n];
-                self.live[c] = segment.iter().any(|&x| x != 0.0);
+                let segment = Column::held(&self.record, channels, start, c, n);
+                self.live[c] = segment.iter().any(|x| x != 0.0);
             }
             if self.live[c] && !self.transformed[c] {
                 for s in 0..slot {
@@ -240,8 +219,9 @@ impl WelchMatrix {
             }
         }
         self.transformed.copy_from_slice(&self.live);
-        for c in (0..channels).filter(|&c| self.live[c]) {
-            let segment = &self.record[c * self.stride + start..][..n];
+        let ours = |c: usize| self.live[c] && mine.is_none_or(|m| m[c]);
+        for c in (0..channels).filter(|&c| ours(c)) {
+            let segment = Column::held(&self.record, channels, start, c, n);
             let (re, im) = spectra[at(slot, c)..][..2 * lane].split_at_mut(lane);
             let bins = n / 2 + 1;
             self.transform
@@ -293,6 +273,160 @@ impl WelchMatrix {
             matrix,
         }
     }
+}
+
+/// What the estimators of a batch's jobs have in common: the channels that have been the same,
+/// bit for bit, in every job since the reset, and the sums of the pairs of those channels,
+/// kept once for all of them.
+///
+/// Under common random numbers (the sweep's default seed scope) the jobs of a batch that share
+/// a replicate are driven by the same frame motion, engine force and torque: only the heat
+/// flux differs. Their spectra of the shared channels, and every sum of two of them, are then
+/// the same numbers in every job, so [`flush_together`] transforms and adds them once. Each
+/// job's sums of those pairs are handed to it by [`Common::settle`] before it is read; until
+/// then they stay +0 in the job's own sums.
+#[derive(Debug)]
+pub struct Common {
+    /// Channel c has been the same in every job fed since the reset.
+    same: Vec<bool>,
+    /// The channels shared, fixed at the first flush; empty once the sharing has ended.
+    shared: Vec<bool>,
+    started: bool,
+    sums: Vec<f64>,
+    layout: SumLayout,
+}
+
+impl Common {
+    /// For estimators of `channels` channels and segments of `nperseg`.
+    pub fn new(channels: usize, nperseg: usize) -> Self {
+        let layout = SumLayout::new(channels, nperseg / 2 + 1);
+        Self {
+            same: vec![true; channels],
+            shared: vec![false; channels],
+            started: false,
+            sums: vec![0.0; layout.len()],
+            layout,
+        }
+    }
+
+    /// Notes another job's sample next to the first job's, `reference`.
+    #[inline]
+    pub fn compare(&mut self, reference: &[f64], sample: &[f64]) {
+        for ((same, r), x) in self.same.iter_mut().zip(reference).zip(sample) {
+            *same &= r.to_bits() == x.to_bits();
+        }
+    }
+
+    fn sharing(&self) -> bool {
+        self.shared.iter().any(|&s| s)
+    }
+
+    /// Hands every estimator of `group` its sums of the shared pairs and ends the sharing:
+    /// before a shared channel stops being the same, and before the estimators are read.
+    /// Their own sums of those pairs were never added to, so copying is exact.
+    pub fn settle(&mut self, group: &mut [&mut WelchMatrix]) {
+        if self.sharing() {
+            let pairs = pair_mask(self.same.len(), |i, j| self.shared[i] && self.shared[j]);
+            for w in group.iter_mut() {
+                self.layout.copy_pairs(&pairs, &self.sums, &mut w.sums);
+            }
+        }
+        self.shared.fill(false);
+        self.started = true;
+    }
+}
+
+/// Flushes the estimators of a batch's jobs, which have been fed the same number of samples:
+/// each transforms its segments and adds them to its sums as [`WelchMatrix::finish`] would,
+/// but the channels all of them share ([`Common`]) are transformed once, in the first, and
+/// their pairs added once, to `common`.
+pub fn flush_together(group: &mut [&mut WelchMatrix], common: &mut Common) {
+    if !common.started {
+        common.started = true;
+        if group.len() > 1 {
+            common.shared.copy_from_slice(&common.same);
+        }
+    }
+    if common.shared.iter().zip(&common.same).any(|(&s, &m)| s && !m) {
+        common.settle(group);
+    }
+    flush_group(group, common.sharing().then_some(common));
+}
+
+/// [`flush_together`], with the channels shared in `common` (if any).
+fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) {
+    let Some(first) = group.first() else {
+        return;
+    };
+    let complete = first.complete();
+    if complete == 0 {
+        return;
+    }
+    let (channels, lane, step) = (first.channels, first.layout.lane, first.step);
+    debug_assert!(group.iter().all(|w| w.complete() == complete && w.channels == channels));
+    let shared: Vec<bool> = match &common {
+        Some(c) => c.shared.clone(),
+        None => vec![false; channels],
+    };
+    let private: Vec<bool> = shared.iter().map(|&s| !s).collect();
+    SPECTRA.with_borrow_mut(|spectra| {
+        let needed = BATCH * channels * 2 * lane;
+        if spectra.len() < needed {
+            spectra.resize(needed, 0.0);
+        }
+        let mut from = 0;
+        while from < complete {
+            let count = BATCH.min(complete - from);
+            for (n, w) in group.iter_mut().enumerate() {
+                // The first estimator transforms the shared channels for all of them: the
+                // others' are the same numbers, and stay in their slots.
+                let mine = (n > 0).then_some(private.as_slice());
+                for s in 0..count {
+                    w.transform_segment((from + s) * step, s, spectra, mine);
+                }
+                let live = &w.transformed;
+                if let Some(c) = common.as_deref_mut().filter(|_| n == 0) {
+                    let both = pair_mask(channels, |i, j| {
+                        live[i] && live[j] && shared[i] && shared[j]
+                    });
+                    let pending = Pending {
+                        spectra,
+                        lane,
+                        channels,
+                        segments: count,
+                        wanted: &both,
+                    };
+                    accumulate(&pending, &c.layout, &mut c.sums);
+                }
+                let own = pair_mask(channels, |i, j| {
+                    live[i] && live[j] && !(shared[i] && shared[j])
+                });
+                let pending = Pending {
+                    spectra,
+                    lane,
+                    channels,
+                    segments: count,
+                    wanted: &own,
+                };
+                accumulate(&pending, &w.layout, &mut w.sums);
+            }
+            from += count;
+        }
+    });
+    for w in group.iter_mut() {
+        w.segments += complete;
+        let keep = complete * step;
+        w.record.copy_within(keep * channels..w.filled * channels, 0);
+        w.filled -= keep;
+    }
+}
+
+/// `wanted(i, j)` for every pair i ≤ j, in row order.
+fn pair_mask(channels: usize, wanted: impl Fn(usize, usize) -> bool) -> Vec<bool> {
+    (0..channels)
+        .flat_map(|i| (i..channels).map(move |j| (i, j)))
+        .map(|(i, j)| wanted(i, j))
+        .collect()
 }
 
 /// One segment's real FFT, from its samples to the split spectrum.
@@ -354,7 +488,7 @@ impl Transform {
 
     /// The spectrum of `segment`, its mean removed and windowed, into `re`, `im` (N/2 + 1
     /// bins each).
-    fn run(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
+    fn run(&mut self, segment: Column<'_>, window: &[f64], re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Even {
                 fft,
@@ -394,10 +528,62 @@ fn as_reals(z: &mut [Complex64]) -> &mut [f64] {
 }
 
 /// `out` = (x − mean)·w over the segment x, the mean being [`sum`] of x over its length.
-fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
-    let mean = sum(x) / x.len() as f64;
-    for ((o, &x), &w) in out.iter_mut().zip(x).zip(window) {
+fn window_into(x: Column<'_>, window: &[f64], out: &mut [f64]) {
+    let mean = x.sum() / x.len as f64;
+    for ((o, x), &w) in out.iter_mut().zip(x.iter()).zip(window) {
         *o = (x - mean) * w;
+    }
+}
+
+/// One channel of a held segment: `len` samples, `stride` apart.
+#[derive(Debug, Clone, Copy)]
+struct Column<'a> {
+    samples: &'a [f64],
+    stride: usize,
+    len: usize,
+}
+
+impl<'a> Column<'a> {
+    /// Channel c of the `len` samples from `start` of a record of `channels` channels held
+    /// as they come.
+    fn held(record: &'a [f64], channels: usize, start: usize, c: usize, len: usize) -> Self {
+        Self {
+            samples: &record[start * channels + c..],
+            stride: channels,
+            len,
+        }
+    }
+
+    /// The samples of a slice.
+    #[cfg(test)]
+    fn of(samples: &'a [f64]) -> Self {
+        Self {
+            samples,
+            stride: 1,
+            len: samples.len(),
+        }
+    }
+
+    fn iter(self) -> impl Iterator<Item = f64> + 'a {
+        self.samples.iter().step_by(self.stride).take(self.len).copied()
+    }
+
+    /// The sum in eight interleaved partial sums, sample t in partial t mod 8: a fixed order
+    /// (so reproducible) that does not wait on one addition's latency per sample.
+    fn sum(self) -> f64 {
+        let mut lanes = [0.0f64; 8];
+        let mut samples = self.iter();
+        for _ in 0..self.len / 8 {
+            for lane in &mut lanes {
+                *lane += samples.next().expect("a whole chunk");
+            }
+        }
+        let mut total = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
+            + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
+        for r in samples {
+            total += r;
+        }
+        total
     }
 }
 
@@ -469,35 +655,6 @@ fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64]
         re[half / 2] = centre.re;
         im[half / 2] = -centre.im;
     }
-}
-
-/// A sum of f64 in eight interleaved partial sums: a fixed order (so reproducible) that does
-/// not wait on one addition's latency per element.
-fn sum(x: &[f64]) -> f64 {
-    let mut lanes = [0.0f64; 8];
-    let rest = add_chunks(&mut lanes, x);
-    let mut total = combine(&lanes);
-    for &r in rest {
-        total += r;
-    }
-    total
-}
-
-/// Adds x's whole chunks of eight into `lanes`; returns what is left over.
-fn add_chunks<'a>(lanes: &mut [f64; 8], x: &'a [f64]) -> &'a [f64] {
-    let chunks = x.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for l in 0..8 {
-            lanes[l] += c[l];
-        }
-    }
-    rest
-}
-
-fn combine(lanes: &[f64; 8]) -> f64 {
-    ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
-        + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]))
 }
 
 /// Segments transformed together and added to the sums in one pass: the pass is limited by
@@ -574,6 +731,19 @@ impl SumLayout {
         pair
     }
 
+    /// Copies the arrays of the pairs `wanted` says from `from` to `to`, every block.
+    fn copy_pairs(&self, wanted: &[bool], from: &[f64], to: &mut [f64]) {
+        for start in (0..self.bins).step_by(BLOCK) {
+            let (block, width, _) = self.block_of(start);
+            for (pair, _) in wanted.iter().enumerate().filter(|(_, w)| **w) {
+                for a in std::iter::once(self.re(pair)).chain(self.im(pair)) {
+                    let at = block + a * width;
+                    to[at..at + width].copy_from_slice(&from[at..at + width]);
+                }
+            }
+        }
+    }
+
     fn im(&self, pair: usize) -> Option<usize> {
         self.im[pair]
     }
@@ -585,8 +755,9 @@ struct Pending<'a> {
     lane: usize,
     channels: usize,
     segments: usize,
-    /// The channels transformed; pairs with any other are left out.
-    live: &'a [bool],
+    /// The pairs to add, in row order: those of two channels transformed, and of them those
+    /// the sums at hand keep.
+    wanted: &'a [bool],
 }
 
 impl Pending<'_> {
@@ -662,23 +833,21 @@ fn add_block<const S: usize>(
     };
     let mut pair = 0;
     for i in 0..c {
-        if !p.live[i] {
-            pair += c - i;
-            continue;
-        }
         let (ar, ai) = (spectra(i, 0), spectra(i, 1));
-        let sr = fixed_mut(&mut block[layout.re(pair) * BLOCK..]);
-        // conj(a)·a = ar·ar + ai·ai, real.
-        for k in 0..BLOCK {
-            let mut r = sr[k];
-            for s in 0..S {
-                r += ar[s][k] * ar[s][k] + ai[s][k] * ai[s][k];
+        if p.wanted[pair] {
+            let sr = fixed_mut(&mut block[layout.re(pair) * BLOCK..]);
+            // conj(a)·a = ar·ar + ai·ai, real.
+            for k in 0..BLOCK {
+                let mut r = sr[k];
+                for s in 0..S {
+                    r += ar[s][k] * ar[s][k] + ai[s][k] * ai[s][k];
+                }
+                sr[k] = r;
             }
-            sr[k] = r;
         }
         pair += 1;
         for j in i + 1..c {
-            if !p.live[j] {
+            if !p.wanted[pair] {
                 pair += 1;
                 continue;
             }
@@ -710,7 +879,7 @@ fn add_tail(p: &Pending<'_>, start: usize, layout: &SumLayout, tail: &mut [f64])
         let mut pair = 0;
         for i in 0..c {
             for j in i..c {
-                if !(p.live[i] && p.live[j]) {
+                if !p.wanted[pair] {
                     pair += 1;
                     continue;
                 }
@@ -746,9 +915,14 @@ pub fn welch_record(record: &[Vec<f64>], nperseg: usize, fs_hz: f64) -> CrossSpe
     let mut t = 0;
     while t < len {
         let take = (w.capacity - w.filled).min(len - t);
-        for (c, series) in record.iter().enumerate() {
-            let row = c * w.stride + w.filled;
-            w.record[row..row + take].copy_from_slice(&series[t..t + take]);
+        let c = w.channels;
+        for (k, samples) in w.record[w.filled * c..][..take * c]
+            .chunks_exact_mut(c)
+            .enumerate()
+        {
+            for (x, series) in samples.iter_mut().zip(record) {
+                *x = series[t + k];
+            }
         }
         w.filled += take;
         t += take;
@@ -786,6 +960,74 @@ pub fn analysis_bytes(channels: usize, nperseg: usize) -> u64 {
 mod tests {
     use super::*;
 
+    /// Estimators of several jobs, held and flushed together with what they have in common,
+    /// finish with the bits of each job's estimator fed alone: a channel the same in every
+    /// job throughout, one the same until long after the first flush, one different, one
+    /// still (zero) in every job, one coming alive late in one job; and a job that stops
+    /// being fed partway (a diverged lane), the others going on without it.
+    #[test]
+    fn estimators_flushed_together_equal_each_alone() {
+        let (channels, nperseg, len) = (5, 64, 6000);
+        let value = |job: usize, c: usize, t: usize| -> f64 {
+            let x = (t as f64 * 0.37 + c as f64).sin() + (t as f64 * 0.011).cos();
+            match c {
+                0 => x,
+                1 if t < 5000 => x,
+                1 => x + job as f64,
+                2 => x * (1.0 + job as f64),
+                3 => 0.0,
+                _ if job == 1 && t < 3000 => 0.0,
+                _ => x - job as f64,
+            }
+        };
+        let stops = |job: usize| if job == 2 { 4000 } else { len };
+        for jobs in 1..=4 {
+            let alone: Vec<CrossSpectra> = (0..jobs)
+                .map(|job| {
+                    let mut w = WelchMatrix::new(channels, nperseg, 100.0);
+                    for t in 0..stops(job) {
+                        let sample: Vec<f64> = (0..channels).map(|c| value(job, c, t)).collect();
+                        w.push(&sample);
+                    }
+                    w.finish()
+                })
+                .collect();
+            let mut fed: Vec<WelchMatrix> = (0..jobs)
+                .map(|_| WelchMatrix::new(channels, nperseg, 100.0))
+                .collect();
+            let mut common = Common::new(channels, nperseg);
+            for t in 0..len {
+                let mut full = false;
+                let reference: Vec<f64> = (0..channels).map(|c| value(0, c, t)).collect();
+                for (job, w) in fed.iter_mut().enumerate().filter(|(j, _)| t < stops(*j)) {
+                    let sample: Vec<f64> = (0..channels).map(|c| value(job, c, t)).collect();
+                    common.compare(&reference, &sample);
+                    full |= w.hold(&sample);
+                }
+                if full {
+                    let mut group: Vec<&mut WelchMatrix> = fed
+                        .iter_mut()
+                        .enumerate()
+                        .filter(|(j, _)| t < stops(*j))
+                        .map(|(_, w)| w)
+                        .collect();
+                    flush_together(&mut group, &mut common);
+                }
+            }
+            let mut group: Vec<&mut WelchMatrix> = fed
+                .iter_mut()
+                .enumerate()
+                .filter(|(j, _)| stops(*j) == len)
+                .map(|(_, w)| w)
+                .collect();
+            flush_together(&mut group, &mut common);
+            common.settle(&mut group);
+            for (job, w) in fed.iter_mut().enumerate().filter(|(j, _)| stops(*j) == len) {
+                assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}");
+            }
+        }
+    }
+
     /// The even-length route writes realfft's spectrum bit for bit: realfft itself, on the
     /// same windowed segment, is the reference; and its split at an odd ring position (where
     /// the mean is taken over a copy) changes nothing.
@@ -802,7 +1044,7 @@ mod tests {
                 })
                 .collect();
             let window = hann(n);
-            let mean = sum(&x) / n as f64;
+            let mean = Column::of(&x).sum() / n as f64;
             let mut segment: Vec<f64> =
                 x.iter().zip(&window).map(|(v, w)| (v - mean) * w).collect();
             let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
@@ -811,7 +1053,7 @@ mod tests {
             {
                 let mut transform = Transform::new(n);
                 let (mut re, mut im) = (vec![0.0; n / 2 + 1], vec![0.0; n / 2 + 1]);
-                transform.run(&x, &window, &mut re, &mut im);
+                transform.run(Column::of(&x), &window, &mut re, &mut im);
                 for (k, z) in expected.iter().enumerate() {
                     assert_eq!(
                         re[k].to_bits(),

@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
+use super::file::SeedScope;
 use super::plan::{JobSpec, Plan};
 use super::row::JobRow;
 use super::store::{self, StoreError, TableMeta};
@@ -403,6 +404,18 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         );
         let mut progress = Progress::new(pending.len() as u64, options.quiet);
         let batch = batch_size(pending.len(), threads);
+        if plan.file.seed_scope == SeedScope::Common {
+            // Replicate r of every design is driven by the same excitation: a batch of one
+            // replicate of `batch` designs transforms and sums the inputs once for all its
+            // jobs (`spectral::welch::Common`). The groups of designs stay together, replicate
+            // after replicate, so that a thread's next batch is mostly the same designs.
+            let r = u64::from(plan.replicates());
+            pending.sort_by_key(|&id| {
+                let index = index_of(source, id);
+                let (design, replicate) = (index / r, index % r);
+                (design / batch as u64, replicate, design)
+            });
+        }
         let (tx, rx) = mpsc::channel::<Vec<JobRow>>();
         // One workspace per pool thread, kept for the whole run: each thread's estimators
         // serve all its batches (rayon's `for_each_init` would make one per split).
