@@ -4,7 +4,7 @@
 use crate::integrate::{Observer, Outcome, Sample, Status};
 use crate::lanes::Real;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
-use crate::spectral::welch::{Common, WelchMatrix, flush_together};
+use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_together};
 use crate::spectral::{CHANNELS, CoherenceSummary, Conditioning, Decimator, HeatCoherence};
 
 use super::JobOptions;
@@ -21,8 +21,9 @@ pub(super) struct Observers<V> {
     /// group of one.
     shared: Option<(Decimator, Vec<f64>)>,
     /// When the estimators are alike and more than one: what their jobs have in common, the
-    /// estimators being fed without transforming and flushed together.
-    together: Option<Common>,
+    /// estimators being fed through it and flushed together; and the batch's sample as whole
+    /// vectors, laid out as `shared`'s.
+    together: Option<(Common, Vec<f64>)>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
@@ -62,14 +63,24 @@ impl<V: Real> Observers<V> {
             .filter(|_| !scalar && alike)
             .and_then(|f| f.decimator(lanes))
             .map(|d| (d, vec![0.0; CHANNELS * lanes]));
+        // Estimators of one shape, more than one, each fed what it analyses (the batch's
+        // filter's output when they decimate) are fed and flushed together.
         let mut real = estimators.iter().flatten();
-        let together = real.next().filter(|f| {
-            let others: Vec<_> = real.collect();
-            !others.is_empty() && others.iter().all(|e| e.welch_alike(f))
-        });
-        let together = together
+        let together = real
+            .next()
+            .filter(|f| {
+                let others: Vec<_> = real.collect();
+                !others.is_empty() && others.iter().all(|e| e.welch_alike(f))
+            })
             .filter(|f| f.band().factor == 1 || shared.is_some())
             .map(|f| Common::new(CHANNELS, f.welch_nperseg()));
+        let mut estimators = estimators;
+        if let Some(common) = &together {
+            for e in estimators.iter_mut().flatten() {
+                enlist(e.welch_mut(), common);
+            }
+        }
+        let together = together.map(|c| (c, vec![0.0; CHANNELS * lanes]));
         Self {
             flux: FluxStats::default(),
             motion: MotionStats::default(),
@@ -88,7 +99,7 @@ impl<V: Real> Observers<V> {
 
     /// What the observers saw of lane `i`'s job, which ended in `outcome`.
     pub fn of_lane(&mut self, i: usize, outcome: &Outcome) -> Seen {
-        if let Some(mut common) = self.together.take() {
+        if let Some((mut common, _)) = self.together.take() {
             let mut group = group(&mut self.spectral);
             flush_together(&mut group, &mut common);
             common.settle(&mut group);
@@ -125,34 +136,26 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
-        if let Some(common) = &mut self.together {
-            let mut full = false;
-            let mut reference = None;
-            let mut hold = |sample: &[f64; CHANNELS], c: &mut HeatCoherence| {
-                match reference {
-                    None => reference = Some(*sample),
-                    Some(r) => common.compare(&r, sample),
+        if let Some((common, vectors)) = &mut self.together {
+            let flat = match &mut self.shared {
+                Some((decimator, input)) => {
+                    fill(input, s);
+                    decimator.push(input)
                 }
-                full |= c.welch_mut().hold(sample);
+                None => {
+                    fill(vectors, s);
+                    Some(&vectors[..])
+                }
             };
-            if let Some((decimator, vectors)) = &mut self.shared {
-                fill(vectors, s);
-                if let Some(y) = decimator.push(vectors) {
-                    for (i, c) in self.spectral.iter_mut().enumerate() {
-                        if let Some(c) = c {
-                            hold(&std::array::from_fn(|k| y[k * V::LANES + i]), c);
-                        }
-                    }
-                }
-            } else {
-                let channels = crate::spectral::channels(s);
-                for (i, c) in self.spectral.iter_mut().enumerate() {
-                    if let Some(c) = c {
-                        hold(&channels.map(|v| v.lane(i)), c);
-                    }
-                }
-            }
-            if full {
+            if let Some(flat) = flat
+                && hold_together(
+                    &mut self.spectral,
+                    HeatCoherence::welch_mut,
+                    flat,
+                    V::LANES,
+                    common,
+                )
+            {
                 flush_together(&mut group(&mut self.spectral), common);
             }
         } else if let Some((decimator, vectors)) = &mut self.shared {

@@ -13,13 +13,16 @@
 //! transforms them together, adding all of them to the sums in one pass; the spectra of
 //! those segments live only during the pass, in one buffer per thread that the estimators
 //! of a batch share, so it stays in L2 from one job's pass to the next; and the sums are one
-//! array ordered block of bins by block, which the pass reads straight through.
+//! array ordered block of bins by block, which the pass reads straight through. The jobs of
+//! a batch that are driven by the same inputs (one replicate of several designs, under common
+//! random numbers) hold, transform and sum those inputs once ([`Common`]).
 //!
 //! **Memory bound.** For C channels and segment length N the estimator holds the samples of
 //! the segments not yet transformed (C·(N + (BATCH − 1)·N/2) f64), the sums (C²·(N/2 + 1)
 //! f64) and the FFT's buffers (3·N/2 complex); each thread holds one buffer of the spectra of
 //! [`BATCH`] segments (2·BATCH·C·(N/2 + 1) f64): O(C²·N), independent of the record's length.
-//! For the job's 9 channels and N = 4096 that is about 2.2 MB a job and 1.2 MB a thread.
+//! For the job's 9 channels and N = 4096 that is about 2.2 MB a job and 1.2 MB a thread, and
+//! a batch fed together holds one more job's samples and sums in its [`Common`].
 
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -66,13 +69,11 @@ pub struct WelchMatrix {
     step: usize,
     fs_hz: f64,
     window: Vec<f64>,
-    /// The samples from the start of the first segment not yet transformed, as they come:
-    /// `record[t * channels + c]` for t < `filled`. One stream of stores per job, where one
-    /// per channel made a batch's 72 streams outrun the prefetchers.
-    record: Vec<f64>,
-    /// Samples a channel holds when [`BATCH`] segments are complete: N + (BATCH − 1)·step.
-    capacity: usize,
-    filled: usize,
+    /// The samples from the start of the first segment not yet transformed.
+    held: Held,
+    /// The channels this estimator holds itself: all of them, but for those a batch's
+    /// [`Common`] holds for every job.
+    kept: Vec<bool>,
     transform: Transform,
     /// The sums of conj(Xᵢ)Xⱼ, block of bins by block ([`SumLayout`]).
     sums: Vec<f64>,
@@ -106,22 +107,72 @@ pub fn hann(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Samples held until their segments are transformed, channel by channel: channel c's
+/// sample t at `samples[c * stride + t]`, for t < `filled`.
+#[derive(Debug, Clone)]
+struct Held {
+    samples: Vec<f64>,
+    /// `capacity` rounded up to whole cache lines, plus one line: with channels a power of
+    /// two apart, every sample's stores would fall in one L1 set.
+    stride: usize,
+    /// Samples a channel holds when [`BATCH`] segments are complete: N + (BATCH − 1)·step.
+    capacity: usize,
+    filled: usize,
+}
+
+impl Held {
+    fn new(channels: usize, nperseg: usize) -> Self {
+        let capacity = nperseg + (BATCH - 1) * (nperseg - nperseg / 2);
+        let stride = capacity.div_ceil(8) * 8 + 8;
+        Self {
+            samples: vec![0.0; channels * stride],
+            stride,
+            capacity,
+            filled: 0,
+        }
+    }
+
+    /// Channel c's `n` samples from `start`.
+    fn column(&self, c: usize, start: usize, n: usize) -> &[f64] {
+        &self.samples[c * self.stride + start..][..n]
+    }
+
+    /// Sets channel c's next sample.
+    #[inline(always)]
+    fn put(&mut self, c: usize, x: f64) {
+        self.samples[c * self.stride + self.filled] = x;
+    }
+
+    /// Moves on to the next sample; true when the segments held are complete.
+    #[inline(always)]
+    fn advance(&mut self) -> bool {
+        self.filled += 1;
+        self.filled == self.capacity
+    }
+
+    /// Drops the first `keep` samples of every channel.
+    fn drop_first(&mut self, keep: usize, channels: usize) {
+        for c in 0..channels {
+            let row = c * self.stride;
+            self.samples.copy_within(row + keep..row + self.filled, row);
+        }
+        self.filled -= keep;
+    }
+}
+
 impl WelchMatrix {
     /// `channels` ≥ 1 series sampled at `fs_hz`, segments of `nperseg` ≥ 2 samples.
     pub fn new(channels: usize, nperseg: usize, fs_hz: f64) -> Self {
         assert!(channels >= 1 && nperseg >= 2, "validated by the caller");
-        let step = nperseg - nperseg / 2;
-        let capacity = nperseg + (BATCH - 1) * step;
         let layout = SumLayout::new(channels, nperseg / 2 + 1);
         Self {
             channels,
             nperseg,
-            step,
+            step: nperseg - nperseg / 2,
             fs_hz,
             window: hann(nperseg),
-            record: vec![0.0; channels * capacity],
-            capacity,
-            filled: 0,
+            held: Held::new(channels, nperseg),
+            kept: vec![true; channels],
             transform: Transform::new(nperseg),
             sums: vec![0.0; layout.len()],
             layout,
@@ -137,8 +188,9 @@ impl WelchMatrix {
 
     /// Forgets every sample seen, keeping the FFT plan and the buffers.
     pub fn reset(&mut self) {
-        self.filled = 0;
+        self.held.filled = 0;
         self.segments = 0;
+        self.kept.fill(true);
         self.live.fill(false);
         self.transformed.fill(false);
         self.sums.fill(0.0);
@@ -151,10 +203,11 @@ impl WelchMatrix {
 
     /// Whole segments among the samples not yet transformed.
     fn complete(&self) -> usize {
-        if self.filled < self.nperseg {
+        let filled = self.held.filled;
+        if filled < self.nperseg {
             0
         } else {
-            (self.filled - self.nperseg) / self.step + 1
+            (filled - self.nperseg) / self.step + 1
         }
     }
 
@@ -162,10 +215,10 @@ impl WelchMatrix {
     #[inline]
     pub fn push(&mut self, sample: &[f64]) {
         debug_assert_eq!(sample.len(), self.channels);
-        let c = self.channels;
-        self.record[self.filled * c..][..c].copy_from_slice(sample);
-        self.filled += 1;
-        if self.filled == self.capacity {
+        for (c, &x) in sample.iter().enumerate() {
+            self.held.put(c, x);
+        }
+        if self.held.advance() {
             self.flush();
         }
     }
@@ -177,40 +230,36 @@ impl WelchMatrix {
         }
     }
 
-    /// Appends one sample of every channel without transforming anything; true when the
-    /// segments held are complete and [`flush_together`] is due (before the next sample).
-    #[inline]
-    pub fn hold(&mut self, sample: &[f64]) -> bool {
-        debug_assert_eq!(sample.len(), self.channels);
-        let c = self.channels;
-        self.record[self.filled * c..][..c].copy_from_slice(sample);
-        self.filled += 1;
-        self.filled == self.capacity
-    }
-
     /// Transforms the whole segments held and adds them to the sums.
     fn flush(&mut self) {
         flush_group(&mut [self], None);
     }
 
-    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`: of the
-    /// channels `mine` says, of every live one when `mine` is `None`.
+    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`: of every
+    /// live channel, or of those `mine` says. The channels this estimator does not keep are
+    /// read from `common`.
     fn transform_segment(
         &mut self,
         start: usize,
         slot: usize,
         spectra: &mut [f64],
         mine: Option<&[bool]>,
+        common: Option<&Held>,
     ) {
         let (n, lane, channels) = (self.nperseg, self.layout.lane, self.channels);
         let at = |s: usize, c: usize| (s * channels + c) * 2 * lane;
+        let kept = &self.kept;
+        let held = &self.held;
+        let column = |c: usize| match common.filter(|_| !kept[c]) {
+            Some(common) => common.column(c, start, n),
+            None => held.column(c, start, n),
+        };
         // A channel that came alive in this batch had no spectra in its earlier segments:
         // zeros, as its transforms would have been.
         for c in 0..channels {
             // Only a channel still asleep is looked at: the record holds the whole segment.
             if !self.live[c] {
-                let segment = Column::held(&self.record, channels, start, c, n);
-                self.live[c] = segment.iter().any(|x| x != 0.0);
+                self.live[c] = column(c).iter().any(|&x| x != 0.0);
             }
             if self.live[c] && !self.transformed[c] {
                 for s in 0..slot {
@@ -219,13 +268,14 @@ impl WelchMatrix {
             }
         }
         self.transformed.copy_from_slice(&self.live);
-        let ours = |c: usize| self.live[c] && mine.is_none_or(|m| m[c]);
-        for c in (0..channels).filter(|&c| ours(c)) {
-            let segment = Column::held(&self.record, channels, start, c, n);
+        let bins = n / 2 + 1;
+        for c in 0..channels {
+            if !(self.live[c] && mine.is_none_or(|m| m[c])) {
+                continue;
+            }
             let (re, im) = spectra[at(slot, c)..][..2 * lane].split_at_mut(lane);
-            let bins = n / 2 + 1;
             self.transform
-                .run(segment, &self.window, &mut re[..bins], &mut im[..bins]);
+                .run(column(c), &self.window, &mut re[..bins], &mut im[..bins]);
         }
     }
 
@@ -276,20 +326,26 @@ impl WelchMatrix {
 }
 
 /// What the estimators of a batch's jobs have in common: the channels that have been the same,
-/// bit for bit, in every job since the reset, and the sums of the pairs of those channels,
-/// kept once for all of them.
+/// bit for bit, in every job since the reset — their samples, held once for all of them —
+/// and the sums of the pairs of those channels, kept once too.
 ///
 /// Under common random numbers (the sweep's default seed scope) the jobs of a batch that share
 /// a replicate are driven by the same frame motion, engine force and torque: only the heat
-/// flux differs. Their spectra of the shared channels, and every sum of two of them, are then
-/// the same numbers in every job, so [`flush_together`] transforms and adds them once. Each
-/// job's sums of those pairs are handed to it by [`Common::settle`] before it is read; until
-/// then they stay +0 in the job's own sums.
+/// flux differs. Their samples of the shared channels, the spectra and every sum of two of
+/// them are then the same numbers in every job, so [`hold_together`] stores them once and
+/// [`flush_together`] transforms and adds them once. A channel that stops being the same is
+/// handed to every job at once ([`Common::hand_over`]), with the samples held so far; each
+/// job's sums of the shared pairs are handed to it by [`Common::settle`] before it is read,
+/// and until then stay +0 in the job's own sums.
 #[derive(Debug)]
 pub struct Common {
-    /// Channel c has been the same in every job fed since the reset.
+    /// Channel c has been the same in every job fed since the reset; its samples are here.
     same: Vec<bool>,
-    /// The channels shared, fixed at the first flush; empty once the sharing has ended.
+    /// Channels found different at this sample, still to be handed over.
+    parted: Vec<bool>,
+    held: Held,
+    /// The channels whose pairs are summed here, fixed at the first flush; none once the
+    /// sharing of sums has ended.
     shared: Vec<bool>,
     started: bool,
     sums: Vec<f64>,
@@ -302,6 +358,8 @@ impl Common {
         let layout = SumLayout::new(channels, nperseg / 2 + 1);
         Self {
             same: vec![true; channels],
+            parted: vec![false; channels],
+            held: Held::new(channels, nperseg),
             shared: vec![false; channels],
             started: false,
             sums: vec![0.0; layout.len()],
@@ -309,21 +367,24 @@ impl Common {
         }
     }
 
-    /// Notes another job's sample next to the first job's, `reference`.
-    #[inline]
-    pub fn compare(&mut self, reference: &[f64], sample: &[f64]) {
-        for ((same, r), x) in self.same.iter_mut().zip(reference).zip(sample) {
-            *same &= r.to_bits() == x.to_bits();
-        }
-    }
-
     fn sharing(&self) -> bool {
         self.shared.iter().any(|&s| s)
     }
 
-    /// Hands every estimator of `group` its sums of the shared pairs and ends the sharing:
-    /// before a shared channel stops being the same, and before the estimators are read.
-    /// Their own sums of those pairs were never added to, so copying is exact.
+    /// Gives `w` the samples held of the channels just found different, which it keeps from
+    /// now on.
+    fn hand_over(&self, w: &mut WelchMatrix) {
+        for c in (0..self.same.len()).filter(|&c| self.parted[c]) {
+            let filled = self.held.filled;
+            w.held.samples[c * w.held.stride..][..filled]
+                .copy_from_slice(&self.held.samples[c * self.held.stride..][..filled]);
+            w.kept[c] = true;
+        }
+    }
+
+    /// Hands every estimator of `group` its sums of the shared pairs and ends the sharing of
+    /// sums: before a shared channel stops being the same, and before the estimators are
+    /// read. Their own sums of those pairs were never added to, so copying is exact.
     pub fn settle(&mut self, group: &mut [&mut WelchMatrix]) {
         if self.sharing() {
             let pairs = pair_mask(self.same.len(), |i, j| self.shared[i] && self.shared[j]);
@@ -336,10 +397,82 @@ impl Common {
     }
 }
 
-/// Flushes the estimators of a batch's jobs, which have been fed the same number of samples:
-/// each transforms its segments and adds them to its sums as [`WelchMatrix::finish`] would,
-/// but the channels all of them share ([`Common`]) are transformed once, in the first, and
-/// their pairs added once, to `common`.
+/// Feeds the estimators of a batch's jobs one sample each, `flat[c * lanes + i]` channel c of
+/// lane i (`estimators[i]`; a lane without an estimator is not fed, and `estimators` may be
+/// shorter than `lanes` ≤ 64), holding what every job has the same in `common`; true when
+/// their segments are complete and [`flush_together`] is due, before the next sample.
+#[inline(always)]
+pub fn hold_together<E>(
+    estimators: &mut [Option<E>],
+    welch: impl Fn(&mut E) -> &mut WelchMatrix,
+    flat: &[f64],
+    lanes: usize,
+    common: &mut Common,
+) -> bool {
+    debug_assert!(estimators.len() <= lanes && lanes <= 64);
+    let fed = estimators
+        .iter()
+        .enumerate()
+        .fold(0u64, |m, (i, e)| m | (u64::from(e.is_some()) << i));
+    if fed == 0 {
+        return false;
+    }
+    let first = fed.trailing_zeros() as usize;
+    let channels = common.same.len();
+    let mut parted = false;
+    for c in 0..channels {
+        if common.same[c] {
+            let row = &flat[c * lanes..][..estimators.len()];
+            let reference = row[first].to_bits();
+            let equal = row.iter().enumerate().fold(0u64, |m, (i, x)| {
+                m | (u64::from(x.to_bits() == reference) << i)
+            });
+            if equal & fed != fed {
+                common.same[c] = false;
+                common.parted[c] = true;
+                parted = true;
+            }
+        }
+    }
+    if parted {
+        for e in estimators.iter_mut().flatten() {
+            common.hand_over(welch(e));
+        }
+        common.parted.fill(false);
+    }
+    for c in 0..channels {
+        if common.same[c] {
+            common.held.put(c, flat[c * lanes + first]);
+        }
+    }
+    common.held.advance();
+    let mut full = false;
+    for (i, e) in estimators.iter_mut().enumerate() {
+        if let Some(e) = e {
+            let w = welch(e);
+            for c in 0..channels {
+                if w.kept[c] {
+                    w.held.put(c, flat[c * lanes + i]);
+                }
+            }
+            full |= w.held.advance();
+        }
+    }
+    full
+}
+
+/// Makes `w` one of the estimators fed by [`hold_together`] with `common`, before the first
+/// sample: it keeps none of the channels that are (so far) the same in every job.
+pub fn enlist(w: &mut WelchMatrix, common: &Common) {
+    for (kept, same) in w.kept.iter_mut().zip(&common.same) {
+        *kept = !same;
+    }
+}
+
+/// Flushes the estimators of a batch's jobs, fed by [`hold_together`]: each transforms its
+/// segments and adds them to its sums as [`WelchMatrix::finish`] would, but the channels all
+/// of them share ([`Common`]) are transformed once, in the first, and their pairs added once,
+/// to `common`.
 pub fn flush_together(group: &mut [&mut WelchMatrix], common: &mut Common) {
     if !common.started {
         common.started = true;
@@ -347,13 +480,18 @@ pub fn flush_together(group: &mut [&mut WelchMatrix], common: &mut Common) {
             common.shared.copy_from_slice(&common.same);
         }
     }
-    if common.shared.iter().zip(&common.same).any(|(&s, &m)| s && !m) {
+    if common
+        .shared
+        .iter()
+        .zip(&common.same)
+        .any(|(&s, &m)| s && !m)
+    {
         common.settle(group);
     }
-    flush_group(group, common.sharing().then_some(common));
+    flush_group(group, Some(common));
 }
 
-/// [`flush_together`], with the channels shared in `common` (if any).
+/// [`flush_together`], or one estimator's flush without a `common`.
 fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) {
     let Some(first) = group.first() else {
         return;
@@ -363,7 +501,11 @@ fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) 
         return;
     }
     let (channels, lane, step) = (first.channels, first.layout.lane, first.step);
-    debug_assert!(group.iter().all(|w| w.complete() == complete && w.channels == channels));
+    debug_assert!(
+        group
+            .iter()
+            .all(|w| w.complete() == complete && w.channels == channels)
+    );
     let shared: Vec<bool> = match &common {
         Some(c) => c.shared.clone(),
         None => vec![false; channels],
@@ -381,11 +523,12 @@ fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) 
                 // The first estimator transforms the shared channels for all of them: the
                 // others' are the same numbers, and stay in their slots.
                 let mine = (n > 0).then_some(private.as_slice());
+                let held = common.as_deref().map(|c| &c.held);
                 for s in 0..count {
-                    w.transform_segment((from + s) * step, s, spectra, mine);
+                    w.transform_segment((from + s) * step, s, spectra, mine, held);
                 }
                 let live = &w.transformed;
-                if let Some(c) = common.as_deref_mut().filter(|_| n == 0) {
+                if let Some(c) = common.as_deref_mut().filter(|c| n == 0 && c.sharing()) {
                     let both = pair_mask(channels, |i, j| {
                         live[i] && live[j] && shared[i] && shared[j]
                     });
@@ -413,11 +556,13 @@ fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) 
             from += count;
         }
     });
+    let keep = complete * step;
     for w in group.iter_mut() {
         w.segments += complete;
-        let keep = complete * step;
-        w.record.copy_within(keep * channels..w.filled * channels, 0);
-        w.filled -= keep;
+        w.held.drop_first(keep, channels);
+    }
+    if let Some(c) = common {
+        c.held.drop_first(keep, channels);
     }
 }
 
@@ -488,7 +633,7 @@ impl Transform {
 
     /// The spectrum of `segment`, its mean removed and windowed, into `re`, `im` (N/2 + 1
     /// bins each).
-    fn run(&mut self, segment: Column<'_>, window: &[f64], re: &mut [f64], im: &mut [f64]) {
+    fn run(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Even {
                 fft,
@@ -528,63 +673,30 @@ fn as_reals(z: &mut [Complex64]) -> &mut [f64] {
 }
 
 /// `out` = (x − mean)·w over the segment x, the mean being [`sum`] of x over its length.
-fn window_into(x: Column<'_>, window: &[f64], out: &mut [f64]) {
-    let mean = x.sum() / x.len as f64;
-    for ((o, x), &w) in out.iter_mut().zip(x.iter()).zip(window) {
+fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
+    let mean = sum(x) / x.len() as f64;
+    for ((o, &x), &w) in out.iter_mut().zip(x).zip(window) {
         *o = (x - mean) * w;
     }
 }
 
-/// One channel of a held segment: `len` samples, `stride` apart.
-#[derive(Debug, Clone, Copy)]
-struct Column<'a> {
-    samples: &'a [f64],
-    stride: usize,
-    len: usize,
-}
-
-impl<'a> Column<'a> {
-    /// Channel c of the `len` samples from `start` of a record of `channels` channels held
-    /// as they come.
-    fn held(record: &'a [f64], channels: usize, start: usize, c: usize, len: usize) -> Self {
-        Self {
-            samples: &record[start * channels + c..],
-            stride: channels,
-            len,
+/// A sum of f64 in eight interleaved partial sums, x[t] in partial t mod 8: a fixed order (so
+/// reproducible) that does not wait on one addition's latency per element.
+fn sum(x: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane += v;
         }
     }
-
-    /// The samples of a slice.
-    #[cfg(test)]
-    fn of(samples: &'a [f64]) -> Self {
-        Self {
-            samples,
-            stride: 1,
-            len: samples.len(),
-        }
+    let mut total = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
+        + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
+    for &r in rest {
+        total += r;
     }
-
-    fn iter(self) -> impl Iterator<Item = f64> + 'a {
-        self.samples.iter().step_by(self.stride).take(self.len).copied()
-    }
-
-    /// The sum in eight interleaved partial sums, sample t in partial t mod 8: a fixed order
-    /// (so reproducible) that does not wait on one addition's latency per sample.
-    fn sum(self) -> f64 {
-        let mut lanes = [0.0f64; 8];
-        let mut samples = self.iter();
-        for _ in 0..self.len / 8 {
-            for lane in &mut lanes {
-                *lane += samples.next().expect("a whole chunk");
-            }
-        }
-        let mut total = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
-            + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
-        for r in samples {
-            total += r;
-        }
-        total
-    }
+    total
 }
 
 /// realfft's twiddle pass for even N, from the N/2-point complex FFT `z` of the samples in
@@ -720,11 +832,7 @@ impl SumLayout {
     /// Bin k's block: where it starts, its width and k's place in it.
     fn block_of(&self, k: usize) -> (usize, usize, usize) {
         let start = k / BLOCK * BLOCK;
-        (
-            start * self.arrays,
-            BLOCK.min(self.bins - start),
-            k - start,
-        )
+        (start * self.arrays, BLOCK.min(self.bins - start), k - start)
     }
 
     fn re(&self, pair: usize) -> usize {
@@ -914,19 +1022,15 @@ pub fn welch_record(record: &[Vec<f64>], nperseg: usize, fs_hz: f64) -> CrossSpe
     let len = record.iter().map(Vec::len).min().unwrap_or(0);
     let mut t = 0;
     while t < len {
-        let take = (w.capacity - w.filled).min(len - t);
-        let c = w.channels;
-        for (k, samples) in w.record[w.filled * c..][..take * c]
-            .chunks_exact_mut(c)
-            .enumerate()
-        {
-            for (x, series) in samples.iter_mut().zip(record) {
-                *x = series[t + k];
-            }
+        let held = &mut w.held;
+        let take = (held.capacity - held.filled).min(len - t);
+        for (c, series) in record.iter().enumerate() {
+            let row = c * held.stride + held.filled;
+            held.samples[row..row + take].copy_from_slice(&series[t..t + take]);
         }
-        w.filled += take;
+        held.filled += take;
         t += take;
-        if w.filled == w.capacity {
+        if held.filled == held.capacity {
             w.flush();
         }
     }
@@ -992,39 +1096,39 @@ mod tests {
                     w.finish()
                 })
                 .collect();
-            let mut fed: Vec<WelchMatrix> = (0..jobs)
-                .map(|_| WelchMatrix::new(channels, nperseg, 100.0))
-                .collect();
             let mut common = Common::new(channels, nperseg);
+            let mut fed: Vec<Option<WelchMatrix>> = (0..jobs)
+                .map(|_| {
+                    let mut w = WelchMatrix::new(channels, nperseg, 100.0);
+                    enlist(&mut w, &common);
+                    Some(w)
+                })
+                .collect();
+            let mut flat = vec![0.0; channels * jobs];
+            let mut parked = Vec::new();
             for t in 0..len {
-                let mut full = false;
-                let reference: Vec<f64> = (0..channels).map(|c| value(0, c, t)).collect();
-                for (job, w) in fed.iter_mut().enumerate().filter(|(j, _)| t < stops(*j)) {
-                    let sample: Vec<f64> = (0..channels).map(|c| value(job, c, t)).collect();
-                    common.compare(&reference, &sample);
-                    full |= w.hold(&sample);
+                for (job, w) in fed.iter_mut().enumerate() {
+                    if t == stops(job) {
+                        parked.push(w.take());
+                    }
+                    for c in 0..channels {
+                        flat[c * jobs + job] = value(job, c, t);
+                    }
                 }
-                if full {
-                    let mut group: Vec<&mut WelchMatrix> = fed
-                        .iter_mut()
-                        .enumerate()
-                        .filter(|(j, _)| t < stops(*j))
-                        .map(|(_, w)| w)
-                        .collect();
+                if hold_together(&mut fed, |w| w, &flat, jobs, &mut common) {
+                    let mut group: Vec<&mut WelchMatrix> = fed.iter_mut().flatten().collect();
                     flush_together(&mut group, &mut common);
                 }
             }
-            let mut group: Vec<&mut WelchMatrix> = fed
-                .iter_mut()
-                .enumerate()
-                .filter(|(j, _)| stops(*j) == len)
-                .map(|(_, w)| w)
-                .collect();
+            let mut group: Vec<&mut WelchMatrix> = fed.iter_mut().flatten().collect();
             flush_together(&mut group, &mut common);
             common.settle(&mut group);
-            for (job, w) in fed.iter_mut().enumerate().filter(|(j, _)| stops(*j) == len) {
-                assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}");
+            for (job, w) in fed.iter_mut().enumerate() {
+                if let Some(w) = w {
+                    assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}");
+                }
             }
+            assert_eq!(parked.len(), usize::from(jobs > 2));
         }
     }
 
@@ -1044,7 +1148,7 @@ mod tests {
                 })
                 .collect();
             let window = hann(n);
-            let mean = Column::of(&x).sum() / n as f64;
+            let mean = sum(&x) / n as f64;
             let mut segment: Vec<f64> =
                 x.iter().zip(&window).map(|(v, w)| (v - mean) * w).collect();
             let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
@@ -1053,18 +1157,10 @@ mod tests {
             {
                 let mut transform = Transform::new(n);
                 let (mut re, mut im) = (vec![0.0; n / 2 + 1], vec![0.0; n / 2 + 1]);
-                transform.run(Column::of(&x), &window, &mut re, &mut im);
+                transform.run(&x, &window, &mut re, &mut im);
                 for (k, z) in expected.iter().enumerate() {
-                    assert_eq!(
-                        re[k].to_bits(),
-                        z.re.to_bits(),
-                        "n {n} bin {k} re"
-                    );
-                    assert_eq!(
-                        im[k].to_bits(),
-                        z.im.to_bits(),
-                        "n {n} bin {k} im"
-                    );
+                    assert_eq!(re[k].to_bits(), z.re.to_bits(), "n {n} bin {k} re");
+                    assert_eq!(im[k].to_bits(), z.im.to_bits(), "n {n} bin {k} im");
                 }
             }
         }
