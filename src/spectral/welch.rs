@@ -150,9 +150,10 @@ impl Held {
         self.filled == self.capacity
     }
 
-    /// Drops the first `keep` samples of every channel.
-    fn drop_first(&mut self, keep: usize, channels: usize) {
-        for c in 0..channels {
+    /// Drops the first `keep` samples of every channel, moving up the rest of those `held`
+    /// says (the others' samples are not read again).
+    fn drop_first(&mut self, keep: usize, held: &[bool]) {
+        for c in (0..held.len()).filter(|&c| held[c]) {
             let row = c * self.stride;
             self.samples.copy_within(row + keep..row + self.filled, row);
         }
@@ -343,6 +344,10 @@ pub struct Common {
     same: Vec<bool>,
     /// Channels found different at this sample, still to be handed over.
     parted: Vec<bool>,
+    /// The channels still the same (those `same` says), and the others, which every job
+    /// keeps itself.
+    alike: Vec<usize>,
+    kept: Vec<usize>,
     held: Held,
     /// The channels whose pairs are summed here, fixed at the first flush; none once the
     /// sharing of sums has ended.
@@ -359,6 +364,8 @@ impl Common {
         Self {
             same: vec![true; channels],
             parted: vec![false; channels],
+            alike: (0..channels).collect(),
+            kept: Vec::new(),
             held: Held::new(channels, nperseg),
             shared: vec![false; channels],
             started: false,
@@ -420,18 +427,16 @@ pub fn hold_together<E>(
     let first = fed.trailing_zeros() as usize;
     let channels = common.same.len();
     let mut parted = false;
-    for c in 0..channels {
-        if common.same[c] {
-            let row = &flat[c * lanes..][..estimators.len()];
-            let reference = row[first].to_bits();
-            let equal = row.iter().enumerate().fold(0u64, |m, (i, x)| {
-                m | (u64::from(x.to_bits() == reference) << i)
-            });
-            if equal & fed != fed {
-                common.same[c] = false;
-                common.parted[c] = true;
-                parted = true;
-            }
+    for &c in &common.alike {
+        let row = &flat[c * lanes..][..estimators.len()];
+        let reference = row[first].to_bits();
+        let equal = row.iter().enumerate().fold(0u64, |m, (i, x)| {
+            m | (u64::from(x.to_bits() == reference) << i)
+        });
+        if equal & fed != fed {
+            common.same[c] = false;
+            common.parted[c] = true;
+            parted = true;
         }
     }
     if parted {
@@ -439,21 +444,21 @@ pub fn hold_together<E>(
             common.hand_over(welch(e));
         }
         common.parted.fill(false);
+        common.alike = (0..channels).filter(|&c| common.same[c]).collect();
+        common.kept = (0..channels).filter(|&c| !common.same[c]).collect();
     }
-    for c in 0..channels {
-        if common.same[c] {
-            common.held.put(c, flat[c * lanes + first]);
-        }
+    for &c in &common.alike {
+        common.held.put(c, flat[c * lanes + first]);
     }
     common.held.advance();
+    // Every estimator fed here keeps the same channels: those no longer the same.
     let mut full = false;
     for (i, e) in estimators.iter_mut().enumerate() {
         if let Some(e) = e {
             let w = welch(e);
-            for c in 0..channels {
-                if w.kept[c] {
-                    w.held.put(c, flat[c * lanes + i]);
-                }
+            debug_assert!(w.kept.iter().zip(&common.same).all(|(k, s)| k != s));
+            for &c in &common.kept {
+                w.held.put(c, flat[c * lanes + i]);
             }
             full |= w.held.advance();
         }
@@ -559,10 +564,10 @@ fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) 
     let keep = complete * step;
     for w in group.iter_mut() {
         w.segments += complete;
-        w.held.drop_first(keep, channels);
+        w.held.drop_first(keep, &w.kept);
     }
     if let Some(c) = common {
-        c.held.drop_first(keep, channels);
+        c.held.drop_first(keep, &c.same);
     }
 }
 
@@ -790,9 +795,11 @@ thread_local! {
 }
 
 /// Where the sums are: the bins in blocks of [`BLOCK`] (the last one shorter), each block
-/// holding C² arrays of its width — the real part of pair p = (i, j ≥ i), in row order, in
-/// array p; the imaginary part of each pair off the diagonal after the C(C+1)/2 real parts.
-/// The diagonal's imaginary part, ar·ai − ai·ar, is +0 exactly and is not kept.
+/// holding C² arrays of its width. Pair p = (i, j ≥ i), numbered in row order, has its real
+/// part, and off the diagonal its imaginary part right after it; the pairs are laid out
+/// column by column (j, then i), so that the pairs of the last channel — the heat flux, all
+/// that a job of a batch sharing its inputs adds itself — are one stretch of each block. The
+/// diagonal's imaginary part, ar·ai − ai·ar, is +0 exactly and is not kept.
 #[derive(Debug, Clone)]
 struct SumLayout {
     bins: usize,
@@ -800,27 +807,31 @@ struct SumLayout {
     /// Length of one spectrum in the shared buffer: the bins rounded up to whole cache
     /// lines, plus one, so that the arrays a block reads do not share L1 sets.
     lane: usize,
-    /// The array of pair p's imaginary part.
+    /// The array of pair p's real part.
+    re: Vec<usize>,
+    /// The array of pair p's imaginary part, right after its real part; none on the diagonal.
     im: Vec<Option<usize>>,
 }
 
 impl SumLayout {
     fn new(channels: usize, bins: usize) -> Self {
         let pairs = channels * (channels + 1) / 2;
-        let mut next = pairs;
-        let mut im = Vec::with_capacity(pairs);
-        for i in 0..channels {
-            for j in i..channels {
-                im.push((j > i).then(|| {
-                    next += 1;
-                    next - 1
-                }));
+        let (mut re, mut im) = (vec![0; pairs], vec![None; pairs]);
+        let row_order = |i: usize, j: usize| i * channels - i * (i + 1) / 2 + j;
+        let mut next = 0;
+        for j in 0..channels {
+            for i in 0..=j {
+                let p = row_order(i, j);
+                re[p] = next;
+                im[p] = (i < j).then_some(next + 1);
+                next += if i < j { 2 } else { 1 };
             }
         }
         Self {
             bins,
             arrays: channels * channels,
             lane: bins.div_ceil(8) * 8 + 8,
+            re,
             im,
         }
     }
@@ -836,7 +847,7 @@ impl SumLayout {
     }
 
     fn re(&self, pair: usize) -> usize {
-        pair
+        self.re[pair]
     }
 
     /// Copies the arrays of the pairs `wanted` says from `from` to `to`, every block.
@@ -852,6 +863,7 @@ impl SumLayout {
         }
     }
 
+    /// The array of pair p's imaginary part; none on the diagonal.
     fn im(&self, pair: usize) -> Option<usize> {
         self.im[pair]
     }
@@ -913,8 +925,26 @@ unsafe fn accumulate_avx2(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64])
 #[inline(always)]
 fn accumulate_portable(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
     let whole = layout.bins / BLOCK;
-    let (blocks, tail) = sums.split_at_mut(whole * BLOCK * layout.arrays);
-    for (b, block) in blocks.chunks_exact_mut(BLOCK * layout.arrays).enumerate() {
+    let size = BLOCK * layout.arrays;
+    // The pairs a pass adds to are a few stretches of each block, too short for the
+    // prefetchers to find before they end: each block's are asked for while the one before
+    // is added to.
+    let lines: Vec<(usize, usize)> = (0..p.wanted.len())
+        .filter(|&pair| p.wanted[pair])
+        .map(|pair| {
+            let arrays = 1 + usize::from(layout.im(pair).is_some());
+            (layout.re(pair) * BLOCK, arrays * BLOCK)
+        })
+        .collect();
+    let (blocks, tail) = sums.split_at_mut(whole * size);
+    for b in 0..whole {
+        if b + 1 < whole {
+            let next = &blocks[(b + 1) * size..][..size];
+            for &(at, len) in &lines {
+                prefetch(&next[at..at + len]);
+            }
+        }
+        let block = &mut blocks[b * size..][..size];
         if p.segments == BATCH {
             add_block::<BATCH>(p, 0, b * BLOCK, layout, block);
         } else {
@@ -924,6 +954,22 @@ fn accumulate_portable(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
         }
     }
     add_tail(p, whole * BLOCK, layout, tail);
+}
+
+/// Asks for the cache lines of `x` ahead of their use.
+#[inline(always)]
+fn prefetch(x: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in x.chunks(8) {
+        // SAFETY: a prefetch is a hint that never faults; the address is inside `x`.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                line.as_ptr().cast(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Adds the S segments from `first` on to the block of bins from `start`.
