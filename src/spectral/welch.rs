@@ -742,29 +742,47 @@ fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64]
     re[half] = z[0].re - z[0].im;
     im[half] = 0.0;
     let pairs = (half - 1) / 2;
-    // k runs up over z[k] and the low bins while half − k runs down over z[half − k] and the
-    // high bins: iterators rather than indices, which left a bounds check in every step.
-    let (lo_re, hi_re) = re[1..half].split_at_mut(pairs);
-    let (lo_im, hi_im) = im[1..half].split_at_mut(pairs);
-    let skip = hi_re.len() - pairs;
-    let low = z[1..=pairs].iter().zip(lo_re).zip(lo_im.iter_mut());
-    let high = z[half - pairs..half]
-        .iter()
-        .rev()
-        .zip(hi_re[skip..].iter_mut().rev())
-        .zip(hi_im[skip..].iter_mut().rev());
-    let twiddles = t_re[..pairs].iter().zip(&t_im[..pairs]);
-    for (((out, r_lo), i_lo), (((rev, r_hi), i_hi), (&tr, &ti))) in low.zip(high.zip(twiddles)) {
+    // Bin k and bin N/2 − k, for k = 1 … pairs. Eight at a time, as arrays: the high bins
+    // run down while the low ones run up, which kept the compiler from vectorising a loop
+    // over single bins.
+    let bin = |out: Complex64, rev: Complex64, tr: f64, ti: f64| {
         let (sum_re, sum_im) = (out.re + rev.re, out.im + rev.im);
         let (diff_re, diff_im) = (out.re - rev.re, out.im - rev.im);
         let half_sum_re = 0.5 * sum_re;
         let half_diff_im = 0.5 * diff_im;
         let twiddled_re = sum_im * tr + diff_re * ti;
         let twiddled_im = sum_im * ti - diff_re * tr;
-        *r_lo = half_sum_re + twiddled_re;
-        *i_lo = half_diff_im + twiddled_im;
-        *r_hi = half_sum_re - twiddled_re;
-        *i_hi = twiddled_im - half_diff_im;
+        (
+            half_sum_re + twiddled_re,
+            half_diff_im + twiddled_im,
+            half_sum_re - twiddled_re,
+            twiddled_im - half_diff_im,
+        )
+    };
+    const W: usize = 8;
+    let whole = pairs / W * W;
+    for k in (1..=whole).step_by(W) {
+        let h = half - k - (W - 1);
+        let lo: &[Complex64; W] = z[k..k + W].try_into().expect("W bins");
+        let hi: &[Complex64; W] = z[h..h + W].try_into().expect("W bins");
+        let tr: &[f64; W] = t_re[k - 1..k - 1 + W].try_into().expect("W twiddles");
+        let ti: &[f64; W] = t_im[k - 1..k - 1 + W].try_into().expect("W twiddles");
+        let (mut lr, mut li, mut hr, mut hm) = ([0.0; W], [0.0; W], [0.0; W], [0.0; W]);
+        for l in 0..W {
+            let (a, b, c, d) = bin(lo[l], hi[W - 1 - l], tr[l], ti[l]);
+            lr[l] = a;
+            li[l] = b;
+            hr[W - 1 - l] = c;
+            hm[W - 1 - l] = d;
+        }
+        re[k..k + W].copy_from_slice(&lr);
+        im[k..k + W].copy_from_slice(&li);
+        re[h..h + W].copy_from_slice(&hr);
+        im[h..h + W].copy_from_slice(&hm);
+    }
+    for k in whole + 1..=pairs {
+        (re[k], im[k], re[half - k], im[half - k]) =
+            bin(z[k], z[half - k], t_re[k - 1], t_im[k - 1]);
     }
     if half.is_multiple_of(2) {
         // The centre bin, N/4, pairs with itself.
