@@ -286,6 +286,47 @@ fn runs_are_identical_across_thread_counts_and_rows_match_simulate() {
     assert_eq!(get("excitation.frame.amplitude"), 0.01);
 }
 
+/// Under common random numbers a batch holds one replicate of several designs, whose inputs
+/// are the same numbers: the analysis transforms and sums them once for the batch. Every
+/// row's coherences are still those of the job run alone.
+#[test]
+fn rows_of_designs_sharing_their_inputs_match_simulate() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = small_sweep(
+        dir.path(),
+        "shared",
+        "seed = 5\nreplicates = 2\n[set]\n\"solver.steps\" = 6000\n\"spectral.nperseg\" = 1024\n\
+         [[axis]]\nkey = \"mounts.k1\"\nlinspace = [620.0, 6200.0, 4]\n",
+    );
+    let run = mountsweep(&["run", &file, "--out", "t.parquet"], dir.path());
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+    let table = read(&dir.path().join("t.parquet"));
+    assert_eq!(table.height(), 8);
+    let columns = [
+        ("coh_rms_x0", "x0"),
+        ("coh_rms_z0", "z0"),
+        ("coh_rms_f_in", "f_in"),
+        ("coh_rms_torque", "torque"),
+    ];
+    for i in 0..8 {
+        let cmd = text(&mountsweep(&["plan", &file, "--job", &i.to_string()], dir.path()).stdout);
+        let args = split(cmd.trim());
+        let mut sim_args: Vec<&str> = args[1..].iter().map(String::as_str).collect();
+        sim_args.push("--json");
+        let sim = mountsweep(&sim_args, dir.path());
+        assert_eq!(sim.status.code(), Some(0), "{}", text(&sim.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+        let row = |col: &str| table.column(col).unwrap().f64().unwrap().get(i).unwrap();
+        for (col, input) in columns {
+            let want = j["coherence"]["partial"][input]["rms"].as_f64().unwrap();
+            assert_eq!(row(col), want, "row {i}, {col}");
+        }
+        let multiple = j["coherence"]["multiple"]["rms"].as_f64().unwrap();
+        assert_eq!(row("coh_rms_multiple"), multiple, "row {i}");
+        assert_eq!(row("heat_j"), j["heat_j"].as_f64().unwrap(), "row {i}");
+    }
+}
+
 #[test]
 fn a_sigkilled_run_resumes_to_the_same_table() {
     let dir = tempfile::tempdir().unwrap();

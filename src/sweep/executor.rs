@@ -111,20 +111,45 @@ impl RunError {
     }
 }
 
+/// What a pool thread keeps from batch to batch: its spectral estimators, and the checked
+/// models of the designs it ran last — a sweep's batches follow one another through the
+/// replicates of the same designs, so its next batch mostly needs the same ones.
+#[derive(Debug, Default)]
+pub struct Worker {
+    workspace: Workspace,
+    models: Vec<(String, Result<Model, String>)>,
+}
+
+impl Worker {
+    /// Checked models kept: those of two batches.
+    const MODELS: usize = 16;
+}
+
 /// Runs jobs of the plan together ([`job::run_jobs`]: jobs of one shape side by side in SIMD
-/// lanes), each design's model checked once for its replicates; an invalid model becomes an
-/// `error` row, and a panic makes every job of the batch that panicked an `error` row. Rows in
-/// the order of `specs`.
-pub fn run_jobs(plan: &Plan, specs: &[JobSpec], workspace: &mut Workspace) -> Vec<JobRow> {
+/// lanes), each design's model checked once while the worker keeps it; an invalid model
+/// becomes an `error` row, and a panic makes every job of the batch that panicked an `error`
+/// row. Rows in the order of `specs`.
+pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobRow> {
     let started = Instant::now();
-    // A plan's replicates of a design are neighbours, so one model serves a run of specs.
-    let mut models: Vec<(&str, Result<Model, String>)> = Vec::new();
     for spec in specs {
-        if models.last().is_none_or(|(d, _)| *d != spec.design_id) {
+        if !worker.models.iter().any(|(d, _)| *d == spec.design_id) {
             let model = plan.model(spec).map_err(|e| e.to_string());
-            models.push((&spec.design_id, model));
+            worker.models.push((spec.design_id.clone(), model));
         }
     }
+    let surplus = worker
+        .models
+        .len()
+        .saturating_sub(Worker::MODELS.max(specs.len()));
+    // The oldest go first; this batch's designs were looked up or added last.
+    let stale: Vec<usize> = (0..worker.models.len())
+        .filter(|&i| !specs.iter().any(|s| s.design_id == worker.models[i].0))
+        .take(surplus)
+        .collect();
+    for i in stale.into_iter().rev() {
+        drop(worker.models.remove(i));
+    }
+    let Worker { workspace, models } = worker;
     let model_of = |spec: &JobSpec| {
         &models
             .iter()
@@ -419,8 +444,8 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         let (tx, rx) = mpsc::channel::<Vec<JobRow>>();
         // One workspace per pool thread, kept for the whole run: each thread's estimators
         // serve all its batches (rayon's `for_each_init` would make one per split).
-        let workspaces: Vec<Mutex<Workspace>> = (0..threads)
-            .map(|_| Mutex::new(Workspace::default()))
+        let workspaces: Vec<Mutex<Worker>> = (0..threads)
+            .map(|_| Mutex::new(Worker::default()))
             .collect();
         let failures = AtomicU64::new(0);
         let result: Result<(), RunError> = std::thread::scope(|scope| {
