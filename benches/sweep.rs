@@ -33,6 +33,17 @@ fn paper_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, &PAPER_64.replace("= false", "= true"), threads);
 }
 
+/// The same 64 jobs with spectral analysis on and every job's excitation its own
+/// (`seed_scope = "independent"`): no two jobs of a batch share an input.
+#[divan::bench(args = [1], sample_count = 3, sample_size = 1)]
+fn paper_sweep_64_jobs_spectral_on_independent(bencher: divan::Bencher, threads: usize) {
+    let text = PAPER_64.replace("= false", "= true").replace(
+        "replicates = 8\n",
+        "replicates = 8\nseed_scope = \"independent\"\n",
+    );
+    sweep_bench(bencher, &text, threads);
+}
+
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, PAPER_64, threads);
