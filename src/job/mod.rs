@@ -322,7 +322,20 @@ fn batch<V: Real>(
         chassis: (!trucks.is_empty()).then(|| Chassis::side_by_side(&trucks)),
     };
     let estimators = jobs.iter().map(|(m, _)| workspace.estimator(m)).collect();
-    let mut observers = Observers::new(V::LANES, estimators, model0.steps, options, stream);
+    // Jobs of one seed may share inputs (common random numbers); jobs of different seeds
+    // part at their first sample, so feeding them together would only cost.
+    let seeds_repeat = jobs
+        .iter()
+        .enumerate()
+        .any(|(i, (_, s))| jobs[..i].iter().any(|(_, t)| t == s));
+    let mut observers = Observers::new(
+        V::LANES,
+        estimators,
+        seeds_repeat,
+        model0.steps,
+        options,
+        stream,
+    );
     let outcomes = kernel(run, &mut observers);
     let per_job_s = started.elapsed().as_secs_f64() / jobs.len() as f64;
     // The modes depend on the model alone: once for the replicates of a design.

@@ -44,10 +44,12 @@ pub(super) struct Seen {
 }
 
 impl<V: Real> Observers<V> {
-    /// Observers for `lanes` lanes, with one estimator (or none) per job.
+    /// Observers for `lanes` lanes, with one estimator (or none) per job; `together`: the
+    /// jobs may share inputs, so their estimators are fed together when they are alike.
     pub fn new(
         lanes: usize,
         estimators: Vec<Option<HeatCoherence>>,
+        together: bool,
         steps: u64,
         options: JobOptions,
         stream: Option<crate::trace::Stream>,
@@ -68,6 +70,7 @@ impl<V: Real> Observers<V> {
         let mut real = estimators.iter().flatten();
         let together = real
             .next()
+            .filter(|_| together)
             .filter(|f| {
                 let others: Vec<_> = real.collect();
                 !others.is_empty() && others.iter().all(|e| e.welch_alike(f))

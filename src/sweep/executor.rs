@@ -131,24 +131,22 @@ impl Worker {
 /// row. Rows in the order of `specs`.
 pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobRow> {
     let started = Instant::now();
+    // Least recently used first: a design of this batch is moved to the end, or added there.
     for spec in specs {
-        if !worker.models.iter().any(|(d, _)| *d == spec.design_id) {
-            let model = plan.model(spec).map_err(|e| e.to_string());
-            worker.models.push((spec.design_id.clone(), model));
-        }
+        let entry = match worker.models.iter().position(|(d, _)| *d == spec.design_id) {
+            Some(i) => worker.models.remove(i),
+            None => (
+                spec.design_id.clone(),
+                plan.model(spec).map_err(|e| e.to_string()),
+            ),
+        };
+        worker.models.push(entry);
     }
     let surplus = worker
         .models
         .len()
         .saturating_sub(Worker::MODELS.max(specs.len()));
-    // The oldest go first; this batch's designs were looked up or added last.
-    let stale: Vec<usize> = (0..worker.models.len())
-        .filter(|&i| !specs.iter().any(|s| s.design_id == worker.models[i].0))
-        .take(surplus)
-        .collect();
-    for i in stale.into_iter().rev() {
-        drop(worker.models.remove(i));
-    }
+    worker.models.drain(..surplus);
     let Worker { workspace, models } = worker;
     let model_of = |spec: &JobSpec| {
         &models
