@@ -205,6 +205,18 @@ fn plan_counts_designs_and_jobs_and_names_the_command_of_a_job() {
     assert_eq!(bad.status.code(), Some(2));
 }
 
+/// `simulate --json` of job `i` of the sweep `file`, run with the command `plan --job` prints.
+fn simulate_job(file: &str, i: usize, dir: &Path) -> serde_json::Value {
+    let cmd = text(&mountsweep(&["plan", file, "--job", &i.to_string()], dir).stdout);
+    let args = split(cmd.trim());
+    assert_eq!(args[..2], ["mountsweep", "simulate"]);
+    let mut sim_args: Vec<&str> = args[1..].iter().map(String::as_str).collect();
+    sim_args.push("--json");
+    let sim = mountsweep(&sim_args, dir);
+    assert_eq!(sim.status.code(), Some(0), "{}", text(&sim.stderr));
+    serde_json::from_slice(&sim.stdout).unwrap()
+}
+
 #[test]
 fn runs_are_identical_across_thread_counts_and_rows_match_simulate() {
     let dir = tempfile::tempdir().unwrap();
@@ -236,14 +248,7 @@ fn runs_are_identical_across_thread_counts_and_rows_match_simulate() {
 
     // Column by column against simulate run with the command `plan --job` prints.
     let i = 7;
-    let cmd = text(&mountsweep(&["plan", &file, "--job", &i.to_string()], dir.path()).stdout);
-    let args = split(cmd.trim());
-    assert_eq!(args[..2], ["mountsweep", "simulate"]);
-    let mut sim_args: Vec<&str> = args[1..].iter().map(String::as_str).collect();
-    sim_args.push("--json");
-    let sim = mountsweep(&sim_args, dir.path());
-    assert_eq!(sim.status.code(), Some(0), "{}", text(&sim.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    let j = simulate_job(&file, i, dir.path());
     let get = |col: &str| a.column(col).unwrap().f64().unwrap().get(i).unwrap();
     assert_eq!(
         a.column("plan_index").unwrap().u64().unwrap().get(i),
@@ -309,13 +314,7 @@ fn rows_of_designs_sharing_their_inputs_match_simulate() {
         ("coh_rms_torque", "torque"),
     ];
     for i in 0..8 {
-        let cmd = text(&mountsweep(&["plan", &file, "--job", &i.to_string()], dir.path()).stdout);
-        let args = split(cmd.trim());
-        let mut sim_args: Vec<&str> = args[1..].iter().map(String::as_str).collect();
-        sim_args.push("--json");
-        let sim = mountsweep(&sim_args, dir.path());
-        assert_eq!(sim.status.code(), Some(0), "{}", text(&sim.stderr));
-        let j: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+        let j = simulate_job(&file, i, dir.path());
         let row = |col: &str| table.column(col).unwrap().f64().unwrap().get(i).unwrap();
         for (col, input) in columns {
             let want = j["coherence"]["partial"][input]["rms"].as_f64().unwrap();
