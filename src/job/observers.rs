@@ -4,7 +4,7 @@
 use crate::integrate::{Observer, Outcome, Sample, Status};
 use crate::lanes::Real;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
-use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_together};
+use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_chunk};
 use crate::spectral::{CHANNELS, CoherenceSummary, Conditioning, Decimator, HeatCoherence};
 
 use super::JobOptions;
@@ -21,9 +21,8 @@ pub(super) struct Observers<V> {
     /// group of one.
     shared: Option<(Decimator, Vec<f64>)>,
     /// When the estimators are alike and more than one: what their jobs have in common, the
-    /// estimators being fed through it and flushed together; and the batch's sample as whole
-    /// vectors, laid out as `shared`'s.
-    together: Option<(Common, Vec<f64>)>,
+    /// estimators being fed through it and flushed together.
+    together: Option<Together>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
@@ -83,7 +82,11 @@ impl<V: Real> Observers<V> {
                 enlist(e.welch_mut(), common);
             }
         }
-        let together = together.map(|c| (c, vec![0.0; CHANNELS * lanes]));
+        let together = together.map(|common| Together {
+            common,
+            chunk: vec![0.0; CHUNK * CHANNELS * lanes],
+            samples: 0,
+        });
         Self {
             flux: FluxStats::default(),
             motion: MotionStats::default(),
@@ -102,10 +105,11 @@ impl<V: Real> Observers<V> {
 
     /// What the observers saw of lane `i`'s job, which ended in `outcome`.
     pub fn of_lane(&mut self, i: usize, outcome: &Outcome) -> Seen {
-        if let Some((mut common, _)) = self.together.take() {
+        if let Some(mut together) = self.together.take() {
+            together.drain(&mut self.spectral);
             let mut group = group(&mut self.spectral);
-            flush_together(&mut group, &mut common);
-            common.settle(&mut group);
+            flush_together(&mut group, &mut together.common);
+            together.common.settle(&mut group);
         }
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
@@ -139,27 +143,27 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
-        if let Some((common, vectors)) = &mut self.together {
-            let flat = match &mut self.shared {
+        if let Some(together) = &mut self.together {
+            let width = CHANNELS * V::LANES;
+            let slot = &mut together.chunk[together.samples * width..][..width];
+            let stored = match &mut self.shared {
                 Some((decimator, input)) => {
                     fill(input, s);
-                    decimator.push(input)
+                    decimator
+                        .push(input)
+                        .map(|y| slot.copy_from_slice(y))
+                        .is_some()
                 }
                 None => {
-                    fill(vectors, s);
-                    Some(&vectors[..])
+                    fill(slot, s);
+                    true
                 }
             };
-            if let Some(flat) = flat
-                && hold_together(
-                    &mut self.spectral,
-                    HeatCoherence::welch_mut,
-                    flat,
-                    V::LANES,
-                    common,
-                )
-            {
-                flush_together(&mut group(&mut self.spectral), common);
+            if stored {
+                together.samples += 1;
+                if together.samples == CHUNK {
+                    together.drain(&mut self.spectral);
+                }
             }
         } else if let Some((decimator, vectors)) = &mut self.shared {
             fill(vectors, s);
@@ -188,11 +192,70 @@ impl<V: Real> Observer<V> for Observers<V> {
 
     fn retire(&mut self, lane: usize) {
         self.retired[lane] = Some((self.flux.lane(lane), self.motion.lane(lane)));
-        // A diverged job has no spectra; its estimator stops taking samples. A lane that pads
-        // a partial batch (a copy of its last job, diverging with it) has none.
+        // A diverged job has no spectra; its estimator stops taking samples (those gathered
+        // for it and not yet handed over are dropped with it). A lane that pads a partial
+        // batch (a copy of its last job, diverging with it) has none.
         if let Some(c) = self.spectral.get_mut(lane).and_then(Option::take) {
             self.parked.push(c);
         }
+    }
+}
+
+/// Samples of a batch fed together gathered before they are handed to the estimators: a
+/// sample's channels are stored as the step makes them, and copied into each estimator's
+/// rows a run at a time.
+const CHUNK: usize = 32;
+
+/// Estimators fed together ([`hold_chunk`]) and the samples not yet handed to them.
+struct Together {
+    common: Common,
+    /// Sample t's channel c of lane i at `(t * CHANNELS + c) * LANES + i`, for t < `samples`.
+    chunk: Vec<f64>,
+    samples: usize,
+}
+
+impl Together {
+    /// Hands the samples gathered to the estimators.
+    fn drain(&mut self, spectral: &mut [Option<HeatCoherence>]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                return unsafe { self.drain_avx512(spectral) };
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                return unsafe { self.drain_avx2(spectral) };
+            }
+        }
+        self.drain_portable(spectral);
+    }
+
+    /// The same loops compiled for AVX-512F: copies and comparisons, the same on every path.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn drain_avx512(&mut self, spectral: &mut [Option<HeatCoherence>]) {
+        self.drain_portable(spectral);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn drain_avx2(&mut self, spectral: &mut [Option<HeatCoherence>]) {
+        self.drain_portable(spectral);
+    }
+
+    #[inline(always)]
+    fn drain_portable(&mut self, spectral: &mut [Option<HeatCoherence>]) {
+        let lanes = self.chunk.len() / (CHUNK * CHANNELS);
+        let gathered = &self.chunk[..self.samples * CHANNELS * lanes];
+        hold_chunk(
+            spectral,
+            HeatCoherence::welch_mut,
+            gathered,
+            lanes,
+            &mut self.common,
+        );
+        self.samples = 0;
     }
 }
 

@@ -143,6 +143,17 @@ impl Held {
         self.samples[c * self.stride + self.filled] = x;
     }
 
+    /// Sets the next `n` samples of each of `channels`, `fill(c, row)` writing channel c's,
+    /// and moves on past them (`n` at most the room left).
+    #[inline(always)]
+    fn put_run(&mut self, channels: &[usize], n: usize, fill: impl Fn(usize, &mut [f64])) {
+        debug_assert!(self.filled + n <= self.capacity);
+        for &c in channels {
+            fill(c, &mut self.samples[c * self.stride + self.filled..][..n]);
+        }
+        self.filled += n;
+    }
+
     /// Moves on to the next sample; true when the segments held are complete.
     #[inline(always)]
     fn advance(&mut self) -> bool {
@@ -333,7 +344,7 @@ impl WelchMatrix {
 /// Under common random numbers (the sweep's default seed scope) the jobs of a batch that share
 /// a replicate are driven by the same frame motion, engine force and torque: only the heat
 /// flux differs. Their samples of the shared channels, the spectra and every sum of two of
-/// them are then the same numbers in every job, so [`hold_together`] stores them once and
+/// them are then the same numbers in every job, so [`hold_chunk`] stores them once and
 /// [`flush_together`] transforms and adds them once. A channel that stops being the same is
 /// handed to every job at once ([`Common::hand_over`]), with the samples held so far; each
 /// job's sums of the shared pairs are handed to it by [`Common::settle`] before it is read,
@@ -409,7 +420,7 @@ impl Common {
 /// shorter than `lanes` ≤ 64), holding what every job has the same in `common`; true when
 /// their segments are complete and [`flush_together`] is due, before the next sample.
 #[inline(always)]
-pub fn hold_together<E>(
+fn hold_together<E>(
     estimators: &mut [Option<E>],
     welch: impl Fn(&mut E) -> &mut WelchMatrix,
     flat: &[f64],
@@ -417,10 +428,7 @@ pub fn hold_together<E>(
     common: &mut Common,
 ) -> bool {
     debug_assert!(estimators.len() <= lanes && lanes <= 64);
-    let fed = estimators
-        .iter()
-        .enumerate()
-        .fold(0u64, |m, (i, e)| m | (u64::from(e.is_some()) << i));
+    let fed = fed_lanes(estimators);
     if fed == 0 {
         return false;
     }
@@ -428,12 +436,7 @@ pub fn hold_together<E>(
     let channels = common.same.len();
     let mut parted = false;
     for &c in &common.alike {
-        let row = &flat[c * lanes..][..estimators.len()];
-        let reference = row[first].to_bits();
-        let equal = row.iter().enumerate().fold(0u64, |m, (i, x)| {
-            m | (u64::from(x.to_bits() == reference) << i)
-        });
-        if equal & fed != fed {
+        if lanes_equal(&flat[c * lanes..][..estimators.len()], first) & fed != fed {
             common.same[c] = false;
             common.parted[c] = true;
             parted = true;
@@ -466,7 +469,150 @@ pub fn hold_together<E>(
     full
 }
 
-/// Makes `w` one of the estimators fed by [`hold_together`] with `common`, before the first
+/// [`hold_together`] for a run of samples: `chunk[t * width..][..width]` is sample t, laid out
+/// as `flat` is there (width = channels · lanes). The estimators are flushed together
+/// whenever their segments are complete, so that afterwards they hold what feeding the samples
+/// one at a time would have left. The samples are copied channel by channel, a run at a time,
+/// rather than scattered over the channels' rows as each one comes.
+#[inline(always)]
+pub fn hold_chunk<E>(
+    estimators: &mut [Option<E>],
+    welch: impl Fn(&mut E) -> &mut WelchMatrix,
+    chunk: &[f64],
+    lanes: usize,
+    common: &mut Common,
+) {
+    let width = common.same.len() * lanes;
+    debug_assert!(estimators.len() <= lanes && chunk.len().is_multiple_of(width));
+    let fed = fed_lanes(estimators);
+    if fed == 0 {
+        return;
+    }
+    let first = fed.trailing_zeros() as usize;
+    let sample = |t: usize| &chunk[t * width..][..width];
+    let samples = chunk.len() / width;
+    let fed_bits: Vec<u64> = (0..lanes)
+        .map(|i| 0u64.wrapping_sub((fed >> i) & 1))
+        .collect();
+    let rows = Rows {
+        width,
+        lanes,
+        first,
+        fed: &fed_bits,
+    };
+    let mut t = 0;
+    while t < samples {
+        let end = samples.min(t + common.held.capacity - common.held.filled);
+        let alike = &common.alike;
+        let run = if rows.same_throughout(&chunk[t * width..end * width], alike) {
+            end - t
+        } else {
+            (t..end)
+                .take_while(|&u| rows.same_throughout(sample(u), alike))
+                .count()
+        };
+        if run == 0 {
+            // Sample t parts a channel: it is handed over as one sample would be.
+            hold_together(estimators, &welch, sample(t), lanes, common);
+            t += 1;
+        } else {
+            let lane_run = |lane: usize, c: usize, to: &mut [f64]| {
+                for (k, x) in to.iter_mut().enumerate() {
+                    *x = chunk[(t + k) * width + c * lanes + lane];
+                }
+            };
+            common
+                .held
+                .put_run(&common.alike, run, |c, to| lane_run(first, c, to));
+            for (i, e) in estimators.iter_mut().enumerate() {
+                if let Some(e) = e {
+                    welch(e)
+                        .held
+                        .put_run(&common.kept, run, |c, to| lane_run(i, c, to));
+                }
+            }
+            t += run;
+        }
+        if common.held.filled == common.held.capacity {
+            let mut group: Vec<&mut WelchMatrix> =
+                estimators.iter_mut().flatten().map(&welch).collect();
+            flush_together(&mut group, common);
+        }
+    }
+}
+
+/// How the samples of a batch are laid out ([`hold_together`]'s `flat`, `width` long), and
+/// which lanes are fed: `fed[i]` all bits set for those, no bits for the others (and for the
+/// lanes without an estimator, up to `lanes`).
+struct Rows<'a> {
+    width: usize,
+    lanes: usize,
+    first: usize,
+    fed: &'a [u64],
+}
+
+impl Rows<'_> {
+    /// Whether each of the channels `alike` is the same in every lane fed as in lane `first`,
+    /// in every sample of `samples`: a test without branches, the bits of each lane's
+    /// difference from the first's or-ed together.
+    #[inline(always)]
+    fn same_throughout(&self, samples: &[f64], alike: &[usize]) -> bool {
+        match self.lanes {
+            8 => self.same_in::<8>(samples, alike),
+            4 => self.same_in::<4>(samples, alike),
+            2 => self.same_in::<2>(samples, alike),
+            _ => {
+                let mut differ = 0u64;
+                for flat in samples.chunks_exact(self.width) {
+                    for &c in alike {
+                        let row = &flat[c * self.lanes..][..self.lanes];
+                        let reference = row[self.first].to_bits();
+                        for (x, m) in row.iter().zip(self.fed) {
+                            differ |= (x.to_bits() ^ reference) & m;
+                        }
+                    }
+                }
+                differ == 0
+            }
+        }
+    }
+
+    /// [`same_throughout`](Self::same_throughout) for L lanes, a difference kept for each.
+    #[inline(always)]
+    fn same_in<const L: usize>(&self, samples: &[f64], alike: &[usize]) -> bool {
+        let fed: &[u64; L] = self.fed.try_into().expect("a mask for every lane");
+        let mut differ = [0u64; L];
+        for flat in samples.chunks_exact(self.width) {
+            for &c in alike {
+                let row: &[f64; L] = flat[c * L..][..L].try_into().expect("L lanes");
+                let reference = row[self.first].to_bits();
+                for i in 0..L {
+                    differ[i] |= (row[i].to_bits() ^ reference) & fed[i];
+                }
+            }
+        }
+        differ.iter().all(|&d| d == 0)
+    }
+}
+
+/// The lanes with an estimator, a bit each.
+fn fed_lanes<E>(estimators: &[Option<E>]) -> u64 {
+    estimators
+        .iter()
+        .enumerate()
+        .fold(0u64, |m, (i, e)| m | (u64::from(e.is_some()) << i))
+}
+
+/// The lanes of `row` whose value is `row[first]`'s bit for bit, a bit each.
+#[inline(always)]
+fn lanes_equal(row: &[f64], first: usize) -> u64 {
+    let reference = row[first].to_bits();
+    row.iter().enumerate().fold(0u64, |m, (i, x)| {
+        m | (u64::from(x.to_bits() == reference) << i)
+    })
+}
+
+/// Makes `w` one of the estimators fed by [`hold_chunk`] with `common`, before the first
 /// sample: it keeps none of the channels that are (so far) the same in every job.
 pub fn enlist(w: &mut WelchMatrix, common: &Common) {
     for (kept, same) in w.kept.iter_mut().zip(&common.same) {
@@ -474,7 +620,7 @@ pub fn enlist(w: &mut WelchMatrix, common: &Common) {
     }
 }
 
-/// Flushes the estimators of a batch's jobs, fed by [`hold_together`]: each transforms its
+/// Flushes the estimators of a batch's jobs, fed by [`hold_chunk`]: each transforms its
 /// segments and adds them to its sums as [`WelchMatrix::finish`] would, but the channels all
 /// of them share ([`Common`]) are transformed once, in the first, and their pairs added once,
 /// to `common`.
@@ -1149,7 +1295,10 @@ mod tests {
             }
         };
         let stops = |job: usize| if job == 2 { 4000 } else { len };
-        for jobs in 1..=4 {
+        // Fed one sample at a time (`None`), or in chunks of so many samples.
+        for (jobs, chunk) in
+            (1..=4).flat_map(|j| [None, Some(1), Some(7), Some(64), Some(1000)].map(|c| (j, c)))
+        {
             let alone: Vec<CrossSpectra> = (0..jobs)
                 .map(|job| {
                     let mut w = WelchMatrix::new(channels, nperseg, 100.0);
@@ -1169,8 +1318,13 @@ mod tests {
                 })
                 .collect();
             let mut flat = vec![0.0; channels * jobs];
+            let mut gathered: Vec<f64> = Vec::new();
             let mut parked = Vec::new();
             for t in 0..len {
+                if (0..jobs).any(|job| t == stops(job)) {
+                    hold_chunk(&mut fed, |w| w, &gathered, jobs, &mut common);
+                    gathered.clear();
+                }
                 for (job, w) in fed.iter_mut().enumerate() {
                     if t == stops(job) {
                         parked.push(w.take());
@@ -1179,17 +1333,30 @@ mod tests {
                         flat[c * jobs + job] = value(job, c, t);
                     }
                 }
-                if hold_together(&mut fed, |w| w, &flat, jobs, &mut common) {
-                    let mut group: Vec<&mut WelchMatrix> = fed.iter_mut().flatten().collect();
-                    flush_together(&mut group, &mut common);
+                match chunk {
+                    None => {
+                        if hold_together(&mut fed, |w| w, &flat, jobs, &mut common) {
+                            let mut group: Vec<&mut WelchMatrix> =
+                                fed.iter_mut().flatten().collect();
+                            flush_together(&mut group, &mut common);
+                        }
+                    }
+                    Some(n) => {
+                        gathered.extend_from_slice(&flat);
+                        if gathered.len() == n * flat.len() {
+                            hold_chunk(&mut fed, |w| w, &gathered, jobs, &mut common);
+                            gathered.clear();
+                        }
+                    }
                 }
             }
+            hold_chunk(&mut fed, |w| w, &gathered, jobs, &mut common);
             let mut group: Vec<&mut WelchMatrix> = fed.iter_mut().flatten().collect();
             flush_together(&mut group, &mut common);
             common.settle(&mut group);
             for (job, w) in fed.iter_mut().enumerate() {
                 if let Some(w) = w {
-                    assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}");
+                    assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}, {chunk:?}");
                 }
             }
             assert_eq!(parked.len(), usize::from(jobs > 2));
