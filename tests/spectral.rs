@@ -1,7 +1,7 @@
 //! The spectral estimator and ordered conditioning against scipy and against the theory of
 //! partial coherence for signals built here with known answers.
 
-use mountsweep::spectral::{CrossSpectra, WelchMatrix, condition, welch_record};
+use mountsweep::spectral::{CrossSpectra, WelchMatrix, condition, summarize, welch_record};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -188,7 +188,7 @@ fn the_estimator_equals_the_plain_computation_for_odd_and_even_segment_counts() 
         let largest = plain.iter().flatten().map(|z| z.norm()).fold(0.0, f64::max);
         for (k, row) in plain.iter().enumerate() {
             for (ij, z) in row.iter().enumerate() {
-                let d = (ours.matrix[k][ij] - z).norm();
+                let d = (ours.bin(k)[ij] - z).norm();
                 assert!(
                     d < 1e-13 * largest,
                     "nperseg {nperseg}, {segments} segments, bin {k}, {ij}: {d:e}"
@@ -310,6 +310,12 @@ fn multiple_coherence_is_one_minus_noise_over_output_and_ignores_the_order() {
     let diff = mean_over_bins(&c.multiple) - mean_over_bins(&one_minus);
     assert!(diff.abs() < 0.02, "multiple vs 1 − S_nn/S_yy: {diff}");
 
+    // The sweep's summary, which keeps no frequency responses, is the full conditioning's.
+    let names = ["x1", "x2", "x3"];
+    let summary = summarize(&s, &names, 4 * nperseg);
+    assert_eq!(summary, c.summary(&names, 4 * nperseg, s.averages));
+    assert!(summary.partial.iter().all(Option::is_some) && summary.multiple.is_some());
+
     let reordered = streamed(&[x3, x1, x2, y], nperseg, 1.0);
     let c2 = condition(&reordered);
     for k in 1..c.multiple.len() {
@@ -363,6 +369,7 @@ fn a_still_input_has_no_usable_bins() {
     let y: Vec<f64> = x1.iter().zip(g.series(n)).map(|(x, e)| x + e).collect();
     let s = streamed(&[x1, still, y], 256, 1.0);
     let summary = condition(&s).summary(&["x1", "still"], 256, s.averages);
+    assert_eq!(summarize(&s, &["x1", "still"], 256), summary);
     assert!(summary.partial[0].is_some());
     assert_eq!(summary.partial[1], None);
     let j = summary.json();
@@ -392,10 +399,10 @@ fn still_channels_cost_nothing_and_change_no_number() {
     let largest = plain.iter().flatten().map(|z| z.norm()).fold(0.0, f64::max);
     for (k, row) in plain.iter().enumerate() {
         for (ij, z) in row.iter().enumerate() {
-            let d = (fresh.matrix[k][ij] - z).norm();
+            let d = (fresh.bin(k)[ij] - z).norm();
             assert!(d < 1e-13 * largest, "bin {k}, {ij}: {d:e}");
             if ij / 4 == 1 || ij % 4 == 1 {
-                assert_eq!(fresh.matrix[k][ij].norm(), 0.0, "bin {k}, {ij}");
+                assert_eq!(fresh.bin(k)[ij].norm(), 0.0, "bin {k}, {ij}");
             }
         }
     }

@@ -59,44 +59,139 @@ pub fn condition(s: &CrossSpectra) -> Conditioning {
         frf: vec![vec![vec![Complex64::new(0.0, 0.0); bins]; c]; q],
     };
     let mut g = vec![Complex64::new(0.0, 0.0); c * c];
+    let mut steps = vec![Step::default(); q];
     for k in 0..bins {
-        g.copy_from_slice(&s.matrix[k]);
-        let syy = g[q * c + q].re;
-        out.output_total[k] = syy;
-        for r in 0..q {
-            let srr = g[r * c + r].re;
-            let syy_r = g[q * c + q].re;
-            let sry = g[r * c + q];
-            out.input_psd[r][k] = srr;
-            out.output_psd[r][k] = syy_r;
-            let denom = srr * syy_r;
-            out.partial[r][k] = if denom > 0.0 {
-                sry.norm_sqr() / denom
-            } else {
-                f64::NAN
-            };
-            out.coherent_output[r][k] = if srr > 0.0 { sry.norm_sqr() / srr } else { 0.0 };
-            if srr > 0.0 {
-                // Schur complement: remove input r from every later channel.
-                for j in r + 1..c {
-                    let l_rj = g[r * c + j] / srr;
-                    out.frf[r][j][k] = l_rj;
-                    for i in r + 1..c {
-                        let s_ir = g[i * c + r];
-                        g[i * c + j] -= l_rj * s_ir;
-                    }
+        g.copy_from_slice(s.bin(k));
+        let bin = condition_bin(&mut g, &mut steps, |r, j, l_rj| out.frf[r][j][k] = l_rj);
+        for (r, step) in steps.iter().enumerate() {
+            out.partial[r][k] = step.partial();
+            out.input_psd[r][k] = step.srr;
+            out.output_psd[r][k] = step.syy;
+            out.coherent_output[r][k] = step.coherent_output();
+        }
+        out.residual[k] = bin.residual;
+        out.output_total[k] = bin.output_total;
+        out.multiple[k] = bin.multiple();
+    }
+    out
+}
+
+/// [`condition`]'s reductions (its [`Conditioning::summary`]) without what they do not read:
+/// the frequency responses and the coherent output spectra are not kept. `nperseg` is what
+/// the summary reports (the job's, before any decimation).
+pub fn summarize(s: &CrossSpectra, names: &[&str], nperseg: usize) -> CoherenceSummary {
+    let c = s.channels;
+    assert!(c >= 2, "at least one input and the output");
+    let q = c - 1;
+    let bins = s.bins();
+    let mut partial = vec![vec![0.0; bins]; q];
+    let mut input_psd = vec![vec![0.0; bins]; q];
+    let mut output_psd = vec![vec![0.0; bins]; q];
+    let (mut multiple, mut output_total) = (vec![0.0; bins], vec![0.0; bins]);
+    let mut g = vec![Complex64::new(0.0, 0.0); c * c];
+    let mut steps = vec![Step::default(); q];
+    for k in 0..bins {
+        g.copy_from_slice(s.bin(k));
+        let bin = condition_bin(&mut g, &mut steps, |_, _, _| {});
+        for (r, step) in steps.iter().enumerate() {
+            partial[r][k] = step.partial();
+            input_psd[r][k] = step.srr;
+            output_psd[r][k] = step.syy;
+        }
+        output_total[k] = bin.output_total;
+        multiple[k] = bin.multiple();
+    }
+    reductions(
+        names,
+        &partial,
+        &input_psd,
+        &output_psd,
+        (&multiple, &output_total),
+        (nperseg, s.averages),
+    )
+}
+
+/// What conditioning on input r finds at one bin, before input r is removed: S_rr·(r−1)!,
+/// S_yy·(r−1)! and S_ry·(r−1)!.
+#[derive(Debug, Clone, Copy, Default)]
+struct Step {
+    srr: f64,
+    syy: f64,
+    sry: Complex64,
+}
+
+impl Step {
+    /// γ²_ry·(r−1)!; NaN when a denominator is zero.
+    fn partial(&self) -> f64 {
+        let denom = self.srr * self.syy;
+        if denom > 0.0 {
+            self.sry.norm_sqr() / denom
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// S_y:r.
+    fn coherent_output(&self) -> f64 {
+        if self.srr > 0.0 {
+            self.sry.norm_sqr() / self.srr
+        } else {
+            0.0
+        }
+    }
+}
+
+/// One bin conditioned: S_yy and S_yy·q!.
+struct Bin {
+    output_total: f64,
+    residual: f64,
+}
+
+impl Bin {
+    /// γ²_y:x; NaN when S_yy is zero.
+    fn multiple(&self) -> f64 {
+        if self.output_total > 0.0 {
+            1.0 - self.residual / self.output_total
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+/// Conditions one bin's matrix `g` (c × c, S_ij at `i * c + j`, c = q + 1) in place, writing
+/// each input's [`Step`] to `steps` (q of them) and handing each L_rj to `frf(r, j, L_rj)`.
+#[inline(always)]
+fn condition_bin(
+    g: &mut [Complex64],
+    steps: &mut [Step],
+    mut frf: impl FnMut(usize, usize, Complex64),
+) -> Bin {
+    let q = steps.len();
+    let c = q + 1;
+    let output_total = g[q * c + q].re;
+    for (r, step) in steps.iter_mut().enumerate() {
+        let srr = g[r * c + r].re;
+        *step = Step {
+            srr,
+            syy: g[q * c + q].re,
+            sry: g[r * c + q],
+        };
+        if srr > 0.0 {
+            // Schur complement: remove input r from every later channel.
+            for j in r + 1..c {
+                let l_rj = g[r * c + j] / srr;
+                frf(r, j, l_rj);
+                for i in r + 1..c {
+                    let s_ir = g[i * c + r];
+                    g[i * c + j] -= l_rj * s_ir;
                 }
             }
         }
-        let residual = g[q * c + q].re;
-        out.residual[k] = residual;
-        out.multiple[k] = if syy > 0.0 {
-            1.0 - residual / syy
-        } else {
-            f64::NAN
-        };
     }
-    out
+    Bin {
+        output_total,
+        residual: g[q * c + q].re,
+    }
 }
 
 /// Min, max and RMS of a function over the bins used (MODEL.md §7).
@@ -162,18 +257,37 @@ pub struct CoherenceSummary {
 impl Conditioning {
     /// The MODEL.md §7 reductions, with `names` for the inputs.
     pub fn summary(&self, names: &[&str], nperseg: usize, averages: usize) -> CoherenceSummary {
-        let partial = (0..self.inputs)
-            .map(|i| reduce(&self.partial[i], &[&self.input_psd[i], &self.output_psd[i]]))
-            .collect();
-        CoherenceSummary {
-            inputs: names.iter().map(|s| s.to_string()).collect(),
-            partial,
-            multiple: reduce(&self.multiple, &[&self.output_total]),
-            nperseg,
-            averages,
-            band_hz: None,
-            decimation: 1,
-        }
+        reductions(
+            names,
+            &self.partial,
+            &self.input_psd,
+            &self.output_psd,
+            (&self.multiple, &self.output_total),
+            (nperseg, averages),
+        )
+    }
+}
+
+/// The partial coherences reduced over the bins where their denominators S_ii·(i−1)! and
+/// S_yy·(i−1)! are not degenerate, the multiple coherence where S_yy is not.
+fn reductions(
+    names: &[&str],
+    partial: &[Vec<f64>],
+    input_psd: &[Vec<f64>],
+    output_psd: &[Vec<f64>],
+    (multiple, output_total): (&[f64], &[f64]),
+    (nperseg, averages): (usize, usize),
+) -> CoherenceSummary {
+    CoherenceSummary {
+        inputs: names.iter().map(|s| s.to_string()).collect(),
+        partial: (0..partial.len())
+            .map(|i| reduce(&partial[i], &[&input_psd[i], &output_psd[i]]))
+            .collect(),
+        multiple: reduce(multiple, &[output_total]),
+        nperseg,
+        averages,
+        band_hz: None,
+        decimation: 1,
     }
 }
 

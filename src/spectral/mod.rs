@@ -10,7 +10,7 @@ pub mod conditioning;
 pub mod welch;
 
 pub use band::{Band, Decimator};
-pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition};
+pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition, summarize};
 pub use welch::{CrossSpectra, WelchMatrix, analysis_bytes, welch_record};
 
 use crate::integrate::{Observer, Sample};
@@ -116,7 +116,7 @@ impl HeatCoherence {
     pub fn spectra(&mut self) -> CrossSpectra {
         let mut s = self.welch.finish();
         let last = self.band.last_bin(s.bins(), s.fs_hz / s.nperseg as f64);
-        s.matrix.truncate(last + 1);
+        s.truncate_bins(last + 1);
         s
     }
 
@@ -129,7 +129,7 @@ impl HeatCoherence {
     /// band's bins.
     pub fn summary(&mut self) -> CoherenceSummary {
         let s = self.spectra();
-        let mut summary = condition(&s).summary(&INPUTS, self.nperseg, s.averages);
+        let mut summary = summarize(&s, &INPUTS, self.nperseg);
         summary.band_hz = self.band.limit_hz;
         summary.decimation = self.band.factor;
         summary

@@ -40,14 +40,26 @@ pub struct CrossSpectra {
     pub fs_hz: f64,
     /// Number of segments averaged, n_d.
     pub averages: usize,
-    /// `matrix[bin][i * channels + j]` = S_ij (units² / Hz); Hermitian, S_ji = conj(S_ij).
-    pub matrix: Vec<Vec<Complex64>>,
+    /// `matrix[(bin * channels + i) * channels + j]` = S_ij (units² / Hz); Hermitian,
+    /// S_ji = conj(S_ij).
+    pub matrix: Vec<Complex64>,
 }
 
 impl CrossSpectra {
-    /// Number of bins, N/2 + 1.
+    /// Number of bins, N/2 + 1 (or fewer, when cut at a band's edge).
     pub fn bins(&self) -> usize {
-        self.matrix.len()
+        self.matrix.len() / (self.channels * self.channels)
+    }
+
+    /// Bin k's matrix, S_ij at `i * channels + j`.
+    pub fn bin(&self, k: usize) -> &[Complex64] {
+        let cc = self.channels * self.channels;
+        &self.matrix[k * cc..][..cc]
+    }
+
+    /// Keeps bins 0 … n − 1.
+    pub fn truncate_bins(&mut self, n: usize) {
+        self.matrix.truncate(n * self.channels * self.channels);
     }
 
     /// Frequency of bin k (Hz).
@@ -57,7 +69,7 @@ impl CrossSpectra {
 
     /// S_ij at bin k.
     pub fn get(&self, k: usize, i: usize, j: usize) -> Complex64 {
-        self.matrix[k][i * self.channels + j]
+        self.bin(k)[i * self.channels + j]
     }
 }
 
@@ -301,8 +313,8 @@ impl WelchMatrix {
         let scale = 1.0 / (self.fs_hz * wsum);
         let averages = self.segments.max(1) as f64;
         let nyquist_doubled = self.nperseg % 2 == 1;
-        let mut matrix = vec![vec![Complex64::new(0.0, 0.0); c * c]; bins];
-        for (k, row) in matrix.iter_mut().enumerate() {
+        let mut matrix = vec![Complex64::new(0.0, 0.0); bins * c * c];
+        for (k, row) in matrix.chunks_exact_mut(c * c).enumerate() {
             let one_sided = if k == 0 || (k == bins - 1 && !nyquist_doubled) {
                 1.0
             } else {
@@ -785,6 +797,32 @@ impl Transform {
     /// The spectrum of `segment`, its mean removed and windowed, into `re`, `im` (N/2 + 1
     /// bins each).
     fn run(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                unsafe { self.run_avx512(segment, window, re, im) };
+                return;
+            }
+        }
+        self.run_portable(segment, window, re, im);
+    }
+
+    /// The same passes compiled for AVX-512F (no FMA: the same bits); the FFT picks its own.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(
+        &mut self,
+        segment: &[f64],
+        window: &[f64],
+        re: &mut [f64],
+        im: &mut [f64],
+    ) {
+        self.run_portable(segment, window, re, im);
+    }
+
+    #[inline(always)]
+    fn run_portable(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Even {
                 fft,
@@ -824,6 +862,7 @@ fn as_reals(z: &mut [Complex64]) -> &mut [f64] {
 }
 
 /// `out` = (x − mean)·w over the segment x, the mean being [`sum`] of x over its length.
+#[inline(always)]
 fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
     let mean = sum(x) / x.len() as f64;
     for ((o, &x), &w) in out.iter_mut().zip(x).zip(window) {
@@ -833,14 +872,14 @@ fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
 
 /// A sum of f64 in eight interleaved partial sums, x[t] in partial t mod 8: a fixed order (so
 /// reproducible) that does not wait on one addition's latency per element.
+#[inline(always)]
 fn sum(x: &[f64]) -> f64 {
     let mut lanes = [0.0f64; 8];
     let chunks = x.chunks_exact(8);
     let rest = chunks.remainder();
     for chunk in chunks {
-        for (lane, &v) in lanes.iter_mut().zip(chunk) {
-            *lane += v;
-        }
+        let chunk: &[f64; 8] = chunk.try_into().expect("chunks of eight");
+        lanes = std::array::from_fn(|i| lanes[i] + chunk[i]);
     }
     let mut total = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
         + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
@@ -855,33 +894,8 @@ fn sum(x: &[f64]) -> f64 {
 /// d = Z − Z', t = 0.5·e^(−2πik/N),
 /// X[k] = (½s.re + s.im·t.re + d.re·t.im) + i(½d.im + s.im·t.im − d.re·t.re) and X[N/2 − k]
 /// the same two terms subtracted the other way.
-fn untangle(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64], im: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F, checked just above.
-            unsafe { untangle_avx512(z, t_re, t_im, re, im) };
-            return;
-        }
-    }
-    untangle_portable(z, t_re, t_im, re, im);
-}
-
-/// The same pass compiled for AVX-512F (no FMA: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn untangle_avx512(
-    z: &[Complex64],
-    t_re: &[f64],
-    t_im: &[f64],
-    re: &mut [f64],
-    im: &mut [f64],
-) {
-    untangle_portable(z, t_re, t_im, re, im);
-}
-
 #[inline(always)]
-fn untangle_portable(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64], im: &mut [f64]) {
+fn untangle(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64], im: &mut [f64]) {
     let half = z.len();
     re[0] = z[0].re + z[0].im;
     im[0] = 0.0;
@@ -1090,30 +1104,15 @@ unsafe fn accumulate_avx2(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64])
 fn accumulate_portable(p: &Pending<'_>, layout: &SumLayout, sums: &mut [f64]) {
     let whole = layout.bins / BLOCK;
     let size = BLOCK * layout.arrays;
-    // The pairs a pass adds to are a few stretches of each block, too short for the
-    // prefetchers to find before they end: each block's are asked for while the one before
-    // is added to.
-    let lines: Vec<(usize, usize)> = (0..p.wanted.len())
-        .filter(|&pair| p.wanted[pair])
-        .map(|pair| {
-            let arrays = 1 + usize::from(layout.im(pair).is_some());
-            (layout.re(pair) * BLOCK, arrays * BLOCK)
-        })
-        .collect();
     let (blocks, tail) = sums.split_at_mut(whole * size);
     for b in 0..whole {
-        if b + 1 < whole {
-            let next = &blocks[(b + 1) * size..][..size];
-            for &(at, len) in &lines {
-                prefetch(&next[at..at + len]);
-            }
-        }
-        let block = &mut blocks[b * size..][..size];
+        let (block, rest) = blocks[b * size..].split_at_mut(size);
+        let next = (b + 1 < whole).then(|| &rest[..size]);
         if p.segments == BATCH {
-            add_block::<BATCH>(p, 0, b * BLOCK, layout, block);
+            add_block::<BATCH>(p, 0, b * BLOCK, layout, block, next);
         } else {
             for s in 0..p.segments {
-                add_block::<1>(p, s, b * BLOCK, layout, block);
+                add_block::<1>(p, s, b * BLOCK, layout, block, next.filter(|_| s == 0));
             }
         }
     }
@@ -1138,13 +1137,25 @@ fn prefetch(x: &[f64]) {
 
 /// Adds the S segments from `first` on to the block of bins from `start`.
 #[inline(always)]
+///
+/// The pairs a pass adds to are a few stretches of each block, too short for the hardware
+/// prefetchers to find before they end: each pair's arrays in the `next` block are asked
+/// for as the pair is added to in this one, spread over the pass rather than all at once
+/// (a burst of them waits for the cache's line-fill buffers).
 fn add_block<const S: usize>(
     p: &Pending<'_>,
     first: usize,
     start: usize,
     layout: &SumLayout,
     block: &mut [f64],
+    next: Option<&[f64]>,
 ) {
+    let ahead = |pair: usize| {
+        if let Some(next) = next {
+            let arrays = 1 + usize::from(layout.im(pair).is_some());
+            prefetch(&next[layout.re(pair) * BLOCK..][..arrays * BLOCK]);
+        }
+    };
     let c = p.channels;
     let spectra = |ch: usize, part: usize| -> [&[f64; BLOCK]; S] {
         std::array::from_fn(|s| fixed(p.spectrum(first + s, ch, part, start)))
@@ -1153,6 +1164,7 @@ fn add_block<const S: usize>(
     for i in 0..c {
         let (ar, ai) = (spectra(i, 0), spectra(i, 1));
         if p.wanted[pair] {
+            ahead(pair);
             let sr = fixed_mut(&mut block[layout.re(pair) * BLOCK..]);
             // conj(a)·a = ar·ar + ai·ai, real.
             for k in 0..BLOCK {
@@ -1169,6 +1181,7 @@ fn add_block<const S: usize>(
                 pair += 1;
                 continue;
             }
+            ahead(pair);
             let (br, bi) = (spectra(j, 0), spectra(j, 1));
             let im = layout.im(pair).expect("off the diagonal");
             let (low, high) = block.split_at_mut(im * BLOCK);
