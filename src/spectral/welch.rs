@@ -155,15 +155,20 @@ impl Held {
         self.samples[c * self.stride + self.filled] = x;
     }
 
-    /// Sets the next `n` samples of each of `channels`, `fill(c, row)` writing channel c's,
-    /// and moves on past them (`n` at most the room left).
+    /// Writes the next `n` samples of each of `channels`, `fill(c, row)` writing channel c's
+    /// (`n` at most the room left); the caller moves `filled` on past them.
     #[inline(always)]
     fn put_run(&mut self, channels: &[usize], n: usize, fill: impl Fn(usize, &mut [f64])) {
-        debug_assert!(self.filled + n <= self.capacity);
         for &c in channels {
-            fill(c, &mut self.samples[c * self.stride + self.filled..][..n]);
+            fill(c, self.row_mut(c, n));
         }
-        self.filled += n;
+    }
+
+    /// Channel c's next `n` samples, to be written (`n` at most the room left).
+    #[inline(always)]
+    fn row_mut(&mut self, c: usize, n: usize) -> &mut [f64] {
+        debug_assert!(self.filled + n <= self.capacity);
+        &mut self.samples[c * self.stride + self.filled..][..n]
     }
 
     /// Moves on to the next sample; true when the segments held are complete.
@@ -528,27 +533,80 @@ pub fn hold_chunk<E>(
             hold_together(estimators, &welch, sample(t), lanes, common);
             t += 1;
         } else {
-            let lane_run = |lane: usize, c: usize, to: &mut [f64]| {
-                for (k, x) in to.iter_mut().enumerate() {
-                    *x = chunk[(t + k) * width + c * lanes + lane];
+            let rows = &chunk[t * width..(t + run) * width];
+            common.held.put_run(&common.alike, run, |c, to| {
+                for (x, row) in to.iter_mut().zip(rows.chunks_exact(width)) {
+                    *x = row[c * lanes + first];
                 }
-            };
-            common
-                .held
-                .put_run(&common.alike, run, |c, to| lane_run(first, c, to));
-            for (i, e) in estimators.iter_mut().enumerate() {
-                if let Some(e) = e {
-                    welch(e)
-                        .held
-                        .put_run(&common.kept, run, |c, to| lane_run(i, c, to));
+            });
+            for &c in &common.kept {
+                let at = c * lanes;
+                match lanes {
+                    8 => hand_lanes::<E, 8>(estimators, &welch, rows, width, c, at),
+                    4 => hand_lanes::<E, 4>(estimators, &welch, rows, width, c, at),
+                    2 => hand_lanes::<E, 2>(estimators, &welch, rows, width, c, at),
+                    _ => {
+                        for (i, e) in estimators.iter_mut().enumerate() {
+                            if let Some(e) = e {
+                                let to = welch(e).held.row_mut(c, run);
+                                for (x, row) in to.iter_mut().zip(rows.chunks_exact(width)) {
+                                    *x = row[at + i];
+                                }
+                            }
+                        }
+                    }
                 }
             }
+            for e in estimators.iter_mut().flatten() {
+                welch(e).held.filled += run;
+            }
+            common.held.filled += run;
             t += run;
         }
         if common.held.filled == common.held.capacity {
             let mut group: Vec<&mut WelchMatrix> =
                 estimators.iter_mut().flatten().map(&welch).collect();
             flush_together(&mut group, common);
+        }
+    }
+}
+
+/// Copies channel c of every lane with an estimator (`rows[k * width + at + i]`, sample k of
+/// lane i) into that estimator's row of c, L samples of L lanes at a time: the block read as
+/// L rows and written as L columns, rather than each sample read from a row of its own.
+#[inline(always)]
+fn hand_lanes<E, const L: usize>(
+    estimators: &mut [Option<E>],
+    welch: &impl Fn(&mut E) -> &mut WelchMatrix,
+    rows: &[f64],
+    width: usize,
+    c: usize,
+    at: usize,
+) {
+    let run = rows.len() / width;
+    let mut to: [Option<&mut [f64]>; L] = std::array::from_fn(|_| None);
+    for (to, e) in to.iter_mut().zip(estimators.iter_mut()) {
+        *to = e.as_mut().map(|e| welch(e).held.row_mut(c, run));
+    }
+    let whole = run / L * L;
+    for k in (0..whole).step_by(L) {
+        let block: [[f64; L]; L] = std::array::from_fn(|u| {
+            rows[(k + u) * width + at..][..L]
+                .try_into()
+                .expect("L lanes")
+        });
+        for (i, to) in to.iter_mut().enumerate() {
+            if let Some(to) = to {
+                let column: [f64; L] = std::array::from_fn(|u| block[u][i]);
+                to[k..k + L].copy_from_slice(&column);
+            }
+        }
+    }
+    for (i, to) in to.iter_mut().enumerate() {
+        if let Some(to) = to {
+            for k in whole..run {
+                to[k] = rows[k * width + at + i];
+            }
         }
     }
 }
