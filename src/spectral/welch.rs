@@ -500,7 +500,7 @@ pub fn hold_chunk<E>(
     common: &mut Common,
 ) {
     let width = common.same.len() * lanes;
-    debug_assert!(estimators.len() <= lanes && chunk.len().is_multiple_of(width));
+    debug_assert!(estimators.len() <= lanes && lanes <= 64 && chunk.len().is_multiple_of(width));
     let fed = fed_lanes(estimators);
     if fed == 0 {
         return;
@@ -508,14 +508,13 @@ pub fn hold_chunk<E>(
     let first = fed.trailing_zeros() as usize;
     let sample = |t: usize| &chunk[t * width..][..width];
     let samples = chunk.len() / width;
-    let fed_bits: Vec<u64> = (0..lanes)
-        .map(|i| 0u64.wrapping_sub((fed >> i) & 1))
-        .collect();
+    let fed_bits: [u64; 64] = std::array::from_fn(|i| 0u64.wrapping_sub((fed >> i) & 1));
+    let fed_bits = &fed_bits[..lanes];
     let rows = Rows {
         width,
         lanes,
         first,
-        fed: &fed_bits,
+        fed: fed_bits,
     };
     let mut t = 0;
     while t < samples {
