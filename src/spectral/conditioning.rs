@@ -80,18 +80,41 @@ pub fn condition(s: &CrossSpectra) -> Conditioning {
 /// the frequency responses and the coherent output spectra are not kept. `nperseg` is what
 /// the summary reports (the job's, before any decimation).
 pub fn summarize(s: &CrossSpectra, names: &[&str], nperseg: usize) -> CoherenceSummary {
-    let c = s.channels;
+    summarize_bins(
+        s.channels,
+        s.bins(),
+        |each| {
+            for k in 0..s.bins() {
+                each(k, s.bin(k));
+            }
+            s.averages
+        },
+        names,
+        nperseg,
+    )
+}
+
+/// [`summarize`] of a matrix of `channels` channels and `bins` bins that `matrix` hands over
+/// a bin at a time — `matrix(each)` calls `each(k, S)` for every bin k in order and returns
+/// the number of segments averaged — so that the whole matrix need not be built.
+pub fn summarize_bins(
+    channels: usize,
+    bins: usize,
+    matrix: impl FnOnce(&mut dyn FnMut(usize, &[Complex64])) -> usize,
+    names: &[&str],
+    nperseg: usize,
+) -> CoherenceSummary {
+    let c = channels;
     assert!(c >= 2, "at least one input and the output");
     let q = c - 1;
-    let bins = s.bins();
     let mut partial = vec![vec![0.0; bins]; q];
     let mut input_psd = vec![vec![0.0; bins]; q];
     let mut output_psd = vec![vec![0.0; bins]; q];
     let (mut multiple, mut output_total) = (vec![0.0; bins], vec![0.0; bins]);
     let mut g = vec![Complex64::new(0.0, 0.0); c * c];
     let mut steps = vec![Step::default(); q];
-    for k in 0..bins {
-        g.copy_from_slice(s.bin(k));
+    let averages = matrix(&mut |k, bin| {
+        g.copy_from_slice(bin);
         let bin = condition_bin(&mut g, &mut steps, |_, _, _| {});
         for (r, step) in steps.iter().enumerate() {
             partial[r][k] = step.partial();
@@ -100,14 +123,14 @@ pub fn summarize(s: &CrossSpectra, names: &[&str], nperseg: usize) -> CoherenceS
         }
         output_total[k] = bin.output_total;
         multiple[k] = bin.multiple();
-    }
+    });
     reductions(
         names,
         &partial,
         &input_psd,
         &output_psd,
         (&multiple, &output_total),
-        (nperseg, s.averages),
+        (nperseg, averages),
     )
 }
 

@@ -10,7 +10,9 @@ pub mod conditioning;
 pub mod welch;
 
 pub use band::{Band, Decimator};
-pub use conditioning::{CoherenceSummary, Conditioning, Reduction, condition, summarize};
+pub use conditioning::{
+    CoherenceSummary, Conditioning, Reduction, condition, summarize, summarize_bins,
+};
 pub use welch::{CrossSpectra, WelchMatrix, analysis_bytes, welch_record};
 
 use crate::integrate::{Observer, Sample};
@@ -128,8 +130,18 @@ impl HeatCoherence {
     /// The partial and multiple coherences of the heat flux with the eight inputs, over the
     /// band's bins.
     pub fn summary(&mut self) -> CoherenceSummary {
-        let s = self.spectra();
-        let mut summary = summarize(&s, &INPUTS, self.nperseg);
+        let w = &mut self.welch;
+        let bins = self
+            .band
+            .last_bin(w.nperseg() / 2 + 1, w.fs_hz() / w.nperseg() as f64)
+            + 1;
+        let mut summary = summarize_bins(
+            CHANNELS,
+            bins,
+            |each| w.finish_by_bin(bins, each),
+            &INPUTS,
+            self.nperseg,
+        );
         summary.band_hz = self.band.limit_hz;
         summary.decimation = self.band.factor;
         summary

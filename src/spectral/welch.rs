@@ -215,6 +215,16 @@ impl WelchMatrix {
         self.channels
     }
 
+    /// The segment length (samples).
+    pub fn nperseg(&self) -> usize {
+        self.nperseg
+    }
+
+    /// The sampling frequency (Hz).
+    pub fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
     /// Forgets every sample seen, keeping the FFT plan and the buffers.
     pub fn reset(&mut self) {
         self.held.filled = 0;
@@ -314,35 +324,10 @@ impl WelchMatrix {
         self.flush();
         let c = self.channels;
         let bins = self.nperseg / 2 + 1;
-        let wsum: f64 = self.window.iter().map(|w| w * w).sum();
-        let scale = 1.0 / (self.fs_hz * wsum);
-        let averages = self.segments.max(1) as f64;
-        let nyquist_doubled = self.nperseg % 2 == 1;
         let mut matrix = vec![Complex64::new(0.0, 0.0); bins * c * c];
+        let scale = self.scale();
         for (k, row) in matrix.chunks_exact_mut(c * c).enumerate() {
-            let one_sided = if k == 0 || (k == bins - 1 && !nyquist_doubled) {
-                1.0
-            } else {
-                2.0
-            };
-            let factor = scale * one_sided / averages;
-            let (block, width, offset) = self.layout.block_of(k);
-            let sums = &self.sums[block..];
-            let mut p = 0;
-            for i in 0..c {
-                for j in i..c {
-                    let re = sums[self.layout.re(p) * width + offset];
-                    let im = match self.layout.im(p) {
-                        Some(a) => sums[a * width + offset],
-                        // conj(Xᵢ)·Xᵢ has an imaginary part of ar·ai − ai·ar = +0 exactly.
-                        None => 0.0,
-                    };
-                    let z = Complex64::new(re, im) * factor;
-                    row[i * c + j] = z;
-                    row[j * c + i] = z.conj();
-                    p += 1;
-                }
-            }
+            self.bin_into(k, scale, row);
         }
         CrossSpectra {
             channels: c,
@@ -350,6 +335,63 @@ impl WelchMatrix {
             fs_hz: self.fs_hz,
             averages: self.segments,
             matrix,
+        }
+    }
+
+    /// [`finish`](Self::finish) a bin at a time, without the whole matrix: the segments still
+    /// held are transformed and added, then `each(k, S)` sees bin k's matrix (S_ij at
+    /// `i * channels + j`) for k < `bins`, the same numbers `finish` would hold. Returns the
+    /// number of segments averaged.
+    pub fn finish_by_bin(
+        &mut self,
+        bins: usize,
+        mut each: impl FnMut(usize, &[Complex64]),
+    ) -> usize {
+        self.flush();
+        let c = self.channels;
+        let scale = self.scale();
+        let mut row = vec![Complex64::new(0.0, 0.0); c * c];
+        for k in 0..bins.min(self.nperseg / 2 + 1) {
+            self.bin_into(k, scale, &mut row);
+            each(k, &row);
+        }
+        self.segments
+    }
+
+    /// 1/(fs Σw²), the density scaling.
+    fn scale(&self) -> f64 {
+        let wsum: f64 = self.window.iter().map(|w| w * w).sum();
+        1.0 / (self.fs_hz * wsum)
+    }
+
+    /// Bin k's averaged, scaled matrix into `row`.
+    fn bin_into(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+        let c = self.channels;
+        let bins = self.nperseg / 2 + 1;
+        let averages = self.segments.max(1) as f64;
+        let nyquist_doubled = self.nperseg % 2 == 1;
+        let one_sided = if k == 0 || (k == bins - 1 && !nyquist_doubled) {
+            1.0
+        } else {
+            2.0
+        };
+        let factor = scale * one_sided / averages;
+        let (block, width, offset) = self.layout.block_of(k);
+        let sums = &self.sums[block..];
+        let mut p = 0;
+        for i in 0..c {
+            for j in i..c {
+                let re = sums[self.layout.re(p) * width + offset];
+                let im = match self.layout.im(p) {
+                    Some(a) => sums[a * width + offset],
+                    // conj(Xᵢ)·Xᵢ has an imaginary part of ar·ai − ai·ar = +0 exactly.
+                    None => 0.0,
+                };
+                let z = Complex64::new(re, im) * factor;
+                row[i * c + j] = z;
+                row[j * c + i] = z.conj();
+                p += 1;
+            }
         }
     }
 }
@@ -1430,6 +1472,31 @@ mod tests {
                 }
             }
             assert_eq!(parked.len(), usize::from(jobs > 2));
+        }
+    }
+
+    /// Bin by bin, the estimator hands over the matrix `finish` builds, bit for bit, and as
+    /// many bins as asked for.
+    #[test]
+    fn the_matrix_bin_by_bin_is_the_whole_matrix() {
+        for (nperseg, len) in [(64, 1000), (65, 777), (16, 8)] {
+            let mut w = WelchMatrix::new(3, nperseg, 50.0);
+            for t in 0..len {
+                let x = t as f64;
+                w.push(&[
+                    (0.3 * x).sin(),
+                    (0.07 * x).cos() + 0.5,
+                    (0.3 * x).sin() * x.sqrt(),
+                ]);
+            }
+            let whole = w.finish();
+            let mut seen = Vec::new();
+            let averages = w.finish_by_bin(whole.bins() - 2, |k, row| {
+                assert_eq!(row, whole.bin(k), "nperseg {nperseg}, bin {k}");
+                seen.push(k);
+            });
+            assert_eq!(averages, whole.averages);
+            assert_eq!(seen, (0..whole.bins() - 2).collect::<Vec<_>>());
         }
     }
 
