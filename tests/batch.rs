@@ -370,3 +370,22 @@ fn jobs_of_one_replicate_share_their_inputs_and_equal_the_scalar_job() {
         assert_every_path_equals(&jobs, &scalar, what);
     }
 }
+
+/// Jobs of one batch analysed with segments of different lengths (even and odd) and one
+/// without analysis: each estimator is handed its own lane and flushed on its own.
+#[test]
+fn estimators_of_different_segment_lengths_share_a_batch() {
+    let jobs: Vec<(Model, u64)> = [
+        vec![],
+        vec!["spectral.nperseg=1000"],
+        vec!["spectral.nperseg=777", "mounts.k1=900"],
+        vec!["spectral.enabled=false"],
+        vec!["spectral.nperseg=4096"],
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, sets)| (model("paper-classic", sets), 11 + i as u64))
+    .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert_every_path_equals(&jobs, &scalar, "segment lengths");
+}

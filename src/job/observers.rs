@@ -4,7 +4,7 @@
 use crate::integrate::{Observer, Outcome, Sample, Status};
 use crate::lanes::Real;
 use crate::observe::{Curves, FluxStats, MotionStats, Trace};
-use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_chunk};
+use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_chunk, hold_each};
 use crate::spectral::{CHANNELS, CoherenceSummary, Conditioning, Decimator, HeatCoherence};
 
 use super::JobOptions;
@@ -20,9 +20,11 @@ pub(super) struct Observers<V> {
     /// multiply-adds is one channel of eight jobs rather than eight channels and a half-empty
     /// group of one.
     shared: Option<(Decimator, Vec<f64>)>,
-    /// When the estimators are alike and more than one: what their jobs have in common, the
-    /// estimators being fed through it and flushed together.
-    together: Option<Together>,
+    /// The samples gathered for the estimators, on the batched path when each estimator is
+    /// fed the batch's samples as they are or through `shared`; with what their jobs have in
+    /// common when the estimators are alike and more than one, fed through it and flushed
+    /// together.
+    gathered: Option<Gathered>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
@@ -82,8 +84,12 @@ impl<V: Real> Observers<V> {
                 enlist(e.welch_mut(), common);
             }
         }
-        let together = together.map(|common| Together {
-            common,
+        // Every estimator fed the batch's samples as they are, or all through `shared`.
+        let any = estimators.iter().flatten().next().is_some();
+        let undecimated = estimators.iter().flatten().all(|e| e.band().factor == 1);
+        let batched = together.is_some() || shared.is_some() || undecimated;
+        let gathered = (!scalar && any && batched).then(|| Gathered {
+            common: together,
             chunk: vec![0.0; CHUNK * CHANNELS * lanes],
             samples: 0,
         });
@@ -92,7 +98,7 @@ impl<V: Real> Observers<V> {
             motion: MotionStats::default(),
             spectral: estimators,
             shared,
-            together,
+            gathered,
             parked: Vec::new(),
             retired: vec![None; lanes],
             trace: options
@@ -105,11 +111,13 @@ impl<V: Real> Observers<V> {
 
     /// What the observers saw of lane `i`'s job, which ended in `outcome`.
     pub fn of_lane(&mut self, i: usize, outcome: &Outcome) -> Seen {
-        if let Some(mut together) = self.together.take() {
-            together.drain(&mut self.spectral);
-            let mut group = group(&mut self.spectral);
-            flush_together(&mut group, &mut together.common);
-            together.common.settle(&mut group);
+        if let Some(mut gathered) = self.gathered.take() {
+            gathered.drain(&mut self.spectral);
+            if let Some(common) = &mut gathered.common {
+                let mut group = group(&mut self.spectral);
+                flush_together(&mut group, common);
+                common.settle(&mut group);
+            }
         }
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
@@ -143,9 +151,9 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
-        if let Some(together) = &mut self.together {
+        if let Some(gathered) = &mut self.gathered {
             let width = CHANNELS * V::LANES;
-            let slot = &mut together.chunk[together.samples * width..][..width];
+            let slot = &mut gathered.chunk[gathered.samples * width..][..width];
             let stored = match &mut self.shared {
                 Some((decimator, input)) => {
                     fill(input, s);
@@ -160,22 +168,13 @@ impl<V: Real> Observer<V> for Observers<V> {
                 }
             };
             if stored {
-                together.samples += 1;
-                if together.samples == CHUNK {
-                    together.drain(&mut self.spectral);
-                }
-            }
-        } else if let Some((decimator, vectors)) = &mut self.shared {
-            fill(vectors, s);
-            if let Some(y) = decimator.push(vectors) {
-                for (i, c) in self.spectral.iter_mut().enumerate() {
-                    if let Some(c) = c {
-                        let sample: [f64; CHANNELS] = std::array::from_fn(|k| y[k * V::LANES + i]);
-                        c.push_decimated(&sample);
-                    }
+                gathered.samples += 1;
+                if gathered.samples == CHUNK {
+                    gathered.drain(&mut self.spectral);
                 }
             }
         } else {
+            // One job, or estimators each with a filter of its own.
             for (i, c) in self.spectral.iter_mut().enumerate() {
                 if let Some(c) = c {
                     c.observe_lane(s, i);
@@ -206,15 +205,16 @@ impl<V: Real> Observer<V> for Observers<V> {
 /// rows a run at a time.
 const CHUNK: usize = 32;
 
-/// Estimators fed together ([`hold_chunk`]) and the samples not yet handed to them.
-struct Together {
-    common: Common,
+/// The samples not yet handed to the estimators, and what the estimators fed together
+/// ([`hold_chunk`]) have in common; without it each is handed its own lane ([`hold_each`]).
+struct Gathered {
+    common: Option<Common>,
     /// Sample t's channel c of lane i at `(t * CHANNELS + c) * LANES + i`, for t < `samples`.
     chunk: Vec<f64>,
     samples: usize,
 }
 
-impl Together {
+impl Gathered {
     /// Hands the samples gathered to the estimators.
     fn drain(&mut self, spectral: &mut [Option<HeatCoherence>]) {
         #[cfg(target_arch = "x86_64")]
@@ -248,13 +248,11 @@ impl Together {
     fn drain_portable(&mut self, spectral: &mut [Option<HeatCoherence>]) {
         let lanes = self.chunk.len() / (CHUNK * CHANNELS);
         let gathered = &self.chunk[..self.samples * CHANNELS * lanes];
-        hold_chunk(
-            spectral,
-            HeatCoherence::welch_mut,
-            gathered,
-            lanes,
-            &mut self.common,
-        );
+        let welch = HeatCoherence::welch_mut;
+        match &mut self.common {
+            Some(common) => hold_chunk(spectral, welch, gathered, lanes, common),
+            None => hold_each(spectral, welch, gathered, lanes),
+        }
         self.samples = 0;
     }
 }

@@ -91,13 +91,6 @@ impl HeatCoherence {
         decimator_for(self.band, self.fs_hz, jobs)
     }
 
-    /// Feeds a sample that has already been through this estimator's anti-alias filter and
-    /// decimation (by a [`decimator`](Self::decimator) serving several jobs side by side).
-    #[inline(always)]
-    pub fn push_decimated(&mut self, sample: &[f64]) {
-        self.welch.push(sample);
-    }
-
     /// The estimator itself, for feeding it with others ([`welch::flush_together`]).
     pub fn welch_mut(&mut self) -> &mut WelchMatrix {
         &mut self.welch

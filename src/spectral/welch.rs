@@ -612,6 +612,43 @@ pub fn hold_chunk<E>(
     }
 }
 
+/// Feeds each estimator of a batch its own lane of a run of samples laid out as
+/// [`hold_chunk`]'s (`chunk[t * width..][..width]` sample t, channel c of lane i at
+/// `c * lanes + i`), a channel's run at a time, flushing each whenever its segments are
+/// complete: for estimators that share nothing, each as [`WelchMatrix::push`] would be fed.
+#[inline(always)]
+pub fn hold_each<E>(
+    estimators: &mut [Option<E>],
+    welch: impl Fn(&mut E) -> &mut WelchMatrix,
+    chunk: &[f64],
+    lanes: usize,
+) {
+    for (i, e) in estimators.iter_mut().enumerate() {
+        let Some(e) = e else {
+            continue;
+        };
+        let w = welch(e);
+        let width = w.channels * lanes;
+        let samples = chunk.len() / width;
+        let mut t = 0;
+        while t < samples {
+            let run = (samples - t).min(w.held.capacity - w.held.filled);
+            let rows = &chunk[t * width..(t + run) * width];
+            for c in 0..w.channels {
+                let to = w.held.row_mut(c, run);
+                for (x, row) in to.iter_mut().zip(rows.chunks_exact(width)) {
+                    *x = row[c * lanes + i];
+                }
+            }
+            w.held.filled += run;
+            t += run;
+            if w.held.filled == w.held.capacity {
+                w.flush();
+            }
+        }
+    }
+}
+
 /// Copies channel c of every lane with an estimator (`rows[k * width + at + i]`, sample k of
 /// lane i) into that estimator's row of c, L samples of L lanes at a time: the block read as
 /// L rows and written as L columns, rather than each sample read from a row of its own.
