@@ -200,9 +200,8 @@ impl<V: Real> Observer<V> for Observers<V> {
     }
 }
 
-/// Samples of a batch fed together gathered before they are handed to the estimators: a
-/// sample's channels are stored as the step makes them, and copied into each estimator's
-/// rows a run at a time.
+/// Samples of a batch gathered before they are handed to the estimators: a sample's channels
+/// are stored as the step makes them, and copied into each estimator's rows a run at a time.
 const CHUNK: usize = 32;
 
 /// The samples not yet handed to the estimators, and what the estimators fed together
