@@ -1,7 +1,9 @@
 //! The lane-batched kernel: one full batch of paper-length jobs (524 288 steps, classic mounts,
 //! spectral analysis off, seeds 1…L) on each SIMD path this CPU has, and the scalar job for
 //! comparison. divan's throughput column is jobs per second; per-job cost = time / lanes.
-//! Target (issue 6): per-job CPU of the batched sweep ≤ 0.35× the scalar job's.
+//! Target (issue 6): per-job CPU of the batched sweep ≤ 0.35× the scalar job's. Beside it, the
+//! sweep's own batch — one replicate of L designs, the same seed — with spectral analysis off
+//! and on, on each path (issue 20: the analysis's cost per SIMD path).
 
 use mountsweep::job::Simd;
 use mountsweep::job::{self, JobOptions};
@@ -50,4 +52,53 @@ fn batch_of_paper_jobs(bencher: divan::Bencher, simd: &str) {
                 &mut workspace,
             )
         });
+}
+
+/// The sweep's batch under common random numbers: one replicate (seed 1) of L designs,
+/// `mounts.k1` spread over 300 … 3000 as in `--bench sweep`, spectral analysis as `enabled`
+/// says. The jobs share their inputs, so their estimators are fed and summed together.
+fn designs(lanes: usize, enabled: bool) -> Vec<Model> {
+    (0..lanes)
+        .map(|i| {
+            let mut source = ModelSource::preset("paper-classic").expect("a built-in preset");
+            let k1 = 300.0 + 2700.0 * i as f64 / 7.0;
+            source
+                .set_arg(&format!("mounts.k1={k1}"))
+                .expect("a valid key");
+            source
+                .set_arg(&format!("spectral.enabled={enabled}"))
+                .expect("a valid key");
+            source.build().expect("the design is valid")
+        })
+        .collect()
+}
+
+fn bench_designs(bencher: divan::Bencher, simd: &str, enabled: bool) {
+    let Some(simd) = path(simd) else {
+        eprintln!("  {simd}: not on this CPU, skipped");
+        return;
+    };
+    let models = designs(simd.lanes(), enabled);
+    let jobs: Vec<(&Model, u64)> = models.iter().map(|m| (m, 1)).collect();
+    let mut workspace = job::Workspace::default();
+    bencher
+        .counter(divan::counter::ItemsCount::new(jobs.len()))
+        .bench_local(|| {
+            job::run_batch_on(
+                Some(simd),
+                divan::black_box(&jobs),
+                JobOptions::default(),
+                &mut workspace,
+            )
+        });
+}
+
+#[divan::bench(args = ["avx512", "avx2", "portable"], sample_count = 5, sample_size = 1)]
+fn batch_of_designs_spectral_off(bencher: divan::Bencher, simd: &str) {
+    bench_designs(bencher, simd, false);
+}
+
+#[divan::bench(args = ["avx512", "avx2", "portable"], sample_count = 5, sample_size = 1)]
+fn batch_of_designs_spectral_on(bencher: divan::Bencher, simd: &str) {
+    bench_designs(bencher, simd, true);
 }

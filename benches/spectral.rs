@@ -1,5 +1,6 @@
 //! The streaming Welch estimator on its own: a paper-length record (524 288 samples) of the
-//! job's nine channels, nperseg 4096, seeded data.
+//! job's nine channels, nperseg 4096, seeded data; and the estimators of a batch of eight jobs
+//! sharing their inputs, fed and flushed together as a sweep's batch is.
 
 use mountsweep::spectral::WelchMatrix;
 
@@ -33,5 +34,51 @@ fn welch_paper_record(bencher: divan::Bencher) {
             w.push(divan::black_box(s));
         }
         w.finish()
+    });
+}
+
+/// The estimators of a batch of eight jobs that share their inputs (one replicate of eight
+/// designs under common random numbers): channels 0–7 the same in every job, the heat flux
+/// (channel 8) each job's own; fed together a run of 32 samples at a time, as the sweep does.
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn welch_batch_of_eight_sharing_inputs(bencher: divan::Bencher) {
+    use mountsweep::spectral::welch::{Common, enlist, flush_together, hold_chunk};
+    const LANES: usize = 8;
+    let (len, chunk, pool) = (524_288, 32, 2048);
+    // A pool of 2048 samples, gone through again and again: the bench times the estimators,
+    // not reading a whole record's gathered samples from memory.
+    let inputs = record(pool, 9);
+    let flux = record(pool * LANES, 9);
+    // Sample t, channel c of lane i at (t * 9 + c) * LANES + i.
+    let mut gathered = vec![0.0; pool * 9 * LANES];
+    for t in 0..pool {
+        for c in 0..9 {
+            for i in 0..LANES {
+                gathered[(t * 9 + c) * LANES + i] = if c < 8 {
+                    inputs[t][c]
+                } else {
+                    flux[t * LANES + i][8]
+                };
+            }
+        }
+    }
+    bencher.bench(|| {
+        let mut common = Common::new(9, 4096);
+        let mut estimators: Vec<Option<WelchMatrix>> = (0..LANES)
+            .map(|_| {
+                let mut w = WelchMatrix::new(9, 4096, 1e4);
+                enlist(&mut w, &common);
+                Some(w)
+            })
+            .collect();
+        for _ in 0..len / pool {
+            for run in divan::black_box(&gathered).chunks(chunk * 9 * LANES) {
+                hold_chunk(&mut estimators, |w| w, run, LANES, &mut common);
+            }
+        }
+        let mut group: Vec<&mut WelchMatrix> = estimators.iter_mut().flatten().collect();
+        flush_together(&mut group, &mut common);
+        common.settle(&mut group);
+        group.iter_mut().map(|w| w.finish()).count()
     });
 }
