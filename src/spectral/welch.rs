@@ -8,14 +8,15 @@
 //!
 //! **Where the time goes.** The sums of conj(Xᵢ)Xⱼ (C² numbers a bin: the C(C+1)/2 real parts
 //! and the C(C−1)/2 imaginary parts off the diagonal) are too large for the L2 cache once a
-//! batch's jobs each hold theirs, so adding a segment to them is limited by moving them, not
-//! by the arithmetic. The estimator therefore keeps the samples of [`BATCH`] segments and
-//! transforms them together, adding all of them to the sums in one pass; the spectra of
-//! those segments live only during the pass, in one buffer per thread that the estimators
-//! of a batch share, so it stays in L2 from one job's pass to the next; and the sums are one
-//! array ordered block of bins by block, which the pass reads straight through. The jobs of
-//! a batch that are driven by the same inputs (one replicate of several designs, under common
-//! random numbers) hold, transform and sum those inputs once ([`Common`]).
+//! batch's jobs each hold theirs, so adding a segment to them is limited by moving data — the
+//! sums through L3, each block's spectra from L2 — not by the arithmetic. The estimator
+//! therefore keeps the samples of [`BATCH`] segments and transforms them together, adding all
+//! of them to the sums in one pass; the spectra of those segments live only during the pass, in
+//! one buffer per thread that the estimators of a batch share, so it stays in L2 from one job's
+//! pass to the next; and the sums are one array ordered block of bins by block, which the pass
+//! reads straight through. The jobs of a batch that are driven by the same inputs (one
+//! replicate of several designs, under common random numbers) hold, transform and sum those
+//! inputs once ([`Common`]).
 //!
 //! **Memory bound.** For C channels and segment length N the estimator holds the samples of
 //! the segments not yet transformed (C·(N + (BATCH − 1)·N/2) f64), the sums (C²·(N/2 + 1)
