@@ -21,8 +21,13 @@ fn paper() -> Model {
     source.build().expect("the preset is valid")
 }
 
+/// The SIMD path `name`, or none (said on stderr) when this CPU lacks it.
 fn path(name: &str) -> Option<Simd> {
-    Simd::available().into_iter().find(|s| s.name() == name)
+    let simd = Simd::available().into_iter().find(|s| s.name() == name);
+    if simd.is_none() {
+        eprintln!("  {name}: not on this CPU, skipped");
+    }
+    simd
 }
 
 #[divan::bench(sample_count = 5, sample_size = 1)]
@@ -36,18 +41,23 @@ fn scalar_job(bencher: divan::Bencher) {
 #[divan::bench(args = ["avx512", "avx2", "portable"], sample_count = 5, sample_size = 1)]
 fn batch_of_paper_jobs(bencher: divan::Bencher, simd: &str) {
     let Some(simd) = path(simd) else {
-        eprintln!("  {simd}: not on this CPU, skipped");
         return;
     };
     let model = paper();
     let jobs: Vec<(&Model, u64)> = (1..=simd.lanes() as u64).map(|s| (&model, s)).collect();
+    bench_batch(bencher, simd, &jobs);
+}
+
+/// Times `jobs` as one batch on `simd`, the thread's workspace kept from one run to the next
+/// as the executor keeps it.
+fn bench_batch(bencher: divan::Bencher, simd: Simd, jobs: &[(&Model, u64)]) {
     let mut workspace = job::Workspace::default();
     bencher
         .counter(divan::counter::ItemsCount::new(jobs.len()))
         .bench_local(|| {
             job::run_batch_on(
                 Some(simd),
-                divan::black_box(&jobs),
+                divan::black_box(jobs),
                 JobOptions::default(),
                 &mut workspace,
             )
@@ -55,13 +65,14 @@ fn batch_of_paper_jobs(bencher: divan::Bencher, simd: &str) {
 }
 
 /// The sweep's batch under common random numbers: one replicate (seed 1) of L designs,
-/// `mounts.k1` spread over 300 … 3000 as in `--bench sweep`, spectral analysis as `enabled`
-/// says. The jobs share their inputs, so their estimators are fed and summed together.
+/// `mounts.k1` spread evenly over 300 … 3000 (for 8, the values of `--bench sweep`), spectral
+/// analysis as `enabled` says. The jobs share their inputs, so their estimators are fed and
+/// summed together.
 fn designs(lanes: usize, enabled: bool) -> Vec<Model> {
     (0..lanes)
         .map(|i| {
             let mut source = ModelSource::preset("paper-classic").expect("a built-in preset");
-            let k1 = 300.0 + 2700.0 * i as f64 / 7.0;
+            let k1 = 300.0 + 2700.0 * i as f64 / (lanes - 1).max(1) as f64;
             source
                 .set_arg(&format!("mounts.k1={k1}"))
                 .expect("a valid key");
@@ -75,22 +86,11 @@ fn designs(lanes: usize, enabled: bool) -> Vec<Model> {
 
 fn bench_designs(bencher: divan::Bencher, simd: &str, enabled: bool) {
     let Some(simd) = path(simd) else {
-        eprintln!("  {simd}: not on this CPU, skipped");
         return;
     };
     let models = designs(simd.lanes(), enabled);
     let jobs: Vec<(&Model, u64)> = models.iter().map(|m| (m, 1)).collect();
-    let mut workspace = job::Workspace::default();
-    bencher
-        .counter(divan::counter::ItemsCount::new(jobs.len()))
-        .bench_local(|| {
-            job::run_batch_on(
-                Some(simd),
-                divan::black_box(&jobs),
-                JobOptions::default(),
-                &mut workspace,
-            )
-        });
+    bench_batch(bencher, simd, &jobs);
 }
 
 #[divan::bench(args = ["avx512", "avx2", "portable"], sample_count = 5, sample_size = 1)]
