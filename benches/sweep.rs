@@ -7,9 +7,9 @@
 //! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
 //! scalar job's (benches/batch.rs).
 
-use std::path::Path;
+mod common;
 
-use mountsweep::sweep::{self, Plan, RunOptions, SweepFile};
+use common::PAPER_64;
 
 fn main() {
     divan::main();
@@ -17,10 +17,6 @@ fn main() {
 
 const PAPER: &str = "name = \"bench\"\nbase = \"paper-classic\"\nseed = 2026\nreplicates = 8\n\
     [[axis]]\nzip = { \"mounts.k1\" = [620.0, 62000.0], \"mounts.k2\" = [1.0, 100.0] }\n";
-
-const PAPER_64: &str = "name = \"bench64\"\nbase = \"paper-classic\"\nseed = 2026\n\
-    replicates = 8\n[set]\n\"spectral.enabled\" = false\n[[axis]]\n\
-    key = \"mounts.k1\"\nlinspace = [300.0, 3000.0, 8]\n";
 
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
@@ -30,14 +26,14 @@ fn paper_sweep_16_jobs(bencher: divan::Bencher, threads: usize) {
 /// The same 64 jobs with spectral analysis on (issue 20: at most 1.4× the time with it off).
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn paper_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
-    sweep_bench(bencher, &PAPER_64.replace("= false", "= true"), threads);
+    sweep_bench(bencher, &common::with_spectral(PAPER_64), threads);
 }
 
 /// The same 64 jobs with spectral analysis on and every job's excitation its own
 /// (`seed_scope = "independent"`): no two jobs of a batch share an input.
 #[divan::bench(args = [1], sample_count = 3, sample_size = 1)]
 fn paper_sweep_64_jobs_spectral_on_independent(bencher: divan::Bencher, threads: usize) {
-    let text = PAPER_64.replace("= false", "= true").replace(
+    let text = common::with_spectral(PAPER_64).replace(
         "replicates = 8\n",
         "replicates = 8\nseed_scope = \"independent\"\n",
     );
@@ -53,11 +49,7 @@ fn paper_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
 /// (47 Hz, decimation by 32).
 #[divan::bench(args = [1, 2], sample_count = 3, sample_size = 1)]
 fn road_sweep_64_jobs_spectral_on(bencher: divan::Bencher, threads: usize) {
-    sweep_bench(
-        bencher,
-        &road(&PAPER_64.replace("= false", "= true")),
-        threads,
-    );
+    sweep_bench(bencher, &road(&common::with_spectral(PAPER_64)), threads);
 }
 
 /// The same road jobs analysed over the full band, as before `spectral.band_hz`.
@@ -88,21 +80,10 @@ fn road(text: &str) -> String {
 }
 
 fn sweep_bench(bencher: divan::Bencher, text: &str, threads: usize) {
-    let file = SweepFile::parse(Path::new("bench.toml"), text).expect("a valid sweep");
-    let plan = Plan::expand(file).expect("a valid plan");
+    let plan = common::plan(text);
     let dir = tempfile::tempdir().expect("a temporary folder");
     bencher.bench_local(|| {
-        let options = RunOptions {
-            out: dir.path().join("bench.parquet"),
-            threads,
-            fresh: true,
-            max_fails: None,
-            quiet: true,
-            shard: None,
-            interrupt: None,
-            pause_before_table: None,
-        };
-        let s = sweep::run(&plan, &options).expect("the sweep runs");
+        let s = common::run(&plan, dir.path(), threads);
         eprintln!(
             "  {} jobs, {threads} thread(s): {:.2} jobs/s, {:.1} ms CPU per job, engine {:.3} s = {:.2} % of {:.2} s compute",
             s.ran,

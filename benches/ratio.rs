@@ -1,0 +1,44 @@
+//! Issue 20's first target as one number: the 64 paper jobs of `--bench sweep` on one thread
+//! with spectral analysis on, over the same sweep with it off. The two are run in turn, off
+//! then on, `PAIRS` times (environment `MOUNTSWEEP_PAIRS`, 7 unless set), and each pair's
+//! ratio is printed with the median of them: a machine whose speed drifts over minutes moves
+//! both runs of a pair alike, where medians of separate benches taken minutes apart move apart.
+//! Target: the median ratio ≤ 1.4.
+
+mod common;
+
+fn main() {
+    let pairs: usize = std::env::var("MOUNTSWEEP_PAIRS")
+        .ok()
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(7);
+    if std::env::args().any(|a| a == "--list") {
+        // `cargo bench -- --list`, as divan's benches answer it.
+        println!("paper_sweep_64_jobs_on_over_off: bench");
+        return;
+    }
+    let off = common::plan(common::PAPER_64);
+    let on = common::plan(&common::with_spectral(common::PAPER_64));
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    // One untimed run of each first, so that neither pays for the first touch of memory.
+    common::run(&off, dir.path(), 1);
+    common::run(&on, dir.path(), 1);
+    println!("paper_sweep_64_jobs_on_over_off, 1 thread, {pairs} pairs (off, then on):");
+    let mut ratios = Vec::with_capacity(pairs);
+    for pair in 1..=pairs {
+        let off_s = common::run(&off, dir.path(), 1).wall_s;
+        let on_s = common::run(&on, dir.path(), 1).wall_s;
+        ratios.push(on_s / off_s);
+        println!(
+            "  pair {pair}: off {off_s:.3} s, on {on_s:.3} s, on/off {:.3}",
+            on_s / off_s
+        );
+    }
+    ratios.sort_by(f64::total_cmp);
+    println!(
+        "  on/off: median {:.3}, range {:.3} … {:.3}",
+        ratios[ratios.len() / 2],
+        ratios[0],
+        ratios[ratios.len() - 1]
+    );
+}
