@@ -17,7 +17,7 @@
 
 use crate::lanes::Real;
 use crate::physics::eom::{Dynamics, Loads, Rates};
-use crate::physics::excitation::{Frame, FrameState, RandomStream};
+use crate::physics::excitation::{Frame, FrameState, LaneStreams};
 use crate::physics::thermal::{Coupling, Heating, factors_in_lanes};
 use crate::physics::vehicle::{
     Chassis, ChassisLedger, ChassisRates, ChassisState, mounts_on_frame,
@@ -187,8 +187,8 @@ pub struct TruckEnd {
 pub struct Run<V = f64> {
     pub dynamics: Dynamics<V>,
     pub frame: Frame<V>,
-    /// `V::LANES` of them, lane i's first.
-    pub rngs: Vec<RandomStream>,
+    /// The lanes' random streams, `V::LANES` of them.
+    pub streams: LaneStreams,
     /// Divergence bound on any mount deformation (m), per lane.
     pub divergence_limits_m: Vec<f64>,
     /// Δt (s).
@@ -287,7 +287,7 @@ impl<V: Real> Run<V> {
         mut self,
         observer: &mut O,
     ) -> Vec<Outcome> {
-        assert_eq!(self.rngs.len(), V::LANES, "one random stream per lane");
+        assert_eq!(self.streams.lanes(), V::LANES, "one random stream per lane");
         assert_eq!(self.divergence_limits_m.len(), V::LANES);
         assert!(
             self.coupling
@@ -331,11 +331,8 @@ impl<V: Real> Run<V> {
         // is compiled with the instruction set of the kernel that calls `integrate`.
 
         'steps: for n in 0..self.steps {
-            self.frame.begin_step(n, &mut self.rngs);
-            let mut u = zero;
-            for (i, rng) in self.rngs.iter_mut().enumerate() {
-                u.set_lane(i, rng.uniform());
-            }
+            self.frame.begin_step(n, &mut self.streams);
+            let u: V = self.streams.uniform();
             let torque = match &dyn_.torque {
                 Some(m) => m.torque(u),
                 None => zero,

@@ -371,6 +371,50 @@ fn jobs_of_one_replicate_share_their_inputs_and_equal_the_scalar_job() {
     }
 }
 
+/// A batch's lanes draw their random numbers from one stream per seed, shared by the lanes
+/// whose streams would draw the same numbers: lanes of a few seeds in any order, and lanes of
+/// one seed whose roads (different speeds, so different synthesis bands) have drawn different
+/// counts of numbers before the first step, so that their streams part. Each job is the
+/// scalar job's bits on every path.
+#[test]
+fn lanes_of_a_few_seeds_read_their_own_streams() {
+    let designs: [&[&str]; 9] = [
+        &[],
+        &["mounts.c1=900000"],
+        &["mounts.k1=300"],
+        &["torque.modulation=0.3"],
+        &["mounts.c3=1e7"],
+        &["mounts.c2=0"],
+        &["mounts.k2=50"],
+        &["mounts.c1=2e6"],
+        &["mounts.k1=900"],
+    ];
+    let seeds = [11, 12, 11, 13, 12, 11, 11, 13, 12];
+    let jobs: Vec<(Model, u64)> = designs
+        .iter()
+        .zip(seeds)
+        .map(|(sets, seed)| (model("paper-classic", sets), seed))
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert_every_path_equals(&jobs, &scalar, "a few seeds");
+
+    let speeds = [30, 60, 30, 90, 60, 30, 120, 90, 60];
+    let jobs: Vec<(Model, u64)> = speeds
+        .iter()
+        .map(|kmh| {
+            let speed = format!("excitation.frame.road.speed_kmh={kmh}");
+            let sets = [
+                "excitation.frame.kind=\"road\"",
+                "torque.modulation=0.3",
+                speed.as_str(),
+            ];
+            (model("paper-classic", &sets), 11)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert_every_path_equals(&jobs, &scalar, "one seed, roads of different speeds");
+}
+
 /// Jobs of one batch analysed with segments of different lengths (even and odd) and one
 /// without analysis: each estimator is handed its own lane and flushed on its own.
 #[test]

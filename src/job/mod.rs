@@ -28,7 +28,7 @@ use crate::modal::{self, Modes};
 use crate::model::Model;
 pub use crate::observe::{Curves, FluxStats, MotionStats, TRACE_COLUMNS, Trace};
 use crate::physics::eom::Dynamics;
-use crate::physics::excitation::{Frame, FrameMotion, FrameShape, RandomStream};
+use crate::physics::excitation::{Frame, FrameMotion, FrameShape, LaneStreams, RandomStream};
 use crate::physics::thermal::{Coupling, Heating};
 use crate::physics::vehicle::{Chassis, Vehicle};
 use crate::spectral::HeatCoherence;
@@ -307,7 +307,7 @@ fn batch<V: Real>(
     let run = Run {
         dynamics: Dynamics::side_by_side(&dynamics),
         frame,
-        rngs,
+        streams: LaneStreams::new(rngs),
         divergence_limits_m: (0..V::LANES)
             .map(|i| lane_job(i).0.divergence_limit_m)
             .collect(),

@@ -72,8 +72,9 @@ impl<V: Real> FrameState<V> {
     }
 }
 
-/// The job's random stream (see the module docs for the order of draws).
-#[derive(Debug, Clone)]
+/// The job's random stream (see the module docs for the order of draws). Two are equal when
+/// they would draw the same numbers from here on: the same seed, as far drawn.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RandomStream(ChaCha8Rng);
 
 impl RandomStream {
@@ -90,6 +91,61 @@ impl RandomStream {
     #[inline(always)]
     pub fn uniform(&mut self) -> f64 {
         self.0.next_u32() as f64 * (1.0 / (1u64 << 32) as f64)
+    }
+}
+
+/// The random streams of a batch's lanes, as the step draws from them: lane i's draws are
+/// its own stream's, but lanes whose streams are equal — one replicate of several designs,
+/// on common random numbers — read one stream, drawn once for all of them, since each would
+/// have drawn the same numbers.
+#[derive(Debug, Clone)]
+pub struct LaneStreams {
+    /// The distinct streams, in the order of the first lane reading each.
+    streams: Vec<RandomStream>,
+    /// Lane i reads `streams[of_lane[i]]`.
+    of_lane: Vec<usize>,
+    /// Each stream's latest draw.
+    draws: Vec<f64>,
+}
+
+impl LaneStreams {
+    /// The lanes' streams, lane i's `lanes[i]`, as far drawn as they are.
+    pub fn new(lanes: Vec<RandomStream>) -> Self {
+        let mut streams: Vec<RandomStream> = Vec::new();
+        let of_lane = lanes
+            .into_iter()
+            .map(|lane| match streams.iter().position(|s| *s == lane) {
+                Some(at) => at,
+                None => {
+                    streams.push(lane);
+                    streams.len() - 1
+                }
+            })
+            .collect();
+        let draws = vec![0.0; streams.len()];
+        Self {
+            streams,
+            of_lane,
+            draws,
+        }
+    }
+
+    /// How many lanes read the streams.
+    pub fn lanes(&self) -> usize {
+        self.of_lane.len()
+    }
+
+    /// Every lane's next U from its stream ([`RandomStream::uniform`]).
+    #[inline(always)]
+    pub fn uniform<V: Real>(&mut self) -> V {
+        debug_assert_eq!(self.of_lane.len(), V::LANES);
+        if let [one] = self.streams.as_mut_slice() {
+            return V::splat(one.uniform());
+        }
+        for (d, s) in self.draws.iter_mut().zip(&mut self.streams) {
+            *d = s.uniform();
+        }
+        V::from_fn(|i| self.draws[self.of_lane[i]])
     }
 }
 
@@ -301,7 +357,7 @@ impl<V: Real> Frame<V> {
     /// Prepares step `n`, drawing new samples from the lanes' streams when an interval starts.
     /// Steps come in order from 0.
     #[inline(always)]
-    pub fn begin_step(&mut self, n: u64, rngs: &mut [RandomStream]) {
+    pub fn begin_step(&mut self, n: u64, streams: &mut LaneStreams) {
         if let Kind::Uniform {
             amplitudes,
             steps_per_sample,
@@ -326,12 +382,8 @@ impl<V: Real> Frame<V> {
             let within = *within;
             if within == 0 {
                 *start = *end;
-                let mut u = [V::splat(0.0); 6];
-                for (i, rng) in rngs.iter_mut().enumerate() {
-                    for uk in u.iter_mut() {
-                        uk.set_lane(i, rng.uniform());
-                    }
-                }
+                // Each stream's six draws in channel order, as each lane's would be.
+                let u: [V; 6] = std::array::from_fn(|_| streams.uniform());
                 for k in 0..6 {
                     end[k] = amplitudes[k] * (u[k] - V::splat(0.5));
                 }
@@ -433,10 +485,11 @@ mod tests {
         };
         let mut rng = RandomStream::new(7);
         let mut frame = Frame::new(motion, 0.5, 1.0, &mut rng);
+        let mut rng = LaneStreams::new(vec![rng]);
         let mut reference = RandomStream::new(7);
         let first: Vec<f64> = (0..6).map(|_| reference.uniform() - 0.5).collect();
         let mut s = FrameState::default();
-        frame.begin_step(0, std::slice::from_mut(&mut rng));
+        frame.begin_step(0, &mut rng);
         frame.at(0.0, 0.0, &mut s);
         assert_eq!(s.q0, [0.0; 6], "the frame starts at rest position");
         frame.at(0.5, 1.0, &mut s);
@@ -445,7 +498,7 @@ mod tests {
             assert!((s.q0[k] - first[k] / 2.0).abs() < 1e-15);
             assert!((s.qd0[k] - first[k]).abs() < 1e-15);
         }
-        frame.begin_step(1, std::slice::from_mut(&mut rng));
+        frame.begin_step(1, &mut rng);
         frame.at(1.0, 1.0, &mut s);
         for k in 0..6 {
             assert!((s.q0[k] - first[k]).abs() < 1e-15);
