@@ -383,7 +383,10 @@ impl<V: Real> Frame<V> {
             if within == 0 {
                 *start = *end;
                 // Each stream's six draws in channel order, as each lane's would be.
-                let u: [V; 6] = std::array::from_fn(|_| streams.uniform());
+                let mut u = [V::splat(0.0); 6];
+                for uk in u.iter_mut() {
+                    *uk = streams.uniform();
+                }
                 for k in 0..6 {
                     end[k] = amplitudes[k] * (u[k] - V::splat(0.5));
                 }
