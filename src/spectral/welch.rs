@@ -731,12 +731,29 @@ impl Rows<'_> {
     fn same_in<const L: usize>(&self, samples: &[f64], alike: &[usize]) -> bool {
         let fed: &[u64; L] = self.fed.try_into().expect("a mask for every lane");
         let mut differ = [0u64; L];
-        for flat in samples.chunks_exact(self.width) {
-            for &c in alike {
-                let row: &[f64; L] = flat[c * L..][..L].try_into().expect("L lanes");
-                let reference = row[self.first].to_bits();
-                for i in 0..L {
-                    differ[i] |= (row[i].to_bits() ^ reference) & fed[i];
+        let mut add = |row: &[f64]| {
+            let row: &[f64; L] = row.try_into().expect("L lanes");
+            let reference = row[self.first].to_bits();
+            for i in 0..L {
+                differ[i] |= (row[i].to_bits() ^ reference) & fed[i];
+            }
+        };
+        // The channels alike are most often one run (the inputs, before the output): their
+        // rows are then one stretch of each sample, read without looking up each channel.
+        let run = alike.first().map(|&c| c..c + alike.len());
+        match run.filter(|r| alike.iter().copied().eq(r.clone())) {
+            Some(run) => {
+                for flat in samples.chunks_exact(self.width) {
+                    flat[run.start * L..run.end * L]
+                        .chunks_exact(L)
+                        .for_each(&mut add);
+                }
+            }
+            None => {
+                for flat in samples.chunks_exact(self.width) {
+                    for &c in alike {
+                        add(&flat[c * L..][..L]);
+                    }
                 }
             }
         }
