@@ -254,6 +254,68 @@ enum Kind<V> {
     },
 }
 
+/// The grids of a batch's synthesised frames, each made once: lanes whose motions are the
+/// same and whose streams are equal would synthesise the same grid and leave their streams
+/// alike (one replicate of several designs, and the lanes padding a batch).
+struct Synthesised {
+    grids: Vec<Grid>,
+    /// Lane i's grid is `grids[of_lane[i]]`.
+    of_lane: Vec<usize>,
+}
+
+impl Synthesised {
+    /// Lane i's grid from `motions[i]` (padded with the last) and stream `rngs[i]`, which is
+    /// left where that synthesis leaves it.
+    fn for_lanes(motions: &[FrameMotion], duration_s: f64, rngs: &mut [RandomStream]) -> Self {
+        // What each grid was made from: the motion's every number as text (shortest
+        // round-trip, so equal text is equal bits, −0 apart from +0 where `==` is not), the
+        // stream before and after.
+        let mut made: Vec<(String, RandomStream, RandomStream)> = Vec::new();
+        let mut grids = Vec::new();
+        let mut of_lane = Vec::with_capacity(rngs.len());
+        for (i, rng) in rngs.iter_mut().enumerate() {
+            let motion = &motions[i.min(motions.len() - 1)];
+            let inputs = format!("{motion:?}");
+            let same = made
+                .iter()
+                .position(|(m, before, _)| *m == inputs && before == rng);
+            if let Some(g) = same {
+                *rng = made[g].2.clone();
+                of_lane.push(g);
+                continue;
+            }
+            let before = rng.clone();
+            grids.push(synthesise(motion, duration_s, rng));
+            made.push((inputs, before, rng.clone()));
+            of_lane.push(grids.len() - 1);
+        }
+        Self { grids, of_lane }
+    }
+
+    fn of_lanes(&self) -> Vec<&Grid> {
+        self.of_lane.iter().map(|&g| &self.grids[g]).collect()
+    }
+}
+
+/// The grid of a synthesised kind (`psd`, `road`, `vehicle`), drawing its phases from `rng`.
+fn synthesise(motion: &FrameMotion, duration_s: f64, rng: &mut RandomStream) -> Grid {
+    match motion {
+        FrameMotion::Psd {
+            tables,
+            band_hz,
+            interval_s,
+        } => synthesis::psd_grid(tables, *band_hz, *interval_s, duration_s, rng),
+        FrameMotion::Road { road, interval_s } => {
+            synthesis::road_grid(road, *interval_s, duration_s, rng)
+        }
+        FrameMotion::Vehicle {
+            vehicle,
+            interval_s,
+        } => synthesis::contact_grid(&vehicle.road, *interval_s, duration_s, rng),
+        _ => unreachable!("only the synthesised kinds have grids made"),
+    }
+}
+
 impl Frame {
     /// One job's frame for a run of `duration_s` with step `dt_s`; a synthesised kind draws
     /// its phases from `rng` here, before the first step.
@@ -322,23 +384,8 @@ impl<V: Real> Frame<V> {
             FrameMotion::Psd { interval_s, .. }
             | FrameMotion::Road { interval_s, .. }
             | FrameMotion::Vehicle { interval_s, .. } => {
-                let grids: Vec<Grid> = rngs
-                    .iter_mut()
-                    .enumerate()
-                    .map(|(i, rng)| match &motions[i.min(motions.len() - 1)] {
-                        FrameMotion::Psd {
-                            tables, band_hz, ..
-                        } => synthesis::psd_grid(tables, *band_hz, *interval_s, duration_s, rng),
-                        FrameMotion::Road { road, .. } => {
-                            synthesis::road_grid(road, *interval_s, duration_s, rng)
-                        }
-                        FrameMotion::Vehicle { vehicle, .. } => {
-                            synthesis::contact_grid(&vehicle.road, *interval_s, duration_s, rng)
-                        }
-                        _ => unreachable!("checked above"),
-                    })
-                    .collect();
-                grids_kind(&grids.iter().collect::<Vec<_>>(), *interval_s)
+                let grids = Synthesised::for_lanes(motions, duration_s, rngs);
+                grids_kind(&grids.of_lanes(), *interval_s)
             }
             FrameMotion::File { grid } => {
                 let grids: Vec<&Grid> = motions
