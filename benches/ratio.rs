@@ -1,9 +1,9 @@
 //! Issue 20's first target as one number: the 64 paper jobs of `--bench sweep` on one thread
-//! with spectral analysis on, over the same sweep with it off. The two are run in turn, off
-//! then on, `PAIRS` times (environment `MOUNTSWEEP_PAIRS`, 7 unless set), and each pair's
-//! ratio is printed with the median of them: a machine whose speed drifts over minutes moves
-//! both runs of a pair alike, where medians of separate benches taken minutes apart move apart.
-//! Target: the median ratio ≤ 1.4.
+//! with spectral analysis on, over the same sweep with it off. The two are run in turn, a
+//! pair at a time (environment `MOUNTSWEEP_PAIRS` pairs, 7 unless set; off first in odd pairs,
+//! on first in even ones), and each pair's ratio is printed with the median of them: a
+//! machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
+//! separate benches taken minutes apart move apart. Target: the median ratio ≤ 1.4.
 
 mod common;
 
@@ -23,11 +23,17 @@ fn main() {
     // One untimed run of each first, so that neither pays for the first touch of memory.
     common::run(&off, dir.path(), 1);
     common::run(&on, dir.path(), 1);
-    println!("paper_sweep_64_jobs_on_over_off, 1 thread, {pairs} pairs (off, then on):");
+    println!("paper_sweep_64_jobs_on_over_off, 1 thread, {pairs} pairs:");
     let mut ratios = Vec::with_capacity(pairs);
     for pair in 1..=pairs {
-        let off_s = common::run(&off, dir.path(), 1).wall_s;
-        let on_s = common::run(&on, dir.path(), 1).wall_s;
+        let time = |plan| common::run(plan, dir.path(), 1).wall_s;
+        let (off_s, on_s) = if pair % 2 == 1 {
+            let off_s = time(&off);
+            (off_s, time(&on))
+        } else {
+            let on_s = time(&on);
+            (time(&off), on_s)
+        };
         ratios.push(on_s / off_s);
         println!(
             "  pair {pair}: off {off_s:.3} s, on {on_s:.3} s, on/off {:.3}",

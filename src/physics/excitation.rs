@@ -555,6 +555,35 @@ mod tests {
         }
     }
 
+    /// Each lane reads its own stream's numbers, whether or not lanes share one: lanes of
+    /// seeds 5, 6 and 5, and one of seed 5 a draw ahead, against a stream for each lane.
+    #[test]
+    fn lanes_read_their_own_streams_shared_or_not() {
+        let lanes = || {
+            let mut ahead = RandomStream::new(5);
+            ahead.uniform();
+            vec![
+                RandomStream::new(5),
+                RandomStream::new(6),
+                RandomStream::new(5),
+                ahead,
+            ]
+        };
+        let mut alone = lanes();
+        let mut streams = LaneStreams::new(lanes());
+        assert_eq!(
+            streams.streams.len(),
+            3,
+            "seed 5, seed 6, seed 5 a draw ahead"
+        );
+        for _ in 0..1000 {
+            let u: crate::lanes::Lanes<4> = streams.uniform();
+            for (i, s) in alone.iter_mut().enumerate() {
+                assert_eq!(u.0[i].to_bits(), s.uniform().to_bits(), "lane {i}");
+            }
+        }
+    }
+
     #[test]
     fn uniform_is_the_chacha8_word_times_two_to_the_minus_32() {
         use rand_chacha::rand_core::{Rng, SeedableRng};
