@@ -287,7 +287,7 @@ impl<V: Real> Run<V> {
         mut self,
         observer: &mut O,
     ) -> Vec<Outcome> {
-        assert_eq!(self.streams.lanes(), V::LANES, "one random stream per lane");
+        assert_eq!(self.streams.lanes(), V::LANES, "a stream for every lane");
         assert_eq!(self.divergence_limits_m.len(), V::LANES);
         assert!(
             self.coupling

@@ -15,7 +15,8 @@ use crate::lanes::{Real, gather};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
-/// How the frame moves, checked and ready to sample.
+/// How the frame moves, checked and ready to sample. Its `Debug` text shows every number:
+/// a batch's lanes of the same text (and stream) share one synthesised grid ([`LaneGrids`]).
 #[derive(Debug, Clone, PartialEq)]
 pub enum FrameMotion {
     /// Paper eq 31: every `steps_per_sample` steps a new sample uₖ = Aₖ (U − 0.5) per
@@ -257,41 +258,58 @@ enum Kind<V> {
 /// The grids of a batch's synthesised frames, each made once: lanes whose motions are the
 /// same and whose streams are equal would synthesise the same grid and leave their streams
 /// alike (one replicate of several designs, and the lanes padding a batch).
-struct Synthesised {
+struct LaneGrids {
     grids: Vec<Grid>,
     /// Lane i's grid is `grids[of_lane[i]]`.
     of_lane: Vec<usize>,
 }
 
-impl Synthesised {
+/// What grid g was made from, and the stream it left.
+struct Made {
+    /// The motion's `Debug` text: every number in its shortest round-trip form, so equal
+    /// text is equal bits for the finite numbers a checked model holds (and −0 differs from
+    /// +0, which `==` would call equal).
+    motion: String,
+    before: RandomStream,
+    after: RandomStream,
+}
+
+impl LaneGrids {
     /// Lane i's grid from `motions[i]` (padded with the last) and stream `rngs[i]`, which is
     /// left where that synthesis leaves it.
     fn for_lanes(motions: &[FrameMotion], duration_s: f64, rngs: &mut [RandomStream]) -> Self {
-        // What each grid was made from: the motion's every number as text (shortest
-        // round-trip, so equal text is equal bits, −0 apart from +0 where `==` is not), the
-        // stream before and after.
-        let mut made: Vec<(String, RandomStream, RandomStream)> = Vec::new();
+        let mut made: Vec<Made> = Vec::new();
         let mut grids = Vec::new();
         let mut of_lane = Vec::with_capacity(rngs.len());
+        let alone = rngs.len() == 1;
         for (i, rng) in rngs.iter_mut().enumerate() {
             let motion = &motions[i.min(motions.len() - 1)];
-            let inputs = format!("{motion:?}");
-            let same = made
+            let text = if alone {
+                String::new()
+            } else {
+                format!("{motion:?}")
+            };
+            if let Some(g) = made
                 .iter()
-                .position(|(m, before, _)| *m == inputs && before == rng);
-            if let Some(g) = same {
-                *rng = made[g].2.clone();
+                .position(|m| m.motion == text && m.before == *rng)
+            {
+                *rng = made[g].after.clone();
                 of_lane.push(g);
                 continue;
             }
             let before = rng.clone();
             grids.push(synthesise(motion, duration_s, rng));
-            made.push((inputs, before, rng.clone()));
+            made.push(Made {
+                motion: text,
+                before,
+                after: rng.clone(),
+            });
             of_lane.push(grids.len() - 1);
         }
         Self { grids, of_lane }
     }
 
+    /// Each lane's grid, lane 0's first.
     fn of_lanes(&self) -> Vec<&Grid> {
         self.of_lane.iter().map(|&g| &self.grids[g]).collect()
     }
@@ -384,7 +402,7 @@ impl<V: Real> Frame<V> {
             FrameMotion::Psd { interval_s, .. }
             | FrameMotion::Road { interval_s, .. }
             | FrameMotion::Vehicle { interval_s, .. } => {
-                let grids = Synthesised::for_lanes(motions, duration_s, rngs);
+                let grids = LaneGrids::for_lanes(motions, duration_s, rngs);
                 grids_kind(&grids.of_lanes(), *interval_s)
             }
             FrameMotion::File { grid } => {

@@ -731,7 +731,7 @@ impl Rows<'_> {
     fn same_in<const L: usize>(&self, samples: &[f64], alike: &[usize]) -> bool {
         let fed: &[u64; L] = self.fed.try_into().expect("a mask for every lane");
         let mut differ = [0u64; L];
-        let mut add = |row: &[f64]| {
+        let mut or_difference = |row: &[f64]| {
             let row: &[f64; L] = row.try_into().expect("L lanes");
             let reference = row[self.first].to_bits();
             for i in 0..L {
@@ -740,19 +740,20 @@ impl Rows<'_> {
         };
         // The channels alike are most often one run (the inputs, before the output): their
         // rows are then one stretch of each sample, read without looking up each channel.
-        let run = alike.first().map(|&c| c..c + alike.len());
-        match run.filter(|r| alike.iter().copied().eq(r.clone())) {
-            Some(run) => {
+        let one_run = alike.windows(2).all(|w| w[1] == w[0] + 1);
+        match alike.first().filter(|_| one_run) {
+            Some(&first) => {
+                let (start, end) = (first * L, (first + alike.len()) * L);
                 for flat in samples.chunks_exact(self.width) {
-                    flat[run.start * L..run.end * L]
+                    flat[start..end]
                         .chunks_exact(L)
-                        .for_each(&mut add);
+                        .for_each(&mut or_difference);
                 }
             }
             None => {
                 for flat in samples.chunks_exact(self.width) {
                     for &c in alike {
-                        add(&flat[c * L..][..L]);
+                        or_difference(&flat[c * L..][..L]);
                     }
                 }
             }
