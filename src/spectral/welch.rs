@@ -731,30 +731,12 @@ impl Rows<'_> {
     fn same_in<const L: usize>(&self, samples: &[f64], alike: &[usize]) -> bool {
         let fed: &[u64; L] = self.fed.try_into().expect("a mask for every lane");
         let mut differ = [0u64; L];
-        let mut or_difference = |row: &[f64]| {
-            let row: &[f64; L] = row.try_into().expect("L lanes");
-            let reference = row[self.first].to_bits();
-            for i in 0..L {
-                differ[i] |= (row[i].to_bits() ^ reference) & fed[i];
-            }
-        };
-        // The channels alike are most often one run (the inputs, before the output): their
-        // rows are then one stretch of each sample, read without looking up each channel.
-        let one_run = alike.windows(2).all(|w| w[1] == w[0] + 1);
-        match alike.first().filter(|_| one_run) {
-            Some(&first) => {
-                let (start, end) = (first * L, (first + alike.len()) * L);
-                for flat in samples.chunks_exact(self.width) {
-                    flat[start..end]
-                        .chunks_exact(L)
-                        .for_each(&mut or_difference);
-                }
-            }
-            None => {
-                for flat in samples.chunks_exact(self.width) {
-                    for &c in alike {
-                        or_difference(&flat[c * L..][..L]);
-                    }
+        for flat in samples.chunks_exact(self.width) {
+            for &c in alike {
+                let row: &[f64; L] = flat[c * L..][..L].try_into().expect("L lanes");
+                let reference = row[self.first].to_bits();
+                for i in 0..L {
+                    differ[i] |= (row[i].to_bits() ^ reference) & fed[i];
                 }
             }
         }
