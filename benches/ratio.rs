@@ -12,9 +12,17 @@ fn main() {
         .ok()
         .and_then(|p| p.parse().ok())
         .unwrap_or(7);
-    if std::env::args().any(|a| a == "--list") {
+    const NAME: &str = "paper_sweep_64_jobs_on_over_off";
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--list") {
         // `cargo bench -- --list`, as divan's benches answer it.
-        println!("paper_sweep_64_jobs_on_over_off: bench");
+        println!("{NAME}: bench");
+        return;
+    }
+    // `cargo bench -- FILTER` runs this bench only if a filter is part of its name, as
+    // divan's benches do with theirs.
+    let filters: Vec<&String> = args.iter().filter(|a| !a.starts_with('-')).collect();
+    if !filters.is_empty() && !filters.iter().any(|f| NAME.contains(f.as_str())) {
         return;
     }
     let off = common::plan(common::PAPER_64);
@@ -23,7 +31,7 @@ fn main() {
     // One untimed run of each first, so that neither pays for the first touch of memory.
     common::run(&off, dir.path(), 1);
     common::run(&on, dir.path(), 1);
-    println!("paper_sweep_64_jobs_on_over_off, 1 thread, {pairs} pairs:");
+    println!("{NAME}, 1 thread, {pairs} pairs:");
     let mut ratios = Vec::with_capacity(pairs);
     for pair in 1..=pairs {
         let time = |plan| common::run(plan, dir.path(), 1).wall_s;
