@@ -1,7 +1,9 @@
 //! The spectral estimator and ordered conditioning against scipy and against the theory of
 //! partial coherence for signals built here with known answers.
 
-use mountsweep::spectral::{CrossSpectra, WelchMatrix, condition, summarize, welch_record};
+use mountsweep::spectral::{
+    CrossSpectra, WelchMatrix, condition, summarize, summarize_sharing_inputs, welch_record,
+};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
@@ -417,4 +419,60 @@ fn still_channels_cost_nothing_and_change_no_number() {
     }
     assert_eq!(w.finish(), fresh);
     assert_eq!(welch_record(&record, nperseg, 50.0), fresh);
+}
+
+/// Jobs whose inputs are the same series and whose outputs differ, conditioned together (the
+/// inputs once a bin), have each the summary it has alone, bit for bit — with a still input,
+/// whose bins skip their Schur step, among them.
+#[test]
+fn jobs_sharing_their_inputs_are_summarised_as_each_alone() {
+    let n = 16 * 1024;
+    let mut g = Gauss::new(21);
+    let x1 = g.series(n);
+    let x2: Vec<f64> = g
+        .series(n)
+        .iter()
+        .zip(&x1)
+        .map(|(e, x)| e + 0.3 * x)
+        .collect();
+    let still = vec![0.25; n];
+    let x3 = g.series(n);
+    let jobs: Vec<CrossSpectra> = (0..4)
+        .map(|m| {
+            let noise = g.series(n);
+            let y: Vec<f64> = (0..n)
+                .map(|t| {
+                    let gain = m as f64 - 1.5;
+                    gain * x1[t] + x2[t] * x3[t] + 0.2 * x3[t] + (0.5 + m as f64) * noise[t]
+                })
+                .collect();
+            streamed(
+                &[x1.clone(), x2.clone(), still.clone(), x3.clone(), y],
+                128,
+                1.0,
+            )
+        })
+        .collect();
+    let (c, bins) = (jobs[0].channels, jobs[0].bins());
+    let names = ["x1", "x2", "still", "x3"];
+    let averages: Vec<usize> = jobs.iter().map(|s| s.averages).collect();
+    let together = summarize_sharing_inputs(
+        c,
+        bins,
+        |k, m| m.copy_from_slice(jobs[0].bin(k)),
+        |j, k, col| {
+            for (i, z) in col.iter_mut().enumerate() {
+                *z = jobs[j].bin(k)[i * c + c - 1];
+            }
+        },
+        &names,
+        (512, &averages),
+    );
+    assert_eq!(together.len(), jobs.len());
+    for (j, s) in jobs.iter().enumerate() {
+        let alone = summarize(s, &names, 512);
+        assert_eq!(together[j], alone, "job {j}");
+        assert_eq!(alone.partial[2], None, "the still input has no usable bin");
+    }
+    assert_ne!(together[0], together[1], "the outputs differ");
 }

@@ -27,6 +27,9 @@ pub(super) struct Observers<V> {
     gathered: Option<Gathered>,
     /// Estimators of lanes that stopped (a diverged job has no spectra).
     parked: Vec<HeatCoherence>,
+    /// The coherence summary of each lane with an estimator, made for all of them together
+    /// when the first lane is read.
+    summaries: Option<Vec<Option<CoherenceSummary>>>,
     retired: Vec<Option<(FluxStats, MotionStats)>>,
     /// Of lane 0, on the scalar path.
     trace: Option<Trace>,
@@ -100,6 +103,7 @@ impl<V: Real> Observers<V> {
             shared,
             gathered,
             parked: Vec::new(),
+            summaries: None,
             retired: vec![None; lanes],
             trace: options
                 .trace_every
@@ -119,12 +123,20 @@ impl<V: Real> Observers<V> {
                 common.settle(&mut group);
             }
         }
+        let summaries = self.summaries.get_or_insert_with(|| {
+            let mut present: Vec<&mut HeatCoherence> = self.spectral.iter_mut().flatten().collect();
+            let mut made = HeatCoherence::summaries(&mut present).into_iter();
+            self.spectral
+                .iter()
+                .map(|e| e.as_ref().and_then(|_| made.next()))
+                .collect()
+        });
+        let coherence = summaries[i].take().filter(|_| outcome.status == Status::Ok);
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
         let finished = outcome.status == Status::Ok;
-        let mut estimator = self.spectral[i].as_mut().filter(|_| finished);
+        let estimator = self.spectral[i].as_mut().filter(|_| finished);
         let curves = if i == 0 { self.curves.take() } else { None };
-        let coherence = estimator.as_mut().map(|c| c.summary());
         let spectra = estimator.filter(|_| curves.is_some()).map(|c| {
             let s = c.spectra();
             let freqs = (0..s.bins()).map(|k| s.frequency_hz(k)).collect();

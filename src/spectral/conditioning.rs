@@ -106,32 +106,100 @@ pub fn summarize_bins(
 ) -> CoherenceSummary {
     let c = channels;
     assert!(c >= 2, "at least one input and the output");
-    let q = c - 1;
-    let mut partial = vec![vec![0.0; bins]; q];
-    let mut input_psd = vec![vec![0.0; bins]; q];
-    let mut output_psd = vec![vec![0.0; bins]; q];
-    let (mut multiple, mut output_total) = (vec![0.0; bins], vec![0.0; bins]);
+    let mut seen = PerBin::new(c - 1, bins);
     let mut g = vec![Complex64::new(0.0, 0.0); c * c];
-    let mut steps = vec![Step::default(); q];
+    let mut steps = vec![Step::default(); c - 1];
     let averages = matrix(&mut |k, bin| {
         g.copy_from_slice(bin);
         let bin = condition_bin(&mut g, &mut steps, |_, _, _| {});
-        for (r, step) in steps.iter().enumerate() {
-            partial[r][k] = step.partial();
-            input_psd[r][k] = step.srr;
-            output_psd[r][k] = step.syy;
-        }
-        output_total[k] = bin.output_total;
-        multiple[k] = bin.multiple();
+        seen.record(k, &steps, &bin);
     });
-    reductions(
-        names,
-        &partial,
-        &input_psd,
-        &output_psd,
-        (&multiple, &output_total),
-        (nperseg, averages),
-    )
+    seen.reduce(names, (nperseg, averages))
+}
+
+/// [`summarize_bins`] of several jobs whose matrices differ only in the output's row and
+/// column: jobs sharing their inputs, whose inputs' matrix is the same bit for bit. The
+/// inputs' conditioning — most of the work, and every L_rj between inputs — is done once a
+/// bin, on the first job's whole matrix `first(k, S)`; each other job m conditions only its
+/// output, from `output(m, k, col)`, which writes S_iy for i = 0 … q (y = q, the output).
+/// Each job sees the same operations on the same numbers as it would alone, so its summary is
+/// [`summarize_bins`]'s bit for bit. `averages[m]` is job m's number of segments.
+pub fn summarize_sharing_inputs(
+    channels: usize,
+    bins: usize,
+    mut first: impl FnMut(usize, &mut [Complex64]),
+    mut output: impl FnMut(usize, usize, &mut [Complex64]),
+    names: &[&str],
+    (nperseg, averages): (usize, &[usize]),
+) -> Vec<CoherenceSummary> {
+    let c = channels;
+    assert!(c >= 2, "at least one input and the output");
+    let q = c - 1;
+    let mut seen: Vec<PerBin> = averages.iter().map(|_| PerBin::new(q, bins)).collect();
+    let mut g = vec![Complex64::new(0.0, 0.0); c * c];
+    // L_rj at r * c + j, for r < j < q.
+    let mut l = vec![Complex64::new(0.0, 0.0); c * c];
+    let (mut col, mut row) = (
+        vec![Complex64::new(0.0, 0.0); c],
+        vec![Complex64::new(0.0, 0.0); q],
+    );
+    let mut steps = vec![Step::default(); q];
+    for k in 0..bins {
+        first(k, &mut g);
+        let bin = condition_bin(&mut g, &mut steps, |r, j, l_rj| l[r * c + j] = l_rj);
+        seen[0].record(k, &steps, &bin);
+        for (m, seen) in seen.iter_mut().enumerate().skip(1) {
+            output(m, k, &mut col);
+            let bin = condition_output(&g, &l, (&mut col, &mut row), &mut steps);
+            seen.record(k, &steps, &bin);
+        }
+    }
+    seen.into_iter()
+        .zip(averages)
+        .map(|(seen, &averages)| seen.reduce(names, (nperseg, averages)))
+        .collect()
+}
+
+/// What the reductions read of every bin of one job.
+struct PerBin {
+    partial: Vec<Vec<f64>>,
+    input_psd: Vec<Vec<f64>>,
+    output_psd: Vec<Vec<f64>>,
+    multiple: Vec<f64>,
+    output_total: Vec<f64>,
+}
+
+impl PerBin {
+    fn new(inputs: usize, bins: usize) -> Self {
+        Self {
+            partial: vec![vec![0.0; bins]; inputs],
+            input_psd: vec![vec![0.0; bins]; inputs],
+            output_psd: vec![vec![0.0; bins]; inputs],
+            multiple: vec![0.0; bins],
+            output_total: vec![0.0; bins],
+        }
+    }
+
+    fn record(&mut self, k: usize, steps: &[Step], bin: &Bin) {
+        for (r, step) in steps.iter().enumerate() {
+            self.partial[r][k] = step.partial();
+            self.input_psd[r][k] = step.srr;
+            self.output_psd[r][k] = step.syy;
+        }
+        self.output_total[k] = bin.output_total;
+        self.multiple[k] = bin.multiple();
+    }
+
+    fn reduce(&self, names: &[&str], counts: (usize, usize)) -> CoherenceSummary {
+        reductions(
+            names,
+            &self.partial,
+            &self.input_psd,
+            &self.output_psd,
+            (&self.multiple, &self.output_total),
+            counts,
+        )
+    }
 }
 
 /// What conditioning on input r finds at one bin, before input r is removed: S_rr·(r−1)!,
@@ -214,6 +282,52 @@ fn condition_bin(
     Bin {
         output_total,
         residual: g[q * c + q].re,
+    }
+}
+
+/// [`condition_bin`] of a job's output alone, for a job whose inputs' matrix is that of a
+/// matrix already conditioned into `g` (with its L_rj between inputs in `l`, at `r * c + j`):
+/// `col` holds the job's S_iy for i = 0 … q on entry; `row` (q long) is where row y of its
+/// matrix, S_yj for j < q, starts as the conjugate of column y and is updated beside it, as
+/// `condition_bin` updates both (S_yy is `col[q]`, the one entry they share). The
+/// entries of `g` read — S_rr·(r−1)! on the diagonal and S_ir·(r−1)! below it, for i > r —
+/// are left by `condition_bin` as they were at step r, the step that read them.
+#[inline(always)]
+fn condition_output(
+    g: &[Complex64],
+    l: &[Complex64],
+    (col, row): (&mut [Complex64], &mut [Complex64]),
+    steps: &mut [Step],
+) -> Bin {
+    let q = steps.len();
+    let c = q + 1;
+    debug_assert!(col.len() == c && row.len() == q && g.len() == c * c);
+    for (x, y) in row.iter_mut().zip(col.iter()) {
+        *x = y.conj();
+    }
+    let output_total = col[q].re;
+    for (r, step) in steps.iter_mut().enumerate() {
+        let srr = g[r * c + r].re;
+        *step = Step {
+            srr,
+            syy: col[q].re,
+            sry: col[r],
+        };
+        if srr > 0.0 {
+            // condition_bin's updates of column y and row y, j > r and i > r.
+            for j in r + 1..q {
+                row[j] -= l[r * c + j] * row[r];
+            }
+            let l_ry = col[r] / srr;
+            for i in r + 1..q {
+                col[i] -= l_ry * g[i * c + r];
+            }
+            col[q] -= l_ry * row[r];
+        }
+    }
+    Bin {
+        output_total,
+        residual: col[q].re,
     }
 }
 

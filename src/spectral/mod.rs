@@ -12,6 +12,7 @@ pub mod welch;
 pub use band::{Band, Decimator};
 pub use conditioning::{
     CoherenceSummary, Conditioning, Reduction, condition, summarize, summarize_bins,
+    summarize_sharing_inputs,
 };
 pub use welch::{CrossSpectra, WelchMatrix, analysis_bytes, welch_record};
 
@@ -123,18 +124,73 @@ impl HeatCoherence {
     /// The partial and multiple coherences of the heat flux with the eight inputs, over the
     /// band's bins.
     pub fn summary(&mut self) -> CoherenceSummary {
+        let bins = self.bins();
         let w = &mut self.welch;
-        let bins = self
-            .band
-            .last_bin(w.nperseg() / 2 + 1, w.fs_hz() / w.nperseg() as f64)
-            + 1;
-        let mut summary = summarize_bins(
+        let summary = summarize_bins(
             CHANNELS,
             bins,
             |each| w.finish_by_bin(bins, each),
             &INPUTS,
             self.nperseg,
         );
+        self.banded(summary)
+    }
+
+    /// [`summary`](Self::summary) of each of `jobs`, the same numbers; the jobs of one shape
+    /// whose inputs are the first job's bit for bit — a batch's jobs sharing their inputs —
+    /// conditioned together, the inputs once a bin for all of them.
+    pub fn summaries(jobs: &mut [&mut HeatCoherence]) -> Vec<CoherenceSummary> {
+        let Some((first, rest)) = jobs.split_first_mut() else {
+            return Vec::new();
+        };
+        first.welch.transform_held();
+        for j in rest.iter_mut() {
+            j.welch.transform_held();
+        }
+        let sharing: Vec<bool> = rest
+            .iter()
+            .map(|j| first.welch_alike(j) && first.welch.inputs_same(&j.welch))
+            .collect();
+        let together: Vec<&HeatCoherence> = std::iter::once(&**first)
+            .chain(
+                rest.iter()
+                    .zip(&sharing)
+                    .filter(|(_, s)| **s)
+                    .map(|(j, _)| &**j),
+            )
+            .collect();
+        let scale = first.welch.density_scale();
+        let averages: Vec<usize> = together.iter().map(|j| j.welch.segments()).collect();
+        let mut shared = summarize_sharing_inputs(
+            CHANNELS,
+            first.bins(),
+            |k, g| first.welch.bin(k, scale, g),
+            |m, k, col| together[m].welch.output_column(k, scale, col),
+            &INPUTS,
+            (first.nperseg, &averages),
+        )
+        .into_iter()
+        .map(|s| first.banded(s));
+        let mut summaries = vec![shared.next().expect("the first job's")];
+        for (j, sharing) in rest.iter_mut().zip(sharing) {
+            summaries.push(match sharing {
+                true => shared.next().expect("one for each job sharing"),
+                false => j.summary(),
+            });
+        }
+        summaries
+    }
+
+    /// The bins the summary reduces over: 0 up to the band's edge.
+    fn bins(&self) -> usize {
+        let w = &self.welch;
+        self.band
+            .last_bin(w.nperseg() / 2 + 1, w.fs_hz() / w.nperseg() as f64)
+            + 1
+    }
+
+    /// `summary` with this estimator's band.
+    fn banded(&self, mut summary: CoherenceSummary) -> CoherenceSummary {
         summary.band_hz = self.band.limit_hz;
         summary.decimation = self.band.factor;
         summary

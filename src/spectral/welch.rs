@@ -365,9 +365,59 @@ impl WelchMatrix {
         1.0 / (self.fs_hz * wsum)
     }
 
-    /// Bin k's averaged, scaled matrix into `row`.
-    fn bin_into(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+    /// Transforms the whole segments still held and adds them to the sums, as
+    /// [`finish`](Self::finish) does first; afterwards [`bin`](Self::bin) and
+    /// [`output_column`](Self::output_column) read the matrix of every segment seen.
+    pub fn transform_held(&mut self) {
+        self.flush();
+    }
+
+    /// Bin k's averaged matrix, scaled by `scale` ([`density_scale`](Self::density_scale)),
+    /// into `row` (S_ij at `i * channels + j`): [`finish`](Self::finish)'s bin k.
+    pub fn bin(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+        self.bin_into(k, scale, row);
+    }
+
+    /// The last column of [`bin`](Self::bin)'s matrix, S_iy for i = 0 … y (y the last
+    /// channel), into `col`: the same numbers, without the rest.
+    pub fn output_column(&self, k: usize, scale: f64, col: &mut [Complex64]) {
         let c = self.channels;
+        let y = c - 1;
+        let (sums, factor) = self.bin_sums(k, scale);
+        let row_order = |i: usize| i * c - i * (i + 1) / 2 + y;
+        for (i, z) in col.iter_mut().enumerate() {
+            *z = sums(row_order(i)) * factor;
+        }
+        // The diagonal entry is written as conj(z) last in `bin_into`.
+        col[y] = col[y].conj();
+    }
+
+    /// The density scaling 1/(fs Σw²) that [`bin`](Self::bin) takes.
+    pub fn density_scale(&self) -> f64 {
+        self.scale()
+    }
+
+    /// Whether `other` has this estimator's inputs — every channel but the last — bit for
+    /// bit: as many segments of the same length and rate, and the same sums of every pair of
+    /// inputs, so that bin by bin the two matrices differ only in the last row and column.
+    /// Both are read as they are: segments still held are not looked at.
+    pub fn inputs_same(&self, other: &Self) -> bool {
+        let inputs = (self.channels - 1) * (self.channels - 1);
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        self.channels == other.channels
+            && self.nperseg == other.nperseg
+            && self.fs_hz.to_bits() == other.fs_hz.to_bits()
+            && self.segments == other.segments
+            && (0..self.layout.bins).step_by(BLOCK).all(|start| {
+                let (block, width, _) = self.layout.block_of(start);
+                let n = inputs * width;
+                same(&self.sums[block..][..n], &other.sums[block..][..n])
+            })
+    }
+
+    /// Pair p's sum at bin k (its imaginary part +0 on the diagonal), and the factor that
+    /// averages and scales bin k: one-sided, `scale` the density scaling.
+    fn bin_sums(&self, k: usize, scale: f64) -> (impl Fn(usize) -> Complex64 + '_, f64) {
         let bins = self.nperseg / 2 + 1;
         let averages = self.segments.max(1) as f64;
         let nyquist_doubled = self.nperseg % 2 == 1;
@@ -379,16 +429,27 @@ impl WelchMatrix {
         let factor = scale * one_sided / averages;
         let (block, width, offset) = self.layout.block_of(k);
         let sums = &self.sums[block..];
+        let layout = &self.layout;
+        let pair = move |p: usize| {
+            let re = sums[layout.re(p) * width + offset];
+            let im = match layout.im(p) {
+                Some(a) => sums[a * width + offset],
+                // conj(Xᵢ)·Xᵢ has an imaginary part of ar·ai − ai·ar = +0 exactly.
+                None => 0.0,
+            };
+            Complex64::new(re, im)
+        };
+        (pair, factor)
+    }
+
+    /// Bin k's averaged, scaled matrix into `row`.
+    fn bin_into(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+        let c = self.channels;
+        let (sums, factor) = self.bin_sums(k, scale);
         let mut p = 0;
         for i in 0..c {
             for j in i..c {
-                let re = sums[self.layout.re(p) * width + offset];
-                let im = match self.layout.im(p) {
-                    Some(a) => sums[a * width + offset],
-                    // conj(Xᵢ)·Xᵢ has an imaginary part of ar·ai − ai·ar = +0 exactly.
-                    None => 0.0,
-                };
-                let z = Complex64::new(re, im) * factor;
+                let z = sums(p) * factor;
                 row[i * c + j] = z;
                 row[j * c + i] = z.conj();
                 p += 1;
