@@ -624,7 +624,25 @@ pub fn hold_chunk<E>(
     while t < samples {
         let end = samples.min(t + common.held.capacity - common.held.filled);
         let alike = &common.alike;
-        let run = if rows.same_throughout(&chunk[t * width..end * width], alike) {
+        let stretch = &chunk[t * width..end * width];
+        // With the batch's shape, the shared channels are copied as they are tested: the
+        // copies of the samples found the same are the ones put_run would make, and the rest
+        // are written over before they are read.
+        let copied = match (lanes, &common.same[..]) {
+            (8, same) if same.len() == CHANNELS_COPIED => {
+                let same: &[bool; CHANNELS_COPIED] = same.try_into().expect("the length matched");
+                let fed: &[u64; 8] = rows.fed.try_into().expect("a mask for every lane");
+                Some(copy_and_compare(
+                    stretch,
+                    first,
+                    fed,
+                    same,
+                    &mut common.held,
+                ))
+            }
+            _ => None,
+        };
+        let run = if copied.unwrap_or_else(|| rows.same_throughout(stretch, alike)) {
             end - t
         } else {
             (t..end)
@@ -637,11 +655,13 @@ pub fn hold_chunk<E>(
             t += 1;
         } else {
             let rows = &chunk[t * width..(t + run) * width];
-            common.held.put_run(&common.alike, run, |c, to| {
-                for (x, row) in to.iter_mut().zip(rows.chunks_exact(width)) {
-                    *x = row[c * lanes + first];
-                }
-            });
+            if copied.is_none() {
+                common.held.put_run(&common.alike, run, |c, to| {
+                    for (x, row) in to.iter_mut().zip(rows.chunks_exact(width)) {
+                        *x = row[c * lanes + first];
+                    }
+                });
+            }
             for &c in &common.kept {
                 let at = c * lanes;
                 match lanes {
@@ -672,6 +692,44 @@ pub fn hold_chunk<E>(
             flush_together(&mut group, common);
         }
     }
+}
+
+/// The channels of the batches [`copy_and_compare`] is compiled for: a job's nine.
+const CHANNELS_COPIED: usize = 9;
+
+/// For a run of samples of L lanes and C channels laid out as [`hold_chunk`]'s, copies lane
+/// `first` of every channel into `held`'s rows from the sample it holds next (not moving it
+/// on: room for the run is the caller's to check), and says whether each channel `same` says
+/// is the same in every lane `fed` says (all bits set) as in lane `first`, bit for bit,
+/// throughout. One pass with every channel's difference in a register of its own, masked
+/// once at the end.
+#[inline(always)]
+fn copy_and_compare<const L: usize, const C: usize>(
+    samples: &[f64],
+    first: usize,
+    fed: &[u64; L],
+    same: &[bool; C],
+    held: &mut Held,
+) -> bool {
+    let n = samples.len() / (L * C);
+    let (start, stride) = (held.filled, held.stride);
+    debug_assert!(start + n <= held.capacity && held.samples.len() >= C * stride);
+    let mut rows = held.samples.chunks_exact_mut(stride);
+    let to: [&mut [f64]; C] = std::array::from_fn(|_| {
+        &mut rows.next().expect("a row for every channel")[start..start + n]
+    });
+    let mut differ = [[0u64; L]; C];
+    for (t, flat) in samples.chunks_exact(L * C).enumerate() {
+        for c in 0..C {
+            let row: &[f64; L] = flat[c * L..][..L].try_into().expect("L lanes");
+            let reference = row[first];
+            to[c][t] = reference;
+            for i in 0..L {
+                differ[c][i] |= row[i].to_bits() ^ reference.to_bits();
+            }
+        }
+    }
+    (0..C).all(|c| !same[c] || (0..L).all(|i| differ[c][i] & fed[i] == 0))
 }
 
 /// Feeds each estimator of a batch its own lane of a run of samples laid out as
