@@ -433,3 +433,29 @@ fn estimators_of_different_segment_lengths_share_a_batch() {
     let scalar = scalar_fingerprints(&jobs);
     assert_every_path_equals(&jobs, &scalar, "segment lengths");
 }
+
+/// Jobs of one seed whose analyses end at different band edges with no decimation (so the
+/// estimators are fed together and their inputs' sums are the same): each is summarised over
+/// its own bins, not with the first job's.
+#[test]
+fn jobs_sharing_inputs_but_not_a_band_are_summarised_each_over_its_own() {
+    let sets: [&[&str]; 4] = [
+        &["spectral.band_hz=4000"],
+        &["spectral.band_hz=3000", "mounts.c1=900000"],
+        &["mounts.k1=300"],
+        &["spectral.band_hz=3000"],
+    ];
+    let jobs: Vec<(Model, u64)> = sets
+        .iter()
+        .map(|s| {
+            let all: Vec<&str> = ["spectral.nperseg=1000"]
+                .iter()
+                .chain(*s)
+                .copied()
+                .collect();
+            (model("paper-classic", &all), 18)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert_every_path_equals(&jobs, &scalar, "band edges");
+}

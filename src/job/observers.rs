@@ -131,10 +131,10 @@ impl<V: Real> Observers<V> {
                 .map(|e| e.as_ref().and_then(|_| made.next()))
                 .collect()
         });
-        let coherence = summaries[i].take().filter(|_| outcome.status == Status::Ok);
+        let finished = outcome.status == Status::Ok;
+        let coherence = summaries[i].take().filter(|_| finished);
         let (flux, motion) =
             self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
-        let finished = outcome.status == Status::Ok;
         let estimator = self.spectral[i].as_mut().filter(|_| finished);
         let curves = if i == 0 { self.curves.take() } else { None };
         let spectra = estimator.filter(|_| curves.is_some()).map(|c| {

@@ -106,7 +106,7 @@ pub fn summarize_bins(
 ) -> CoherenceSummary {
     let c = channels;
     assert!(c >= 2, "at least one input and the output");
-    let mut seen = PerBin::new(c - 1, bins);
+    let mut seen = Reduced::new(c - 1, bins);
     let mut g = vec![Complex64::new(0.0, 0.0); c * c];
     let mut steps = vec![Step::default(); c - 1];
     let averages = matrix(&mut |k, bin| {
@@ -123,7 +123,8 @@ pub fn summarize_bins(
 /// bin, on the first job's whole matrix `first(k, S)`; each other job m conditions only its
 /// output, from `output(m, k, col)`, which writes S_iy for i = 0 … q (y = q, the output).
 /// Each job sees the same operations on the same numbers as it would alone, so its summary is
-/// [`summarize_bins`]'s bit for bit. `averages[m]` is job m's number of segments.
+/// [`summarize_bins`]'s bit for bit. `averages[m]` is job m's number of segments: one
+/// summary for each, the first job's first.
 pub fn summarize_sharing_inputs(
     channels: usize,
     bins: usize,
@@ -134,10 +135,11 @@ pub fn summarize_sharing_inputs(
 ) -> Vec<CoherenceSummary> {
     let c = channels;
     assert!(c >= 2, "at least one input and the output");
+    assert!(!averages.is_empty(), "at least the first job");
     let q = c - 1;
-    let mut seen: Vec<PerBin> = averages.iter().map(|_| PerBin::new(q, bins)).collect();
+    let mut seen: Vec<Reduced> = averages.iter().map(|_| Reduced::new(q, bins)).collect();
     let mut g = vec![Complex64::new(0.0, 0.0); c * c];
-    // L_rj at r * c + j, for r < j < q.
+    // L_rj at r * c + j, for r < j ≤ q (j = q, the first job's own, is not read).
     let mut l = vec![Complex64::new(0.0, 0.0); c * c];
     let (mut col, mut row) = (
         vec![Complex64::new(0.0, 0.0); c],
@@ -160,8 +162,9 @@ pub fn summarize_sharing_inputs(
         .collect()
 }
 
-/// What the reductions read of every bin of one job.
-struct PerBin {
+/// What the reductions of one job read, every bin's: the partial coherences and their
+/// denominators, the multiple coherence and S_yy.
+struct Reduced {
     partial: Vec<Vec<f64>>,
     input_psd: Vec<Vec<f64>>,
     output_psd: Vec<Vec<f64>>,
@@ -169,7 +172,7 @@ struct PerBin {
     output_total: Vec<f64>,
 }
 
-impl PerBin {
+impl Reduced {
     fn new(inputs: usize, bins: usize) -> Self {
         Self {
             partial: vec![vec![0.0; bins]; inputs],
@@ -456,5 +459,69 @@ impl CoherenceSummary {
             "decimation": self.decimation,
             "bins_used": Value::Object(bins),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `condition_output` of a matrix whose inputs are another's, conditioned, finds every
+    /// step and the residual `condition_bin` finds on the whole matrix, bit for bit: random
+    /// Hermitian matrices of the same inputs (one of them still) and different outputs.
+    #[test]
+    fn an_output_conditioned_alone_is_the_whole_matrix_conditioned() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (q, c) = (5, 6);
+        for _ in 0..200 {
+            // S = AᴴA for a random complex A: Hermitian, positive semi-definite; input 2
+            // still (its row and column zero).
+            let a: Vec<Complex64> = (0..c * c).map(|_| Complex64::new(next(), next())).collect();
+            let mut first = vec![Complex64::new(0.0, 0.0); c * c];
+            for i in 0..c {
+                for j in 0..c {
+                    let s: Complex64 = (0..c).map(|k| a[k * c + i].conj() * a[k * c + j]).sum();
+                    first[i * c + j] = if i == 2 || j == 2 {
+                        Complex64::new(0.0, 0.0)
+                    } else {
+                        s
+                    };
+                }
+            }
+            for i in 0..c {
+                first[i * c + i].im = 0.0;
+            }
+            let mut other = first.clone();
+            for i in 0..c {
+                let z = Complex64::new(next(), next()) * 0.3 + first[i * c + q];
+                other[i * c + q] = z;
+                other[q * c + i] = z.conj();
+            }
+            other[q * c + q] = Complex64::new(first[q * c + q].re + next().abs(), 0.0);
+            let mut g = first.clone();
+            let mut l = vec![Complex64::new(0.0, 0.0); c * c];
+            let mut steps = vec![Step::default(); q];
+            condition_bin(&mut g, &mut steps, |r, j, l_rj| l[r * c + j] = l_rj);
+            let mut whole = other.clone();
+            let mut expected = vec![Step::default(); q];
+            let bin = condition_bin(&mut whole, &mut expected, |_, _, _| {});
+            let mut col: Vec<Complex64> = (0..c).map(|i| other[i * c + q]).collect();
+            let mut row = vec![Complex64::new(0.0, 0.0); q];
+            let alone = condition_output(&g, &l, (&mut col, &mut row), &mut steps);
+            let bits = |z: Complex64| (z.re.to_bits(), z.im.to_bits());
+            for (s, e) in steps.iter().zip(&expected) {
+                assert_eq!(s.srr.to_bits(), e.srr.to_bits());
+                assert_eq!(s.syy.to_bits(), e.syy.to_bits());
+                assert_eq!(bits(s.sry), bits(e.sry));
+            }
+            assert_eq!(alone.residual.to_bits(), bin.residual.to_bits());
+            assert_eq!(alone.output_total.to_bits(), bin.output_total.to_bits());
+        }
     }
 }

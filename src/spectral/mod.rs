@@ -138,7 +138,9 @@ impl HeatCoherence {
 
     /// [`summary`](Self::summary) of each of `jobs`, the same numbers; the jobs of one shape
     /// whose inputs are the first job's bit for bit — a batch's jobs sharing their inputs —
-    /// conditioned together, the inputs once a bin for all of them.
+    /// conditioned together, the inputs once a bin for all of them. Those jobs' per-bin
+    /// values are held together until they are reduced: 26 f64 a bin each (0.43 MB a job at
+    /// the full band and nperseg 4096).
     pub fn summaries(jobs: &mut [&mut HeatCoherence]) -> Vec<CoherenceSummary> {
         let Some((first, rest)) = jobs.split_first_mut() else {
             return Vec::new();

@@ -368,19 +368,19 @@ impl WelchMatrix {
     /// Transforms the whole segments still held and adds them to the sums, as
     /// [`finish`](Self::finish) does first; afterwards [`bin`](Self::bin) and
     /// [`output_column`](Self::output_column) read the matrix of every segment seen.
-    pub fn transform_held(&mut self) {
+    pub(crate) fn transform_held(&mut self) {
         self.flush();
     }
 
     /// Bin k's averaged matrix, scaled by `scale` ([`density_scale`](Self::density_scale)),
     /// into `row` (S_ij at `i * channels + j`): [`finish`](Self::finish)'s bin k.
-    pub fn bin(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+    pub(crate) fn bin(&self, k: usize, scale: f64, row: &mut [Complex64]) {
         self.bin_into(k, scale, row);
     }
 
     /// The last column of [`bin`](Self::bin)'s matrix, S_iy for i = 0 … y (y the last
     /// channel), into `col`: the same numbers, without the rest.
-    pub fn output_column(&self, k: usize, scale: f64, col: &mut [Complex64]) {
+    pub(crate) fn output_column(&self, k: usize, scale: f64, col: &mut [Complex64]) {
         let c = self.channels;
         let y = c - 1;
         let (sums, factor) = self.bin_sums(k, scale);
@@ -388,12 +388,13 @@ impl WelchMatrix {
         for (i, z) in col.iter_mut().enumerate() {
             *z = sums(row_order(i)) * factor;
         }
-        // The diagonal entry is written as conj(z) last in `bin_into`.
+        // The diagonal entry is written as conj(z) last in `bin_into`; kept so that the
+        // column is `bin`'s bit for bit (only its real part is read).
         col[y] = col[y].conj();
     }
 
     /// The density scaling 1/(fs Σw²) that [`bin`](Self::bin) takes.
-    pub fn density_scale(&self) -> f64 {
+    pub(crate) fn density_scale(&self) -> f64 {
         self.scale()
     }
 
@@ -401,7 +402,7 @@ impl WelchMatrix {
     /// bit: as many segments of the same length and rate, and the same sums of every pair of
     /// inputs, so that bin by bin the two matrices differ only in the last row and column.
     /// Both are read as they are: segments still held are not looked at.
-    pub fn inputs_same(&self, other: &Self) -> bool {
+    pub(crate) fn inputs_same(&self, other: &Self) -> bool {
         let inputs = (self.channels - 1) * (self.channels - 1);
         let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         self.channels == other.channels
@@ -625,9 +626,10 @@ pub fn hold_chunk<E>(
         let end = samples.min(t + common.held.capacity - common.held.filled);
         let alike = &common.alike;
         let stretch = &chunk[t * width..end * width];
-        // With the batch's shape, the shared channels are copied as they are tested: the
-        // copies of the samples found the same are the ones put_run would make, and the rest
-        // are written over before they are read.
+        // With 8 lanes of the job's nine channels, every channel is copied as it is tested:
+        // the copies of the shared channels' samples found the same are the ones put_run
+        // would make, and the rest (of the channels the jobs keep, and from a sample that
+        // parts) are never read.
         let copied = match (lanes, &common.same[..]) {
             (8, same) if same.len() == CHANNELS_COPIED => {
                 let same: &[bool; CHANNELS_COPIED] = same.try_into().expect("the length matched");
@@ -694,8 +696,8 @@ pub fn hold_chunk<E>(
     }
 }
 
-/// The channels of the batches [`copy_and_compare`] is compiled for: a job's nine.
-const CHANNELS_COPIED: usize = 9;
+/// The channels of the batches [`copy_and_compare`] is compiled for: a job's.
+const CHANNELS_COPIED: usize = super::CHANNELS;
 
 /// For a run of samples of L lanes and C channels laid out as [`hold_chunk`]'s, copies lane
 /// `first` of every channel into `held`'s rows from the sample it holds next (not moving it
