@@ -145,9 +145,9 @@ impl HeatCoherence {
         let Some((first, rest)) = jobs.split_first_mut() else {
             return Vec::new();
         };
-        first.welch.transform_held();
+        first.welch.flush();
         for j in rest.iter_mut() {
-            j.welch.transform_held();
+            j.welch.flush();
         }
         let sharing: Vec<bool> = rest
             .iter()

@@ -270,8 +270,9 @@ impl WelchMatrix {
         }
     }
 
-    /// Transforms the whole segments held and adds them to the sums.
-    fn flush(&mut self) {
+    /// Transforms the whole segments held and adds them to the sums, as
+    /// [`finish`](Self::finish) does first.
+    pub(crate) fn flush(&mut self) {
         flush_group(&mut [self], None);
     }
 
@@ -326,9 +327,9 @@ impl WelchMatrix {
         let c = self.channels;
         let bins = self.nperseg / 2 + 1;
         let mut matrix = vec![Complex64::new(0.0, 0.0); bins * c * c];
-        let scale = self.scale();
+        let scale = self.density_scale();
         for (k, row) in matrix.chunks_exact_mut(c * c).enumerate() {
-            self.bin_into(k, scale, row);
+            self.bin(k, scale, row);
         }
         CrossSpectra {
             channels: c,
@@ -350,32 +351,19 @@ impl WelchMatrix {
     ) -> usize {
         self.flush();
         let c = self.channels;
-        let scale = self.scale();
+        let scale = self.density_scale();
         let mut row = vec![Complex64::new(0.0, 0.0); c * c];
         for k in 0..bins.min(self.nperseg / 2 + 1) {
-            self.bin_into(k, scale, &mut row);
+            self.bin(k, scale, &mut row);
             each(k, &row);
         }
         self.segments
     }
 
-    /// 1/(fs Σw²), the density scaling.
-    fn scale(&self) -> f64 {
+    /// 1/(fs Σw²), the density scaling that [`bin`](Self::bin) takes.
+    pub(crate) fn density_scale(&self) -> f64 {
         let wsum: f64 = self.window.iter().map(|w| w * w).sum();
         1.0 / (self.fs_hz * wsum)
-    }
-
-    /// Transforms the whole segments still held and adds them to the sums, as
-    /// [`finish`](Self::finish) does first; afterwards [`bin`](Self::bin) and
-    /// [`output_column`](Self::output_column) read the matrix of every segment seen.
-    pub(crate) fn transform_held(&mut self) {
-        self.flush();
-    }
-
-    /// Bin k's averaged matrix, scaled by `scale` ([`density_scale`](Self::density_scale)),
-    /// into `row` (S_ij at `i * channels + j`): [`finish`](Self::finish)'s bin k.
-    pub(crate) fn bin(&self, k: usize, scale: f64, row: &mut [Complex64]) {
-        self.bin_into(k, scale, row);
     }
 
     /// The last column of [`bin`](Self::bin)'s matrix, S_iy for i = 0 … y (y the last
@@ -388,14 +376,9 @@ impl WelchMatrix {
         for (i, z) in col.iter_mut().enumerate() {
             *z = sums(row_order(i)) * factor;
         }
-        // The diagonal entry is written as conj(z) last in `bin_into`; kept so that the
+        // The diagonal entry is written as conj(z) last in `bin`; kept so that the
         // column is `bin`'s bit for bit (only its real part is read).
         col[y] = col[y].conj();
-    }
-
-    /// The density scaling 1/(fs Σw²) that [`bin`](Self::bin) takes.
-    pub(crate) fn density_scale(&self) -> f64 {
-        self.scale()
     }
 
     /// Whether `other` has this estimator's inputs — every channel but the last — bit for
@@ -443,8 +426,10 @@ impl WelchMatrix {
         (pair, factor)
     }
 
-    /// Bin k's averaged, scaled matrix into `row`.
-    fn bin_into(&self, k: usize, scale: f64, row: &mut [Complex64]) {
+    /// Bin k's averaged matrix, scaled by `scale` ([`density_scale`](Self::density_scale)),
+    /// into `row` (S_ij at `i * channels + j`): [`finish`](Self::finish)'s bin k, of the
+    /// segments transformed so far ([`flush`](Self::flush)).
+    pub(crate) fn bin(&self, k: usize, scale: f64, row: &mut [Complex64]) {
         let c = self.channels;
         let (sums, factor) = self.bin_sums(k, scale);
         let mut p = 0;
