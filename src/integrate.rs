@@ -103,20 +103,21 @@ impl HeatLedger {
 }
 
 impl<V: Real> HeatLedger<V> {
-    /// self += w · (rates' powers).
+    /// self += w · (rates' powers), each term one fused multiply-add.
     #[inline(always)]
     fn add(&mut self, w: f64, r: &Rates<V>) {
-        self.work_j += r.power_w * w;
+        let w = V::splat(w);
+        self.work_j = r.power_w.mul_add(w, self.work_j);
         for i in 0..4 {
             for j in 0..3 {
-                self.dissipated_j[i][j] += r.dissipation_w[i][j] * w;
+                self.dissipated_j[i][j] = r.dissipation_w[i][j].mul_add(w, self.dissipated_j[i][j]);
             }
         }
         for k in 0..6 {
-            self.frame_work_j[k] += r.frame_power_w[k] * w;
+            self.frame_work_j[k] = r.frame_power_w[k].mul_add(w, self.frame_work_j[k]);
         }
-        self.engine_work_j += r.engine_power_w * w;
-        self.torque_work_j += r.torque_power_w * w;
+        self.engine_work_j = r.engine_power_w.mul_add(w, self.engine_work_j);
+        self.torque_work_j = r.torque_power_w.mul_add(w, self.torque_work_j);
     }
 
     /// Lane `i`'s ledger.

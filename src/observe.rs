@@ -61,7 +61,7 @@ impl<V: Real> Observer<V> for FluxStats<V> {
         self.min_w = self.min_w.min(p);
         self.max_w = self.max_w.max(p);
         self.sum += p;
-        self.sum_sq += p * p;
+        self.sum_sq = p.mul_add(p, self.sum_sq);
         self.count += 1;
     }
 }
@@ -136,19 +136,19 @@ impl<V: Real> Observer<V> for MotionStats<V> {
         for i in 0..4 {
             for j in 0..3 {
                 self.peak_m[i][j] = self.peak_m[i][j].max(d[i][j].abs());
-                self.sum_sq_m2[i][j] += d[i][j] * d[i][j];
+                self.sum_sq_m2[i][j] = d[i][j].mul_add(d[i][j], self.sum_sq_m2[i][j]);
             }
         }
         for j in 0..3 {
             let total = f[0][j] + f[1][j] + f[2][j] + f[3][j];
-            self.force_sum_sq_n2[j] += total * total;
+            self.force_sum_sq_n2[j] = total.mul_add(total, self.force_sum_sq_n2[j]);
         }
         let velocity = [s.frame.qd0[2], s.qd[2]];
         if self.count > 0 {
             let per_s = 1.0 / (s.t_s - self.last_t_s);
             for (k, v) in velocity.into_iter().enumerate() {
                 let a = (v - self.last_velocity[k]) * per_s;
-                self.accel_sum_sq[k] += a * a;
+                self.accel_sum_sq[k] = a.mul_add(a, self.accel_sum_sq[k]);
             }
         }
         self.last_velocity = velocity;

@@ -257,9 +257,12 @@ fn the_vehicle_with_the_powertrain_locked_moves_as_the_road_kinds_frame() {
 }
 
 /// Coupling the truck in beside `road` left the prescribed frame's numbers where they were:
-/// `simulate --json` of two road jobs equals, key by key and bit for bit, what a build from
-/// before kind `vehicle` printed (tests/fixtures/road-before-vehicle.json, made by
-/// tests/fixtures/make_road_fixture.py). Keys added since are not in the fixture.
+/// `simulate --json` of two road jobs equals, key by key, what a build from before kind
+/// `vehicle` printed (tests/fixtures/road-before-vehicle.json, made by
+/// tests/fixtures/make_road_fixture.py). Keys added since are not in the fixture. It was equal
+/// bit for bit until schema 7 fused more of the step's multiply-adds, which moved the last
+/// digits (1e-14 relative in the heat, up to 1e-11 in a partial coherence's minimum near
+/// 2e-8); a change in what the road does would move them by far more than the 1e-9 allowed.
 #[test]
 fn the_road_kind_is_unchanged_by_the_vehicle_kind() {
     let path = concat!(
@@ -288,8 +291,35 @@ fn the_road_kind_is_unchanged_by_the_vehicle_kind() {
         let before = case["json"].as_object().unwrap();
         assert!(before.len() > 20);
         for (key, value) in before {
-            assert_eq!(&now[key], value, "{} seed {seed}: {key}", case["preset"]);
+            let at = format!("{} seed {seed}: {key}", case["preset"]);
+            assert_close(&now[key], value, &at);
         }
+    }
+}
+
+/// `now` equals `before` in shape and text, and in every number to 1e-9 relative.
+fn assert_close(now: &serde_json::Value, before: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (now, before) {
+        (Value::Number(a), Value::Number(b)) => {
+            let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()),
+                "{at}: {a:e}, before {b:e}"
+            );
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            assert_eq!(a.len(), b.len(), "{at}");
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(a), Value::Object(b)) => {
+            for (key, y) in b {
+                assert_close(&a[key], y, &format!("{at}.{key}"));
+            }
+        }
+        _ => assert_eq!(now, before, "{at}"),
     }
 }
 

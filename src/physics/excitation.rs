@@ -478,8 +478,9 @@ impl<V: Real> Frame<V> {
                 ..
             } => {
                 let frac = offset + stage * width;
+                let frac = V::splat(frac);
                 for k in 0..6 {
-                    out.q0[k] = start[k] + (end[k] - start[k]) * frac;
+                    out.q0[k] = (end[k] - start[k]).mul_add(frac, start[k]);
                     out.qd0[k] = slope[k];
                 }
             }
@@ -516,10 +517,13 @@ impl<V: Real> Frame<V> {
                 let h = *interval_s;
                 let inv_h = 1.0 / h;
                 let (a, b, c, d) = (&q0[j], &qd0[j], &q0[j + 1], &qd0[j + 1]);
+                let [w0, w1, w2, w3] = w.map(V::splat);
+                let [dw0, dw1, dw2, dw3] = dw.map(V::splat);
                 for k in 0..6 {
                     let (hv0, hv1) = (b[k] * h, d[k] * h);
-                    out.q0[k] = a[k] * w[0] + hv0 * w[1] + c[k] * w[2] + hv1 * w[3];
-                    out.qd0[k] = (a[k] * dw[0] + hv0 * dw[1] + c[k] * dw[2] + hv1 * dw[3]) * inv_h;
+                    out.q0[k] = hv1.mul_add(w3, c[k].mul_add(w2, hv0.mul_add(w1, a[k] * w0)));
+                    out.qd0[k] =
+                        hv1.mul_add(dw3, c[k].mul_add(dw2, hv0.mul_add(dw1, a[k] * dw0))) * inv_h;
                 }
             }
         }
