@@ -16,6 +16,7 @@
 //! and its lane runs on unobserved, so the others are not disturbed.
 
 use crate::lanes::Real;
+use crate::physics::engine::ForcesAhead;
 use crate::physics::eom::{Dynamics, Loads, Rates};
 use crate::physics::excitation::{Frame, FrameState, LaneStreams};
 use crate::physics::thermal::{Coupling, Heating, factors_in_lanes};
@@ -316,6 +317,10 @@ impl<V: Real> Run<V> {
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
         let mut f_start = engine_force(dyn_, 0.0);
+        // The force at the later stage times, several at once when the lanes' cranks turn
+        // alike (the stages at ½ and 1 are the tableau's two times after the step's start).
+        let mut forces = ForcesAhead::<V>::new(dt, [RK4.c[1], RK4.c[3]]);
+        let cranks_alike = dyn_.engine.as_ref().is_some_and(|e| e.cranks_alike());
         let mut temps = self.heating.map(|h| [h.ambient_c; 4]);
         let mut outcomes: Vec<Option<Outcome>> = vec![None; V::LANES];
         let mut running = V::LANES;
@@ -370,7 +375,12 @@ impl<V: Real> Run<V> {
                     let at = if TRUCK { &mut road } else { &mut frame_state };
                     self.frame.at(t_s, c, at);
                     if s > 0 {
-                        loads.f_in_n = engine_force(dyn_, t_s);
+                        loads.f_in_n = match &dyn_.engine {
+                            Some(e) if cranks_alike => {
+                                forces.force(e, n, usize::from(c == RK4.c[3]))
+                            }
+                            _ => engine_force(dyn_, t_s),
+                        };
                     }
                 }
                 if TRUCK {

@@ -80,6 +80,70 @@ impl<V: Real> InertialForce<V> {
         let phase = self.crank_rad_s * t_s + self.accel_rad_s2 * (0.5 * t_s) * t_s;
         self.mass_factor * w * w * cos(phase * 2.0)
     }
+
+    /// Whether every lane's crank turns alike (the same speed and acceleration, bit for bit),
+    /// so that its state at a time is one number for all of them.
+    pub fn cranks_alike(&self) -> bool {
+        let (w, a) = (self.crank_rad_s.lane(0), self.accel_rad_s2.lane(0));
+        (0..V::LANES).all(|i| {
+            self.crank_rad_s.lane(i).to_bits() == w.to_bits()
+                && self.accel_rad_s2.lane(i).to_bits() == a.to_bits()
+        })
+    }
+}
+
+/// F_in at the stage times of the steps ahead, for lanes whose cranks turn alike
+/// ([`InertialForce::cranks_alike`]): the crank's speed and cos 2φ are computed for
+/// `V::LANES` stage times at once, one time in each lane, rather than for one time in every
+/// lane. A step n evaluates the force at two times within it, (n + c₁)Δt and (n + c₂)Δt (for
+/// RK4, c = ½ and 1); each force is the one [`InertialForce::force`] gives there, bit for bit,
+/// since each lane does the same operations on the same numbers.
+#[derive(Debug, Clone)]
+pub struct ForcesAhead<V = f64> {
+    dt_s: f64,
+    /// c₁ and c₂.
+    fractions: [f64; 2],
+    /// The index 2n + (0 or 1) of the stage time in lane 0.
+    first: u64,
+    /// ω and cos 2φ at the stage times first, first + 1, …
+    speed_rad_s: V,
+    cos_2phase: V,
+}
+
+impl<V: Real> ForcesAhead<V> {
+    /// The forces of steps of `dt_s` at fractions `fractions` = (c₁, c₂) of each, from step 0.
+    pub fn new(dt_s: f64, fractions: [f64; 2]) -> Self {
+        Self {
+            dt_s,
+            fractions,
+            first: u64::MAX,
+            speed_rad_s: V::splat(0.0),
+            cos_2phase: V::splat(0.0),
+        }
+    }
+
+    /// F_in of `engine` at (n + c_which)Δt in step `n`, `which` 0 or 1.
+    #[inline(always)]
+    pub fn force(&mut self, engine: &InertialForce<V>, n: u64, which: usize) -> V {
+        let index = 2 * n + which as u64;
+        let lanes = V::LANES as u64;
+        if !(self.first..self.first.saturating_add(lanes)).contains(&index) {
+            self.first = index - index % lanes;
+            let first = self.first;
+            let t = V::from_fn(|j| {
+                let at = first + j as u64;
+                ((at / 2) as f64 + self.fractions[(at % 2) as usize]) * self.dt_s
+            });
+            let (w, a) = (engine.crank_rad_s.lane(0), engine.accel_rad_s2.lane(0));
+            let speed = V::splat(w) + V::splat(a) * t;
+            let phase = V::splat(w) * t + V::splat(a) * (t * 0.5) * t;
+            self.speed_rad_s = speed;
+            self.cos_2phase = cos(phase * 2.0);
+        }
+        let j = (index - self.first) as usize;
+        let w = V::splat(self.speed_rad_s.lane(j));
+        engine.mass_factor * w * w * V::splat(self.cos_2phase.lane(j))
+    }
 }
 
 /// M(t) = −Mₑ i₀ i_m (1 − m/2 + m·U) on the roll coordinate, U uniform on [0, 1), of one job
@@ -112,6 +176,64 @@ impl<V: Real> DriveTorque<V> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::Lanes;
+
+    /// Every force of the steps ahead, taken in the order the step takes them, is
+    /// [`InertialForce::force`] at (n + c)Δt bit for bit: one job, and lanes whose cranks ramp
+    /// alike but whose reciprocating masses differ.
+    fn forces_ahead_equal_the_force_at_each_time<V: Real>() {
+        let dt = 1.0 / 1024.0;
+        let jobs: Vec<InertialForce> = (0..V::LANES)
+            .map(|i| {
+                InertialForce::new(
+                    1300.0,
+                    2.0 + 0.3 * i as f64,
+                    0.065,
+                    0.283,
+                    [0.3, 0.0, 0.1],
+                    0.1,
+                )
+                .ramp_to(2500.0, 0.7)
+            })
+            .collect();
+        let engine = InertialForce::<V>::side_by_side(&jobs);
+        assert!(engine.cranks_alike());
+        let fractions = [0.5, 1.0];
+        let mut ahead = ForcesAhead::<V>::new(dt, fractions);
+        for n in 0..101u64 {
+            for (which, c) in fractions.into_iter().enumerate() {
+                let t_s = (n as f64 + c) * dt;
+                let (got, want) = (ahead.force(&engine, n, which), engine.force(t_s));
+                for i in 0..V::LANES {
+                    assert_eq!(
+                        got.lane(i).to_bits(),
+                        want.lane(i).to_bits(),
+                        "step {n}, stage time {c}, lane {i}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn forces_ahead_are_the_force_at_each_stage_time() {
+        forces_ahead_equal_the_force_at_each_time::<f64>();
+        forces_ahead_equal_the_force_at_each_time::<Lanes<2>>();
+        forces_ahead_equal_the_force_at_each_time::<Lanes<4>>();
+        forces_ahead_equal_the_force_at_each_time::<Lanes<8>>();
+    }
+
+    #[test]
+    fn cranks_at_different_speeds_are_not_alike() {
+        let at = |rpm| InertialForce::new(rpm, 2.6, 0.065, 0.283, [0.3, 0.0, 0.1], 0.0);
+        let two = InertialForce::<Lanes<2>>::side_by_side(&[at(1300.0), at(1300.0)]);
+        assert!(two.cranks_alike());
+        let two =
+            InertialForce::<Lanes<2>>::side_by_side(&[at(1300.0), at(1300.0).ramp_to(2000.0, 1.0)]);
+        assert!(!two.cranks_alike());
+        let two = InertialForce::<Lanes<2>>::side_by_side(&[at(1300.0), at(1301.0)]);
+        assert!(!two.cranks_alike());
+    }
 
     #[test]
     fn paper_defaults_give_the_hand_computed_amplitude() {
