@@ -9,7 +9,7 @@
 
 use super::engine::{DriveTorque, InertialForce};
 use super::excitation::FrameState;
-use super::mounts::{Lever, Mount};
+use super::mounts::{Mount, generalised_force};
 use crate::lanes::{Real, gather};
 use crate::model::Model;
 
@@ -17,8 +17,6 @@ use crate::model::Model;
 #[derive(Debug, Clone)]
 pub struct Dynamics<V = f64> {
     pub mounts: [Mount<V>; 4],
-    /// The mounts' points as the kinematics read them.
-    pub levers: [Lever<V>; 4],
     /// 1/M for the three translations (1/kg).
     pub inv_mass: V,
     /// The inverse of the 3×3 inertia tensor (1/(kg m²)).
@@ -69,7 +67,6 @@ impl Dynamics {
             .expect("a validated inertia tensor is positive definite");
         Dynamics {
             mounts: model.mounts,
-            levers: model.mounts.map(|m| Lever::of(m.position_m)),
             inv_mass: 1.0 / model.mass_kg,
             inv_inertia: [0, 1, 2].map(|r| [inv[(r, 0)], inv[(r, 1)], inv[(r, 2)]]),
             engine: model.engine,
@@ -100,7 +97,6 @@ impl<V: Real> Dynamics<V> {
             Mount::side_by_side(&column)
         });
         Self {
-            levers: mounts.each_ref().map(|m| Lever::of(m.position_m)),
             mounts,
             inv_mass,
             inv_inertia: [0, 1, 2]
@@ -139,9 +135,9 @@ impl<V: Real> Dynamics<V> {
         }
         let mut qf = [zero; 6];
         let mut power = zero;
-        for (i, (mount, lever)) in self.mounts.iter().zip(&self.levers).enumerate() {
-            let d = lever.deformation(&dq);
-            let v = lever.deformation(&dv);
+        for (i, mount) in self.mounts.iter().enumerate() {
+            let d = mount.deformation(&dq);
+            let v = mount.deformation(&dv);
             let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
@@ -158,7 +154,10 @@ impl<V: Real> Dynamics<V> {
             }
             out.deformation_m[i] = d;
             out.force_n[i] = f;
-            lever.subtract_generalised_force(f, &mut qf);
+            let g = generalised_force(mount.position_m, f);
+            for k in 0..6 {
+                qf[k] -= g[k];
+            }
         }
         // Each frame channel's power into the mounts (MODEL.md §8): the force the frame puts
         // into the mounts along channel k times the frame's velocity there,
@@ -172,12 +171,9 @@ impl<V: Real> Dynamics<V> {
             for k in 0..6 {
                 qf[k] = loads.f_in_n.mul_add(direction[k], qf[k]);
             }
-            // P_E = F_in (u·q̇), u the force's unit generalised direction.
-            let mut along = direction[0] * qd[0];
-            for k in 1..6 {
-                along = direction[k].mul_add(qd[k], along);
+            for k in 0..6 {
+                engine_power += loads.f_in_n * direction[k] * qd[k];
             }
-            engine_power = loads.f_in_n * along;
         }
         qf[3] += loads.torque_nm;
 

@@ -70,12 +70,14 @@ impl<V: Real> Mount<V> {
 
     /// dᵢ = Jᵢ Δq (paper eqs 20–22): the deformation (m) for a relative displacement Δq
     /// (m, rad), or the deformation rate for a relative velocity.
-    ///
-    /// Each component is two fused multiply-adds (the negation is exact), so that a step's
-    /// kinematics cost two operations a term rather than three.
     #[inline(always)]
     pub fn deformation(&self, dq: &[V; 6]) -> [V; 3] {
-        Lever::of(self.position_m).deformation(dq)
+        let [a, b, c] = self.position_m;
+        [
+            b.mul_add(dq[5], dq[0]) - c * dq[4],
+            c.mul_add(dq[3], dq[1]) - a * dq[5],
+            a.mul_add(dq[4], dq[2]) - b * dq[3],
+        ]
     }
 }
 
@@ -93,50 +95,6 @@ pub fn jacobian([a, b, c]: [f64; 3]) -> [[f64; 6]; 3] {
         [0.0, 1.0, 0.0, c, 0.0, -a],
         [0.0, 0.0, 1.0, -b, a, 0.0],
     ]
-}
-
-/// A mount's point r = (a, b, c) (m) with its negation, as the step's kinematics read them:
-/// every term of Jᵢ and Jᵢᵀ is then one fused multiply-add, with no negation of its own.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lever<V = f64> {
-    r: [V; 3],
-    minus_r: [V; 3],
-}
-
-impl<V: Real> Lever<V> {
-    /// The lever of a mount at `r`.
-    pub fn of(r: [V; 3]) -> Self {
-        Self {
-            r,
-            minus_r: r.map(|x| -x),
-        }
-    }
-
-    /// dᵢ = Jᵢ Δq (paper eqs 20–22), as [`Mount::deformation`].
-    #[inline(always)]
-    pub fn deformation(&self, dq: &[V; 6]) -> [V; 3] {
-        let [a, b, c] = self.r;
-        let [minus_a, minus_b, minus_c] = self.minus_r;
-        [
-            minus_c.mul_add(dq[4], b.mul_add(dq[5], dq[0])),
-            minus_a.mul_add(dq[5], c.mul_add(dq[3], dq[1])),
-            minus_b.mul_add(dq[3], a.mul_add(dq[4], dq[2])),
-        ]
-    }
-
-    /// Q −= Jᵢᵀ f: takes the generalised force of a force `f` (N) at the mount from `q` (N,
-    /// N m), each moment's two products fused into the sum as it goes.
-    #[inline(always)]
-    pub fn subtract_generalised_force(&self, f: [V; 3], q: &mut [V; 6]) {
-        let [a, b, c] = self.r;
-        let [minus_a, minus_b, minus_c] = self.minus_r;
-        q[0] -= f[0];
-        q[1] -= f[1];
-        q[2] -= f[2];
-        q[3] = minus_c.mul_add(f[1], b.mul_add(f[2], q[3]));
-        q[4] = minus_a.mul_add(f[2], c.mul_add(f[0], q[4]));
-        q[5] = minus_b.mul_add(f[0], a.mul_add(f[1], q[5]));
-    }
 }
 
 /// Jᵀ f: the generalised force (N, N m) of a force `f` (N) applied at point `r` (m).
@@ -185,29 +143,6 @@ mod tests {
         let w1: f64 = (0..3).map(|i| f[i] * d[i]).sum();
         let w2: f64 = (0..6).map(|k| q[k] * dq[k]).sum();
         assert!((w1 - w2).abs() < 1e-12);
-        // And J by the matrix is the hand-expanded deformation.
-        for (i, row) in j.iter().enumerate() {
-            let by_matrix: f64 = (0..6).map(|k| row[k] * dq[k]).sum();
-            assert!((by_matrix - d[i]).abs() < 1e-15, "axis {i}");
-        }
-    }
-
-    /// Taking Jᵀf from an accumulated sum is subtracting the transpose by the matrix.
-    #[test]
-    fn subtracting_the_generalised_force_subtracts_the_transpose() {
-        let r = [0.5, -0.4, 0.1];
-        let f = [3.0, -7.0, 11.0];
-        let j = jacobian(r);
-        let start = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
-        let mut q = start;
-        Lever::of(r).subtract_generalised_force(f, &mut q);
-        for k in 0..6 {
-            let by_matrix: f64 = (0..3).map(|i| j[i][k] * f[i]).sum();
-            assert!(
-                (start[k] - by_matrix - q[k]).abs() < 1e-12,
-                "coordinate {k}"
-            );
-        }
     }
 
     #[test]
