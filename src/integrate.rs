@@ -317,10 +317,17 @@ impl<V: Real> Run<V> {
         // F_in at the start of the step; the end of step n is the start of step n+1, at the
         // same time computed the same way, so it is carried over rather than recomputed.
         let mut f_start = engine_force(dyn_, 0.0);
-        // The force at the later stage times, several at once when the lanes' cranks turn
-        // alike (the stages at ½ and 1 are the tableau's two times after the step's start).
-        let mut forces = ForcesAhead::<V>::new(dt, [RK4.c[1], RK4.c[3]]);
-        let cranks_alike = dyn_.engine.as_ref().is_some_and(|e| e.cranks_alike());
+        // The force at the step's later stage times, several at once when the lanes' cranks
+        // turn alike: the tableau's two times after the step's start.
+        let fractions = [RK4.c[1], RK4.c[3]];
+        debug_assert!(
+            (1..4).all(|s| RK4.c[s] == RK4.c[s - 1] || fractions.contains(&RK4.c[s])),
+            "every later stage time is one of the two"
+        );
+        let mut forces = dyn_
+            .engine
+            .as_ref()
+            .and_then(|e| ForcesAhead::<V>::new(e, dt, fractions));
         let mut temps = self.heating.map(|h| [h.ambient_c; 4]);
         let mut outcomes: Vec<Option<Outcome>> = vec![None; V::LANES];
         let mut running = V::LANES;
@@ -375,11 +382,9 @@ impl<V: Real> Run<V> {
                     let at = if TRUCK { &mut road } else { &mut frame_state };
                     self.frame.at(t_s, c, at);
                     if s > 0 {
-                        loads.f_in_n = match &dyn_.engine {
-                            Some(e) if cranks_alike => {
-                                forces.force(e, n, usize::from(c == RK4.c[3]))
-                            }
-                            _ => engine_force(dyn_, t_s),
+                        loads.f_in_n = match &mut forces {
+                            Some(ahead) => ahead.force(n, usize::from(c == fractions[1])),
+                            None => engine_force(dyn_, t_s),
                         };
                     }
                 }

@@ -327,8 +327,9 @@ fn synthesised_frames_batch_too() {
 /// numbers in every job, and the analysis transforms and sums them once for the batch. Each
 /// job is still the scalar job's bits — designs that differ in their mounts only (every input
 /// shared), one diverging partway; designs that differ in the engine's speed, the torque or
-/// the frame's amplitude too (those channels then not shared); and under a road, whose
-/// analysis is band-limited through the batch's one filter.
+/// the frame's amplitude too (those channels then not shared); under a road, whose analysis
+/// is band-limited through the batch's one filter; and with cranks that ramp alike, whose
+/// force the batch computes for several stage times at once.
 #[test]
 fn jobs_of_one_replicate_share_their_inputs_and_equal_the_scalar_job() {
     let mounts: [&[&str]; 9] = [
@@ -353,10 +354,25 @@ fn jobs_of_one_replicate_share_their_inputs_and_equal_the_scalar_job() {
         "excitation.frame.kind=\"road\"",
         "excitation.frame.road.class=\"E\"",
     ];
+    // Cranks that ramp alike in every lane (so the force is computed for several stage
+    // times at once), their reciprocating masses differing.
+    let masses: [&[&str]; 9] = [
+        &[],
+        &["mounts.c1=900000", "engine.reciprocating_mass=1.7"],
+        &["solver.divergence_limit=0.0004"],
+        &["mounts.k1=300", "engine.reciprocating_mass=3.9"],
+        &["torque.modulation=0.3"],
+        &["engine.crank_radius=0.07"],
+        &["mounts.c2=0"],
+        &["engine.rod_ratio=0.3"],
+        &["mounts.k1=900"],
+    ];
+    let ramp = ["engine.speed_rpm=[800, 3000]"];
     for (what, sets, extra) in [
         ("mounts only", &mounts[..], &[][..]),
         ("mixed", &mixed[..], &[][..]),
         ("road", &mounts[..], &road[..]),
+        ("cranks ramping alike", &masses[..], &ramp[..]),
     ] {
         let jobs: Vec<(Model, u64)> = sets
             .iter()

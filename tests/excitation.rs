@@ -297,7 +297,8 @@ fn the_road_kind_is_unchanged_by_the_vehicle_kind() {
     }
 }
 
-/// `now` equals `before` in shape and text, and in every number to 1e-9 relative.
+/// `now` has every key and element `before` has, with the same text, and every number to
+/// 1e-9 relative (keys added since are not compared).
 fn assert_close(now: &serde_json::Value, before: &serde_json::Value, at: &str) {
     use serde_json::Value;
     match (now, before) {

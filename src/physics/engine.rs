@@ -76,9 +76,8 @@ impl<V: Real> InertialForce<V> {
     /// F_in at time `t_s` (N).
     #[inline(always)]
     pub fn force(&self, t_s: f64) -> V {
-        let w = self.crank_rad_s + self.accel_rad_s2 * t_s;
-        let phase = self.crank_rad_s * t_s + self.accel_rad_s2 * (0.5 * t_s) * t_s;
-        self.mass_factor * w * w * cos(phase * 2.0)
+        let (w, cos_2phase) = crank_at(self.crank_rad_s, self.accel_rad_s2, V::splat(t_s));
+        self.mass_factor * w * w * cos_2phase
     }
 
     /// Whether every lane's crank turns alike (the same speed and acceleration, bit for bit),
@@ -92,57 +91,86 @@ impl<V: Real> InertialForce<V> {
     }
 }
 
+/// The crank's speed ω = ω₀ + αt (rad/s) and cos 2φ, φ = ω₀t + αt²/2, at times `t_s` (s),
+/// lane by lane: [`InertialForce::force`] and [`ForcesAhead`] both read it, so that they do
+/// the same operations.
+#[inline(always)]
+fn crank_at<V: Real>(crank_rad_s: V, accel_rad_s2: V, t_s: V) -> (V, V) {
+    let w = crank_rad_s + accel_rad_s2 * t_s;
+    let phase = crank_rad_s * t_s + accel_rad_s2 * (t_s * 0.5) * t_s;
+    (w, cos(phase * 2.0))
+}
+
 /// F_in at the stage times of the steps ahead, for lanes whose cranks turn alike
 /// ([`InertialForce::cranks_alike`]): the crank's speed and cos 2φ are computed for
 /// `V::LANES` stage times at once, one time in each lane, rather than for one time in every
-/// lane. A step n evaluates the force at two times within it, (n + c₁)Δt and (n + c₂)Δt (for
-/// RK4, c = ½ and 1); each force is the one [`InertialForce::force`] gives there, bit for bit,
-/// since each lane does the same operations on the same numbers.
+/// lane. A step n evaluates the force at its two later stage times, (n + f₀)Δt and
+/// (n + f₁)Δt (for RK4, f = ½ and 1); each force is the one [`InertialForce::force`] gives
+/// there, bit for bit, since each lane does the same operations on the same numbers.
 #[derive(Debug, Clone)]
 pub struct ForcesAhead<V = f64> {
+    /// The lanes' 4 m_r r λ (kg m), as [`InertialForce`]'s.
+    mass_factor: V,
+    /// The cranks' common ω₀ (rad/s) and α (rad/s²).
+    crank_rad_s: f64,
+    accel_rad_s2: f64,
+    /// Δt (s).
     dt_s: f64,
-    /// c₁ and c₂.
+    /// f₀ and f₁, fractions of Δt.
     fractions: [f64; 2],
     /// The index 2n + (0 or 1) of the stage time in lane 0.
     first: u64,
-    /// ω and cos 2φ at the stage times first, first + 1, …
+    /// ω (rad/s) at the stage times first, first + 1, … one a lane.
     speed_rad_s: V,
+    /// cos 2φ at the same times.
     cos_2phase: V,
 }
 
 impl<V: Real> ForcesAhead<V> {
-    /// The forces of steps of `dt_s` at fractions `fractions` = (c₁, c₂) of each, from step 0.
-    pub fn new(dt_s: f64, fractions: [f64; 2]) -> Self {
-        Self {
-            dt_s,
-            fractions,
-            first: u64::MAX,
-            speed_rad_s: V::splat(0.0),
-            cos_2phase: V::splat(0.0),
-        }
+    /// The forces of `engine` in steps of `dt_s` at fractions `fractions` of each, from step
+    /// 0; none when its lanes' cranks do not turn alike.
+    pub fn new(engine: &InertialForce<V>, dt_s: f64, fractions: [f64; 2]) -> Option<Self> {
+        engine.cranks_alike().then(|| {
+            let mut ahead = Self {
+                mass_factor: engine.mass_factor,
+                crank_rad_s: engine.crank_rad_s.lane(0),
+                accel_rad_s2: engine.accel_rad_s2.lane(0),
+                dt_s,
+                fractions,
+                first: 0,
+                speed_rad_s: V::splat(0.0),
+                cos_2phase: V::splat(0.0),
+            };
+            ahead.compute_from(0);
+            ahead
+        })
     }
 
-    /// F_in of `engine` at (n + c_which)Δt in step `n`, `which` 0 or 1.
+    /// F_in at (n + f_which)Δt in step `n`, `which` 0 or 1 (N).
     #[inline(always)]
-    pub fn force(&mut self, engine: &InertialForce<V>, n: u64, which: usize) -> V {
+    pub fn force(&mut self, n: u64, which: usize) -> V {
         let index = 2 * n + which as u64;
         let lanes = V::LANES as u64;
-        if !(self.first..self.first.saturating_add(lanes)).contains(&index) {
-            self.first = index - index % lanes;
-            let first = self.first;
-            let t = V::from_fn(|j| {
-                let at = first + j as u64;
-                ((at / 2) as f64 + self.fractions[(at % 2) as usize]) * self.dt_s
-            });
-            let (w, a) = (engine.crank_rad_s.lane(0), engine.accel_rad_s2.lane(0));
-            let speed = V::splat(w) + V::splat(a) * t;
-            let phase = V::splat(w) * t + V::splat(a) * (t * 0.5) * t;
-            self.speed_rad_s = speed;
-            self.cos_2phase = cos(phase * 2.0);
+        if index.wrapping_sub(self.first) >= lanes {
+            self.compute_from(index - index % lanes);
         }
         let j = (index - self.first) as usize;
         let w = V::splat(self.speed_rad_s.lane(j));
-        engine.mass_factor * w * w * V::splat(self.cos_2phase.lane(j))
+        self.mass_factor * w * w * V::splat(self.cos_2phase.lane(j))
+    }
+
+    /// The crank at stage times `first`, `first` + 1, … in the lanes.
+    #[inline(always)]
+    fn compute_from(&mut self, first: u64) {
+        self.first = first;
+        let mut t_s = V::splat(0.0);
+        for j in 0..V::LANES {
+            let at = first + j as u64;
+            let fraction = self.fractions[(at % 2) as usize];
+            t_s.set_lane(j, ((at / 2) as f64 + fraction) * self.dt_s);
+        }
+        let (crank, accel) = (V::splat(self.crank_rad_s), V::splat(self.accel_rad_s2));
+        (self.speed_rad_s, self.cos_2phase) = crank_at(crank, accel, t_s);
     }
 }
 
@@ -197,13 +225,13 @@ mod tests {
             })
             .collect();
         let engine = InertialForce::<V>::side_by_side(&jobs);
-        assert!(engine.cranks_alike());
         let fractions = [0.5, 1.0];
-        let mut ahead = ForcesAhead::<V>::new(dt, fractions);
-        for n in 0..101u64 {
+        let mut ahead = ForcesAhead::<V>::new(&engine, dt, fractions).expect("cranks alike");
+        // From step 0, and from a step far on that is not on a block's edge.
+        for n in (0..101u64).chain((1 << 21) - 3..(1 << 21) + 37) {
             for (which, c) in fractions.into_iter().enumerate() {
                 let t_s = (n as f64 + c) * dt;
-                let (got, want) = (ahead.force(&engine, n, which), engine.force(t_s));
+                let (got, want) = (ahead.force(n, which), engine.force(t_s));
                 for i in 0..V::LANES {
                     assert_eq!(
                         got.lane(i).to_bits(),
