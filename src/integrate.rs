@@ -372,7 +372,7 @@ impl<V: Real> Run<V> {
                     }
                     if let Some(t) = &temps {
                         for i in 0..4 {
-                            stage_t[i] = t[i] + k_t[s - 1][i] * h;
+                            stage_t[i] = k_t[s - 1][i].mul_add(V::splat(h), t[i]);
                         }
                     }
                 }
@@ -523,9 +523,9 @@ impl<V: Real> Run<V> {
                 for i in 0..4 {
                     let mut dt_i = k_t[0][i] * RK4.b[0];
                     for s in 1..4 {
-                        dt_i += k_t[s][i] * RK4.b[s];
+                        dt_i = k_t[s][i].mul_add(V::splat(RK4.b[s]), dt_i);
                     }
-                    t[i] += dt_i * w;
+                    t[i] = dt_i.mul_add(V::splat(w), t[i]);
                 }
             }
             f_start = loads.f_in_n;

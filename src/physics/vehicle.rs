@@ -323,14 +323,16 @@ pub struct ChassisLedger<V = f64> {
 }
 
 impl<V: Real> ChassisLedger<V> {
-    /// self += w · (rates' powers).
+    /// self += w · (rates' powers), each term one fused multiply-add as in the powertrain's
+    /// ledger.
     #[inline(always)]
     pub fn add(&mut self, w: f64, r: &ChassisRates<V>) {
+        let w = V::splat(w);
         for c in 0..4 {
-            self.road_work_j[c] += r.road_power_w[c] * w;
-            self.damper_heat_j[c] += r.damper_power_w[c] * w;
+            self.road_work_j[c] = r.road_power_w[c].mul_add(w, self.road_work_j[c]);
+            self.damper_heat_j[c] = r.damper_power_w[c].mul_add(w, self.damper_heat_j[c]);
         }
-        self.torque_work_j += r.torque_power_w * w;
+        self.torque_work_j = r.torque_power_w.mul_add(w, self.torque_work_j);
     }
 
     /// Lane `i`'s ledger.

@@ -18,8 +18,9 @@ use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
 /// engine force's own cosine; 5: 32-bit uniform draws, and later the `t_fail_s` column; 6: the
 /// band-limited coherence of road, psd and file jobs and the step's fused multiply-adds; 7: the
-/// work integrals, the statistics' sums of squares and the frame's interpolation fused as
-/// well); part of every job key, so results of another version are rerun, never mixed in.
+/// work integrals, the temperatures' integration, the statistics' sums of squares and the
+/// frame's interpolation fused as well); part of every job key, so results of another version
+/// are rerun, never mixed in.
 pub const SCHEMA_VERSION: u32 = 7;
 
 /// One job of a plan: which design, which replicate, its seed and keys.
