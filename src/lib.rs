@@ -51,6 +51,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+// The documentation is for the people working on the code, read with
+// `cargo doc --document-private-items`, where a link into a private item resolves.
+#![allow(rustdoc::private_intra_doc_links)]
+
 pub mod explore;
 mod integrate;
 pub mod job;

@@ -213,7 +213,7 @@ impl Decimator {
     }
 }
 
-/// out[c] = Σₖ taps[k]·window[k][c] for every channel c, rows of `width`: per channel four
+/// out\[c\] = Σₖ taps\[k\]·window\[k\]\[c\] for every channel c, rows of `width`: per channel four
 /// interleaved partial sums (taps k ≡ 0, 1, 2, 3 mod 4) of fused multiply-adds combined in a
 /// fixed order, then the remaining taps in order — the same bits on every CPU (one instruction
 /// each in the step's FMA kernels, `lanes`), the channels of a group side by side.

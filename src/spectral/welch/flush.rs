@@ -22,7 +22,7 @@ thread_local! {
     static SPECTRA: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
-/// [`flush_together`], or one estimator's flush without a `common`.
+/// [`flush_together`](super::flush_together), or one estimator's flush without a `common`.
 pub(super) fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mut Common>) {
     let Some(first) = group.first() else {
         return;

@@ -119,7 +119,7 @@ impl std::fmt::Debug for WelchMatrix {
     }
 }
 
-/// The periodic Hann window of length n: w[k] = 0.5 − 0.5 cos(2πk/n).
+/// The periodic Hann window of length n: w\[k\] = 0.5 − 0.5 cos(2πk/n).
 pub fn hann(n: usize) -> Vec<f64> {
     (0..n)
         .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / n as f64).cos())

@@ -139,7 +139,7 @@ fn window_into(x: &[f64], window: &[f64], out: &mut [f64]) {
     }
 }
 
-/// A sum of f64 in eight interleaved partial sums, x[t] in partial t mod 8: a fixed order (so
+/// A sum of f64 in eight interleaved partial sums, x\[t\] in partial t mod 8: a fixed order (so
 /// reproducible) that does not wait on one addition's latency per element.
 #[inline(always)]
 fn sum(x: &[f64]) -> f64 {
@@ -159,9 +159,9 @@ fn sum(x: &[f64]) -> f64 {
 }
 
 /// realfft's twiddle pass for even N, from the N/2-point complex FFT `z` of the samples in
-/// pairs to bins 0 … N/2 written split: with Z = z[k], Z' = z[N/2 − k], s = Z + Z',
+/// pairs to bins 0 … N/2 written split: with Z = z\[k\], Z' = z\[N/2 − k\], s = Z + Z',
 /// d = Z − Z', t = 0.5·e^(−2πik/N),
-/// X[k] = (½s.re + s.im·t.re + d.re·t.im) + i(½d.im + s.im·t.im − d.re·t.re) and X[N/2 − k]
+/// X\[k\] = (½s.re + s.im·t.re + d.re·t.im) + i(½d.im + s.im·t.im − d.re·t.re) and X\[N/2 − k\]
 /// the same two terms subtracted the other way.
 #[inline(always)]
 fn untangle(z: &[Complex64], t_re: &[f64], t_im: &[f64], re: &mut [f64], im: &mut [f64]) {
