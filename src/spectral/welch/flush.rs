@@ -3,15 +3,9 @@
 
 use std::cell::RefCell;
 
-use super::WelchMatrix;
-use super::sums::{Pending, accumulate};
+use super::sums::{Pending, accumulate, pair_mask};
 use super::together::Common;
-
-/// Segments transformed together and added to the sums in one pass: the pass is limited by
-/// moving the sums through the cache, so doing it once per four segments quarters that, while
-/// four segments' spectra (1.2 MB for the job's nine channels) still fit the L2 with the
-/// block of sums being added to.
-pub(super) const BATCH: usize = 4;
+use super::{BATCH, Held, WelchMatrix};
 
 thread_local! {
     /// The spectra of the segments of one [`WelchMatrix::flush`], segment s's channel c at
@@ -97,10 +91,48 @@ pub(super) fn flush_group(group: &mut [&mut WelchMatrix], mut common: Option<&mu
     }
 }
 
-/// `wanted(i, j)` for every pair i ≤ j, in row order.
-pub(super) fn pair_mask(channels: usize, wanted: impl Fn(usize, usize) -> bool) -> Vec<bool> {
-    (0..channels)
-        .flat_map(|i| (i..channels).map(move |j| (i, j)))
-        .map(|(i, j)| wanted(i, j))
-        .collect()
+impl WelchMatrix {
+    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`: of every
+    /// live channel, or of those `mine` says. The channels this estimator does not keep are
+    /// read from `common`.
+    fn transform_segment(
+        &mut self,
+        start: usize,
+        slot: usize,
+        spectra: &mut [f64],
+        mine: Option<&[bool]>,
+        common: Option<&Held>,
+    ) {
+        let (n, lane, channels) = (self.nperseg, self.layout.lane, self.channels);
+        let at = |s: usize, c: usize| (s * channels + c) * 2 * lane;
+        let kept = &self.kept;
+        let held = &self.held;
+        let column = |c: usize| match common.filter(|_| !kept[c]) {
+            Some(common) => common.column(c, start, n),
+            None => held.column(c, start, n),
+        };
+        // A channel that came alive in this batch had no spectra in its earlier segments:
+        // zeros, as its transforms would have been.
+        for c in 0..channels {
+            // Only a channel still asleep is looked at: the record holds the whole segment.
+            if !self.live[c] {
+                self.live[c] = column(c).iter().any(|&x| x != 0.0);
+            }
+            if self.live[c] && !self.transformed[c] {
+                for s in 0..slot {
+                    spectra[at(s, c)..][..2 * lane].fill(0.0);
+                }
+            }
+        }
+        self.transformed.copy_from_slice(&self.live);
+        let bins = n / 2 + 1;
+        for c in 0..channels {
+            if !(self.live[c] && mine.is_none_or(|m| m[c])) {
+                continue;
+            }
+            let (re, im) = spectra[at(slot, c)..][..2 * lane].split_at_mut(lane);
+            self.transform
+                .run(column(c), &self.window, &mut re[..bins], &mut im[..bins]);
+        }
+    }
 }

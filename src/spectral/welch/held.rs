@@ -1,6 +1,6 @@
 //! The samples of the segments not yet transformed, one row a channel.
 
-use super::flush::BATCH;
+use super::BATCH;
 
 /// Samples held until their segments are transformed, channel by channel: channel c's
 /// sample t at `samples[c * stride + t]`, for t < `filled`.

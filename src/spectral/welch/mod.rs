@@ -23,6 +23,7 @@
 //! f64) and the FFT's buffers (3·N/2 complex); each thread holds one buffer of the spectra of
 //! [`BATCH`] segments (2·BATCH·C·(N/2 + 1) f64): O(C²·N), independent of the record's length.
 //! For the job's 9 channels and N = 4096 that is about 2.2 MB a job and 1.2 MB a thread, and
+//! a batch fed together holds one more job's samples and sums in its [`Common`].
 
 mod flush;
 mod held;
@@ -32,11 +33,17 @@ mod transform;
 
 use realfft::num_complex::Complex64;
 
-use flush::{BATCH, flush_group};
+use flush::flush_group;
 use held::Held;
 use sums::{BLOCK, SumLayout};
 pub use together::{Common, enlist, flush_together, hold_chunk, hold_each};
 use transform::Transform;
+
+/// Segments transformed together and added to the sums in one pass: the pass is limited by
+/// moving the sums through the cache, so doing it once per four segments quarters that, while
+/// four segments' spectra (1.2 MB for the job's nine channels) still fit the L2 with the
+/// block of sums being added to.
+const BATCH: usize = 4;
 
 /// The averaged one-sided cross-spectral density matrix, per frequency bin.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,50 +217,6 @@ impl WelchMatrix {
     /// [`finish`](Self::finish) does first.
     pub(crate) fn flush(&mut self) {
         flush_group(&mut [self], None);
-    }
-
-    /// The spectra of the segment starting at `start` into slot `slot` of `spectra`: of every
-    /// live channel, or of those `mine` says. The channels this estimator does not keep are
-    /// read from `common`.
-    fn transform_segment(
-        &mut self,
-        start: usize,
-        slot: usize,
-        spectra: &mut [f64],
-        mine: Option<&[bool]>,
-        common: Option<&Held>,
-    ) {
-        let (n, lane, channels) = (self.nperseg, self.layout.lane, self.channels);
-        let at = |s: usize, c: usize| (s * channels + c) * 2 * lane;
-        let kept = &self.kept;
-        let held = &self.held;
-        let column = |c: usize| match common.filter(|_| !kept[c]) {
-            Some(common) => common.column(c, start, n),
-            None => held.column(c, start, n),
-        };
-        // A channel that came alive in this batch had no spectra in its earlier segments:
-        // zeros, as its transforms would have been.
-        for c in 0..channels {
-            // Only a channel still asleep is looked at: the record holds the whole segment.
-            if !self.live[c] {
-                self.live[c] = column(c).iter().any(|&x| x != 0.0);
-            }
-            if self.live[c] && !self.transformed[c] {
-                for s in 0..slot {
-                    spectra[at(s, c)..][..2 * lane].fill(0.0);
-                }
-            }
-        }
-        self.transformed.copy_from_slice(&self.live);
-        let bins = n / 2 + 1;
-        for c in 0..channels {
-            if !(self.live[c] && mine.is_none_or(|m| m[c])) {
-                continue;
-            }
-            let (re, im) = spectra[at(slot, c)..][..2 * lane].split_at_mut(lane);
-            self.transform
-                .run(column(c), &self.window, &mut re[..bins], &mut im[..bins]);
-        }
     }
 
     /// The averaged, scaled matrix of the segments so far (those still held are transformed

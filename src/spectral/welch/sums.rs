@@ -1,6 +1,6 @@
 //! The sums of conj(Xᵢ)·Xⱼ, bin by bin, and the pass that adds the pending segments to them.
 
-use super::flush::BATCH;
+use super::BATCH;
 
 /// Bins per block: a block's spectra (4 segments × 9 channels × 2 × 128 f64, 74 KB) stay in
 /// L2, and each sum's block in L1, while all the pairs read them; each sum is loaded and
@@ -16,7 +16,7 @@ pub(super) const BLOCK: usize = 128;
 #[derive(Debug, Clone)]
 pub(super) struct SumLayout {
     pub(super) bins: usize,
-    pub(super) arrays: usize,
+    arrays: usize,
     /// Length of one spectrum in the shared buffer: the bins rounded up to whole cache
     /// lines, plus one, so that the arrays a block reads do not share L1 sets.
     pub(super) lane: usize,
@@ -95,7 +95,7 @@ pub(super) struct Pending<'a> {
 
 impl Pending<'_> {
     /// Segment s's channel c, real parts (`part` 0) or imaginary (1), from bin `start` on.
-    pub(super) fn spectrum(&self, s: usize, c: usize, part: usize, start: usize) -> &[f64] {
+    fn spectrum(&self, s: usize, c: usize, part: usize, start: usize) -> &[f64] {
         &self.spectra[((s * self.channels + c) * 2 + part) * self.lane + start..]
     }
 }
@@ -271,4 +271,12 @@ fn fixed(v: &[f64]) -> &[f64; BLOCK] {
 
 fn fixed_mut(v: &mut [f64]) -> &mut [f64; BLOCK] {
     (&mut v[..BLOCK]).try_into().expect("a whole block")
+}
+
+/// `wanted(i, j)` for every pair i ≤ j, in row order.
+pub(super) fn pair_mask(channels: usize, wanted: impl Fn(usize, usize) -> bool) -> Vec<bool> {
+    (0..channels)
+        .flat_map(|i| (i..channels).map(move |j| (i, j)))
+        .map(|(i, j)| wanted(i, j))
+        .collect()
 }

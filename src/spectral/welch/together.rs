@@ -4,9 +4,8 @@
 
 use super::WelchMatrix;
 use super::flush::flush_group;
-use super::flush::pair_mask;
 use super::held::Held;
-use super::sums::SumLayout;
+use super::sums::{SumLayout, pair_mask};
 
 /// What the estimators of a batch's jobs have in common: the channels that have been the same,
 /// bit for bit, in every job since the reset — their samples, held once for all of them —
