@@ -641,10 +641,13 @@ fn summarise(
     }
     let mut failures = failures_by_design(&jobs)?;
     let ok = jobs.filter(col("status").eq(lit("ok")));
+    // In the designs' order, so that the loop below reads each statistic's column straight
+    // through: in the group-by's own order every read was a cache miss.
     let stats = ok
         .clone()
         .group_by([col("design_id")])
         .agg(aggs)
+        .sort(["design_id"], SortMultipleOptions::default())
         .collect()?;
     let per_replicate = ok
         .select([col("design_id"), col("replicate"), col(by)])
@@ -689,8 +692,8 @@ fn summarise(
         let mut design_stats = BTreeMap::new();
         let mut missing = BTreeMap::new();
         let finished = replicates.saturating_sub(failed);
+        let row = stats_row.get(&id).copied();
         for (m, [n, mean, std, max]) in metrics.iter().zip(&metric_stats) {
-            let row = stats_row.get(&id).copied();
             let n = row.and_then(|r| n[r]).unwrap_or(0.0) as usize;
             // A metric no replicate has (spectra off, no [thermal]) is not asked for, unless
             // the ranking judges by it.
