@@ -21,7 +21,7 @@ use std::fs::File;
 use std::io::{Read as _, Seek as _, Write};
 use std::path::{Path, PathBuf};
 
-use polars::prelude::{Column, DataFrame, PolarsError};
+use polars::prelude::{Column, DataFrame, DataType, PolarsError};
 use polars_io::SerReader;
 use polars_io::parquet::read::ParquetReader;
 use polars_io::parquet::write::{
@@ -370,13 +370,29 @@ pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, Polars
             rows.iter().map(|r| r.params[p]).collect::<Vec<f64>>(),
         ));
     }
-    for (m, column) in COLUMNS.iter().enumerate() {
-        cols.push(Column::new(
-            column.name.into(),
-            rows.iter()
-                .map(|r| r.metrics[m])
-                .collect::<Vec<Option<f64>>>(),
-        ));
+    // The result columns row by row, each row's values read once: a column with a value in
+    // every row is then its Vec as it stands, and one with none (spectra off, no [thermal])
+    // a column of nulls; only a column with some values missing is built option by option.
+    let mut values: Vec<Vec<f64>> = COLUMNS.iter().map(|_| Vec::with_capacity(n)).collect();
+    let mut missing = vec![0usize; COLUMNS.len()];
+    for r in rows {
+        for ((column, absent), v) in values.iter_mut().zip(&mut missing).zip(&r.metrics) {
+            column.push(v.unwrap_or_default());
+            *absent += usize::from(v.is_none());
+        }
+    }
+    for (m, (column, values)) in COLUMNS.iter().zip(values).enumerate() {
+        let name = column.name.into();
+        cols.push(match missing[m] {
+            0 => Column::new(name, values),
+            absent if absent == n => Column::full_null(name, n, &DataType::Float64),
+            _ => Column::new(
+                name,
+                rows.iter()
+                    .map(|r| r.metrics[m])
+                    .collect::<Vec<Option<f64>>>(),
+            ),
+        });
     }
     cols.push(Column::new(
         "plan_index".into(),
