@@ -826,3 +826,55 @@ pub fn rows_on_disk(
     }
     Ok((rows, from_parts))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The result columns of [`frame`] are each column's values built one by one as options,
+    /// the plain construction: for columns with a value in every row, in none, in some, and
+    /// with a NaN among the values.
+    #[test]
+    fn result_columns_hold_the_rows_values_and_gaps() {
+        let value = |m: usize, i: usize| match m % 3 {
+            0 => Some(i as f64 + m as f64 * 0.5),
+            1 => None,
+            _ => (i % 2 == 0).then_some(if i == 0 { f64::NAN } else { i as f64 }),
+        };
+        let rows: Vec<JobRow> = (0..5)
+            .map(|i| JobRow {
+                plan_index: i as u64,
+                job_key: format!("key-{i}"),
+                design_id: "d".to_string(),
+                replicate: i as u32,
+                seed: i as u64,
+                status: RowStatus::Ok,
+                error: None,
+                elapsed_s: 0.1,
+                params: vec![1.0],
+                metrics: (0..COLUMNS.len()).map(|m| value(m, i)).collect(),
+                sample_index: None,
+                iteration: None,
+            })
+            .collect();
+        let df = frame(&rows, &["mounts.k1".to_string()]).unwrap();
+        let bits = |c: &Column| -> Vec<Option<u64>> {
+            c.f64()
+                .unwrap()
+                .iter()
+                .map(|v| v.map(f64::to_bits))
+                .collect()
+        };
+        for (m, column) in COLUMNS.iter().enumerate() {
+            let expected = Column::new(
+                column.name.into(),
+                (0..rows.len())
+                    .map(|i| value(m, i))
+                    .collect::<Vec<Option<f64>>>(),
+            );
+            let got = df.column(column.name).unwrap();
+            assert_eq!(got.dtype(), &DataType::Float64, "{}", column.name);
+            assert_eq!(bits(got), bits(&expected), "{}", column.name);
+        }
+    }
+}
