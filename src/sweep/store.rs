@@ -839,7 +839,9 @@ mod tests {
         let value = |m: usize, i: usize| match m % 3 {
             0 => Some(i as f64 + m as f64 * 0.5),
             1 => None,
-            _ => (i % 2 == 0).then_some(if i == 0 { f64::NAN } else { i as f64 }),
+            _ => i
+                .is_multiple_of(2)
+                .then_some(if i == 0 { f64::NAN } else { i as f64 }),
         };
         let rows: Vec<JobRow> = (0..5)
             .map(|i| JobRow {
