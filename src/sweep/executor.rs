@@ -3,9 +3,9 @@
 //! arrives, and the consolidated table at the end.
 //!
 //! Parallelism is over batches of jobs, never inside one: each thread advances up to one SIMD
-//! width of jobs side by side ([`crate::job::run_batch`]), whose numbers are the single job's bit for
-//! bit. Results are collected by plan index, so every column but `elapsed_s` is the same
-//! whatever the thread count and batch width. A job's `elapsed_s` is its batch's wall time
+//! width of jobs side by side ([`crate::job::run_batch`]), whose numbers are the single job's
+//! bit for bit. Results are collected by plan index, so every column but `elapsed_s` is the
+//! same whatever the thread count and batch width. A job's `elapsed_s` is its batch's wall time
 //! divided by the batch's jobs.
 
 use std::collections::HashMap;
