@@ -27,6 +27,7 @@ use polars_io::parquet::read::ParquetReader;
 use polars_io::parquet::write::{
     KeyValueMetadata, ParquetCompression, ParquetWriter, StatisticsOptions,
 };
+use polars_parquet::write::ZstdLevel;
 
 use super::plan::{Plan, SCHEMA_VERSION};
 use super::row::{COLUMNS, JobRow, RowStatus};
@@ -329,6 +330,10 @@ impl<W> Recording<W> {
     }
 }
 
+/// Rows [`frame`] reads a block at a time, column by column: a block's results stay in cache
+/// while each column's stretch of it is written in order.
+const ROWS_A_BLOCK: usize = 64;
+
 /// The rows as a DataFrame in the contract's column order, `plan_index` last.
 pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, PolarsError> {
     let n = rows.len();
@@ -370,15 +375,19 @@ pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, Polars
             rows.iter().map(|r| r.params[p]).collect::<Vec<f64>>(),
         ));
     }
-    // The result columns row by row, each row's values read once: a column with a value in
+    // The result columns from the rows, each value read once: a column with a value in
     // every row is then its Vec as it stands, and one with none (spectra off, no [thermal])
     // a column of nulls; only a column with some values missing is built option by option.
-    let mut values: Vec<Vec<f64>> = COLUMNS.iter().map(|_| Vec::with_capacity(n)).collect();
+    let mut values: Vec<Vec<f64>> = COLUMNS.iter().map(|_| vec![0.0; n]).collect();
     let mut missing = vec![0usize; COLUMNS.len()];
-    for r in rows {
-        for ((column, absent), v) in values.iter_mut().zip(&mut missing).zip(&r.metrics) {
-            column.push(v.unwrap_or_default());
-            *absent += usize::from(v.is_none());
+    for (b, block) in rows.chunks(ROWS_A_BLOCK).enumerate() {
+        for (m, (column, absent)) in values.iter_mut().zip(&mut missing).enumerate() {
+            let stretch = &mut column[b * ROWS_A_BLOCK..][..block.len()];
+            for (x, r) in stretch.iter_mut().zip(block) {
+                let v = r.metrics[m];
+                *x = v.unwrap_or_default();
+                *absent += usize::from(v.is_none());
+            }
         }
     }
     for (m, (column, values)) in COLUMNS.iter().zip(values).enumerate() {
@@ -417,12 +426,17 @@ pub fn frame(rows: &[JobRow], param_keys: &[String]) -> Result<DataFrame, Polars
     DataFrame::new(n, cols)
 }
 
+/// The consolidated table's zstd level: 1 rather than zstd's default 3, since the results are
+/// mostly incompressible floating-point digits and a higher level buys little size for its
+/// time.
+const TABLE_ZSTD_LEVEL: i32 = 1;
+
 /// How a results file is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     /// A part: small and written often, so uncompressed and on the calling thread.
     Part,
-    /// The consolidated table: zstd-compressed.
+    /// The consolidated table: zstd-compressed ([`TABLE_ZSTD_LEVEL`]).
     Table,
 }
 
@@ -448,7 +462,9 @@ pub fn write_table(
             .with_compression(ParquetCompression::Uncompressed)
             .with_statistics(StatisticsOptions::empty())
             .set_parallel(false),
-        Kind::Table => writer,
+        Kind::Table => writer.with_compression(ParquetCompression::Zstd(Some(
+            ZstdLevel::try_new(TABLE_ZSTD_LEVEL).expect("a level zstd has"),
+        ))),
     };
     // The buffer is flushed here, not on drop, where a full disk would go unnoticed.
     let written = writer
@@ -833,7 +849,7 @@ mod tests {
 
     /// The result columns of [`frame`] are each column's values built one by one as options,
     /// the plain construction: for columns with a value in every row, in none, in some, and
-    /// with a NaN among the values.
+    /// with a NaN among the values, over two whole blocks of rows and part of a third.
     #[test]
     fn result_columns_hold_the_rows_values_and_gaps() {
         let value = |m: usize, i: usize| match m % 3 {
@@ -843,7 +859,7 @@ mod tests {
                 .is_multiple_of(2)
                 .then_some(if i == 0 { f64::NAN } else { i as f64 }),
         };
-        let rows: Vec<JobRow> = (0..5)
+        let rows: Vec<JobRow> = (0..2 * ROWS_A_BLOCK + 5)
             .map(|i| JobRow {
                 plan_index: i as u64,
                 job_key: format!("key-{i}"),
