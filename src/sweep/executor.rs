@@ -79,7 +79,9 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// Sum of the jobs' own times (s).
     pub compute_s: f64,
-    /// Time the engine spent on its own work: planning keys, writing parts and the table (s).
+    /// Time the engine spent on its own work (s): making the job keys and writing the table,
+    /// and the writing thread's CPU time for the parts, which are written while the jobs run
+    /// on every core (the wall time of writing one counts the time the jobs held its core).
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
@@ -287,6 +289,56 @@ impl Source<'_> {
     }
 }
 
+/// A stopwatch of the calling thread's own work: its CPU time where the platform gives it,
+/// else the wall time.
+struct OwnTime {
+    wall: Instant,
+    cpu_s: Option<f64>,
+}
+
+impl OwnTime {
+    fn start() -> Self {
+        Self {
+            wall: Instant::now(),
+            cpu_s: thread_cpu_s(),
+        }
+    }
+
+    fn elapsed_s(&self) -> f64 {
+        match (self.cpu_s, thread_cpu_s()) {
+            (Some(start), Some(now)) => now - start,
+            _ => self.wall.elapsed().as_secs_f64(),
+        }
+    }
+}
+
+/// The calling thread's CPU time (s).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn thread_cpu_s() -> Option<f64> {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes the timespec it is handed, and only that.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0;
+    ok.then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn thread_cpu_s() -> Option<f64> {
+    None
+}
+
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::Pool {
+            threads,
+            message: e.to_string(),
+        })
+}
+
 /// Runs every job of `plan` not already in `options.out`, and writes the consolidated table.
 pub fn run(plan: &Plan, options: &RunOptions) -> Result<RunSummary, RunError> {
     let (k, n) = options.shard.unwrap_or((0, 1));
@@ -351,8 +403,23 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     // an axis may repeat a value): its jobs run once, and the table has a row per place.
     let mut ids: HashMap<String, u64> = HashMap::new();
     let mut copies: Vec<(u64, String)> = Vec::new();
-    for id in 0..share {
-        match ids.entry(source.spec(id).job_key) {
+    // Making a key formats the design and hashes it: for a large plan, a share of the run
+    // worth spreading over the threads.
+    let keys_pool = thread_pool(
+        options
+            .threads
+            .clamp(1, MAX_THREADS)
+            .min(share.max(1) as usize),
+    )?;
+    let job_keys: Vec<String> = keys_pool.install(|| {
+        (0..share)
+            .into_par_iter()
+            .map(|id| source.spec(id).job_key)
+            .collect()
+    });
+    drop(keys_pool);
+    for (id, job_key) in (0..share).zip(job_keys) {
+        match ids.entry(job_key) {
             std::collections::hash_map::Entry::Occupied(e) => copies.push((id, e.key().clone())),
             std::collections::hash_map::Entry::Vacant(e) => {
                 e.insert(id);
@@ -411,13 +478,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         })?;
         // No more threads than jobs: the others would only be spawned and wait.
         let threads = options.threads.clamp(1, MAX_THREADS).min(pending.len());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| RunError::Pool {
-                threads,
-                message: e.to_string(),
-            })?;
+        let pool = thread_pool(threads)?;
         let run_id = format!(
             "{}-{}",
             std::time::SystemTime::now()
@@ -497,7 +558,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
                     }
                 }
                 batch.extend(rx.try_iter().flatten());
-                let t = Instant::now();
+                let t = OwnTime::start();
                 let part = parts.join(format!("part-{run_id}-{seq:06}.parquet"));
                 seq += 1;
                 if let Err(e) = store::write_table(&part, &batch, &keys, &meta, store::Kind::Part) {
@@ -506,7 +567,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
                 }
                 written_parts.push(part);
                 last_part = Instant::now();
-                engine_s += t.elapsed().as_secs_f64();
+                engine_s += t.elapsed_s();
                 for row in &batch {
                     ran += 1;
                     compute_s += row.elapsed_s;
@@ -577,4 +638,24 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         too_many_failures,
         interrupted: interrupted(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A part's time is the writing thread's work: a thread that waits (here asleep, as the
+    /// writer is while the jobs hold the cores) adds to the wall time, not to its own.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn own_time_leaves_out_the_time_a_thread_waits() {
+        let t = OwnTime::start();
+        std::thread::sleep(Duration::from_millis(200));
+        assert!(t.wall.elapsed() >= Duration::from_millis(200));
+        let own = t.elapsed_s();
+        assert!(
+            (0.0..0.05).contains(&own),
+            "{own} s of its own while asleep"
+        );
+    }
 }
