@@ -2,9 +2,10 @@
 //! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
 //! 64 paper-length jobs with spectral analysis off and on, and the same under a road (its
 //! analysis band-limited, or over the full band) and with the truck coupled (kind
-//! `vehicle`). Targets (issues 4 and 6): 2 threads ≥ 1.9×
+//! `vehicle`), and 100 000 short jobs. Targets (issues 4 and 6): 2 threads ≥ 1.9×
 //! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
-//! jobs' compute — printed after each run; per-job CPU of the 64 on one thread ≤ 0.35× the
+//! jobs' compute for paper-length jobs and under 5 % for jobs of 2000 steps — printed after
+//! each run; per-job CPU of the 64 on one thread ≤ 0.35× the
 //! scalar job's (benches/batch.rs).
 
 mod common;
@@ -74,6 +75,19 @@ fn vehicle_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
         threads,
     );
 }
+
+/// 100 000 jobs of 2000 steps (100 × 125 designs, 8 replicates, spectral analysis off), where
+/// the executor's own work weighs most: its time under 5 % of the jobs' compute (printed after
+/// each run; with 200 steps a job, writing its row costs more than a tenth of its physics).
+#[divan::bench(args = [2], sample_count = 3, sample_size = 1)]
+fn short_jobs_100_000_of_2000_steps(bencher: divan::Bencher, threads: usize) {
+    sweep_bench(bencher, SHORT_JOBS, threads);
+}
+
+const SHORT_JOBS: &str = "name = \"short\"\nbase = \"paper-classic\"\nseed = 7\nreplicates = 8\n\
+    [set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+    [[axis]]\nkey = \"mounts.c1\"\nlinspace = [0.8e6, 2.0e6, 100]\n\
+    [[axis]]\nkey = \"mounts.k1\"\nlinspace = [620.0, 62000.0, 125]\n";
 
 fn road(text: &str) -> String {
     text.replace("[set]\n", "[set]\n\"excitation.frame.kind\" = \"road\"\n")
