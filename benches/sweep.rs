@@ -2,11 +2,11 @@
 //! 16 paper-length jobs (classic and hydraulic mounts, 8 replicates, spectral analysis on), and
 //! 64 paper-length jobs with spectral analysis off and on, and the same under a road (its
 //! analysis band-limited, or over the full band) and with the truck coupled (kind
-//! `vehicle`), and 100 000 short jobs. Targets (issues 4 and 6): 2 threads ≥ 1.9×
-//! the throughput of 1; the engine's own time (planning, hashing, writing) under 2 % of the
-//! jobs' compute for paper-length jobs and under 5 % for jobs of 2000 steps — printed after
-//! each run; per-job CPU of the 64 on one thread ≤ 0.35× the
-//! scalar job's (benches/batch.rs).
+//! `vehicle`), and 100 000 short jobs. Targets (issues 4 and 6): 2 threads ≥ 1.9× the
+//! throughput of 1; the engine's own time (the job keys, the parts, the table) under 2 % of
+//! the jobs' compute for paper-length jobs and under 5 % for jobs of 2000 steps — printed
+//! after each run; per-job CPU of the 64 on one thread ≤ 0.35× the scalar job's
+//! (benches/batch.rs).
 
 mod common;
 
@@ -78,7 +78,7 @@ fn vehicle_sweep_64_jobs_spectral_off(bencher: divan::Bencher, threads: usize) {
 
 /// 100 000 jobs of 2000 steps (100 × 125 designs, 8 replicates, spectral analysis off), where
 /// the executor's own work weighs most: its time under 5 % of the jobs' compute (printed after
-/// each run; with 200 steps a job, writing its row costs more than a tenth of its physics).
+/// each run). Run through the library, without the binary's allocator setting.
 #[divan::bench(args = [2], sample_count = 3, sample_size = 1)]
 fn short_jobs_100_000_of_2000_steps(bencher: divan::Bencher, threads: usize) {
     sweep_bench(bencher, SHORT_JOBS, threads);

@@ -79,9 +79,12 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// Sum of the jobs' own times (s).
     pub compute_s: f64,
-    /// Time the engine spent on its own work (s): making the job keys and writing the table,
-    /// and the writing thread's CPU time for the parts, which are written while the jobs run
-    /// on every core (the wall time of writing one counts the time the jobs held its core).
+    /// Time the engine spent on its own work (s): the wall time of making the job keys,
+    /// reading what the output holds, and writing the table (and removing the parts), and
+    /// the writing thread's CPU time for the parts, which are written while the jobs run on
+    /// every core, so that their wall time counts time the jobs held the writer's core (the
+    /// wall time there too where the platform gives no thread CPU clock: other than Linux
+    /// with glibc).
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
@@ -297,6 +300,7 @@ struct OwnTime {
 }
 
 impl OwnTime {
+    /// Starts the stopwatch on the calling thread.
     fn start() -> Self {
         Self {
             wall: Instant::now(),
@@ -304,6 +308,8 @@ impl OwnTime {
         }
     }
 
+    /// The calling thread's work since [`OwnTime::start`] (s); called on the thread that
+    /// started it.
     fn elapsed_s(&self) -> f64 {
         match (self.cpu_s, thread_cpu_s()) {
             (Some(start), Some(now)) => now - start,
@@ -315,20 +321,23 @@ impl OwnTime {
 /// The calling thread's CPU time (s).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn thread_cpu_s() -> Option<f64> {
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut t = std::mem::MaybeUninit::<libc::timespec>::uninit();
     // SAFETY: clock_gettime writes the timespec it is handed, and only that.
-    let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0;
-    ok.then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, t.as_mut_ptr()) } != 0 {
+        return None;
+    }
+    // SAFETY: the call succeeded, so it wrote the whole timespec.
+    let t = unsafe { t.assume_init() };
+    Some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
 }
 
+/// None: no thread CPU clock is read here, and [`OwnTime`] falls back to the wall time.
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
 fn thread_cpu_s() -> Option<f64> {
     None
 }
 
+/// A pool of `threads` threads for the run's parallel work.
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, RunError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -404,7 +413,8 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
     let mut ids: HashMap<String, u64> = HashMap::new();
     let mut copies: Vec<(u64, String)> = Vec::new();
     // Making a key formats the design and hashes it: for a large plan, a share of the run
-    // worth spreading over the threads.
+    // worth spreading over the threads. This pool is sized by the plan; the jobs' pool below
+    // by the jobs left to run, which a resumed run knows only from the keys.
     let keys_pool = thread_pool(
         options
             .threads
@@ -644,8 +654,10 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
 mod tests {
     use super::*;
 
-    /// A part's time is the writing thread's work: a thread that waits (here asleep, as the
-    /// writer is while the jobs hold the cores) adds to the wall time, not to its own.
+    /// A part's time is the writing thread's work: time the thread does not run (here asleep;
+    /// the writer, when the jobs hold the cores, is runnable but not running) adds to the
+    /// wall time, not to its own. A check of the clock read, not of a preemption, which a
+    /// test cannot bring about reliably.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     #[test]
     fn own_time_leaves_out_the_time_a_thread_waits() {
