@@ -21,13 +21,16 @@ use std::fs::File;
 use std::io::{Read as _, Seek as _, Write};
 use std::path::{Path, PathBuf};
 
-use polars::prelude::{Column, DataFrame, DataType, PolarsError};
+use polars::prelude::{Column, CompatLevel, DataFrame, DataType, PolarsError, SchemaExt};
 use polars_io::SerReader;
 use polars_io::parquet::read::ParquetReader;
 use polars_io::parquet::write::{
     KeyValueMetadata, ParquetCompression, ParquetWriter, StatisticsOptions,
 };
-use polars_parquet::write::ZstdLevel;
+use polars_parquet::write::{
+    CompressionOptions, Encoding, FileWriter, KeyValue, Version, WriteOptions, ZstdLevel,
+    row_group_iter, schema_to_metadata_key,
+};
 
 use super::plan::{Plan, SCHEMA_VERSION};
 use super::row::{COLUMNS, JobRow, RowStatus};
@@ -455,21 +458,18 @@ pub fn write_table(
         inner: std::io::BufWriter::new(file),
         error: None,
     };
-    let writer = ParquetWriter::new(&mut sink)
-        .with_key_value_metadata(Some(KeyValueMetadata::from_static(meta.pairs())));
-    let writer = match kind {
-        Kind::Part => writer
-            .with_compression(ParquetCompression::Uncompressed)
-            .with_statistics(StatisticsOptions::empty())
-            .set_parallel(false),
-        Kind::Table => writer.with_compression(ParquetCompression::Zstd(Some(
-            ZstdLevel::try_new(TABLE_ZSTD_LEVEL).expect("a level zstd has"),
-        ))),
+    let written = match kind {
+        Kind::Part => write_part(&mut df, &mut sink, meta.pairs()),
+        Kind::Table => ParquetWriter::new(&mut sink)
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(meta.pairs())))
+            .with_compression(ParquetCompression::Zstd(Some(
+                ZstdLevel::try_new(TABLE_ZSTD_LEVEL).expect("a level zstd has"),
+            )))
+            .finish(&mut df)
+            .map(|_| ()),
     };
     // The buffer is flushed here, not on drop, where a full disk would go unnoticed.
-    let written = writer
-        .finish(&mut df)
-        .map(|_| ())
+    let written = written
         .map_err(pq(path))
         .and_then(|()| sink.flush().map_err(io(&tmp)));
     if let Err(e) = written {
@@ -481,6 +481,42 @@ pub fn write_table(
         });
     }
     std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Writes `df` as a part: uncompressed, without statistics, one row group of plainly encoded
+/// columns, with the key-value metadata `pairs` and the Arrow schema, as polars' own writer
+/// would. That writer tries a dictionary for every column, and the cardinality sketch it counts
+/// to decide is most of the time of a small part, which is read once and then deleted.
+fn write_part(
+    df: &mut DataFrame,
+    sink: &mut impl Write,
+    pairs: Vec<(String, String)>,
+) -> Result<(), PolarsError> {
+    df.rechunk_mut();
+    let schema = df.schema().to_arrow(CompatLevel::newest());
+    let options = WriteOptions {
+        statistics: StatisticsOptions::empty(),
+        version: Version::V1,
+        compression: CompressionOptions::Uncompressed,
+        data_page_size: None,
+    };
+    let mut writer = FileWriter::try_new(sink, schema.clone(), options)?;
+    let fields = writer.parquet_schema().fields().to_vec();
+    for batch in df.iter_chunks(CompatLevel::newest(), false) {
+        let rows = batch.len() as u64;
+        let plain = schema
+            .iter_values()
+            .map(|_| vec![Encoding::Plain])
+            .collect();
+        writer.write(rows, row_group_iter(batch, plain, fields.clone(), options))?;
+    }
+    let mut metadata = vec![schema_to_metadata_key(writer.schema())];
+    metadata.extend(pairs.into_iter().map(|(key, value)| KeyValue {
+        key,
+        value: Some(value),
+    }));
+    writer.end(Some(metadata))?;
+    Ok(())
 }
 
 /// A results file read back: its metadata and its rows.
@@ -846,6 +882,76 @@ pub fn rows_on_disk(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A part, which is written plainly encoded by [`write_part`] rather than by polars' own
+    /// writer, reads back as the rows and metadata it was written from, and has the column
+    /// types and the file metadata of the same rows written as a table by polars.
+    #[test]
+    fn a_part_reads_back_as_the_rows_it_was_written_from() {
+        let row = |i: usize, status: RowStatus| JobRow {
+            plan_index: 10 + i as u64,
+            job_key: format!("{:064x}", 977 * (i + 1)),
+            design_id: format!("{:064x}", 31 * (i + 1)),
+            replicate: i as u32,
+            seed: u64::MAX - i as u64,
+            status,
+            error: (status == RowStatus::Error).then(|| format!("bad value {i}")),
+            elapsed_s: 0.25 * i as f64,
+            params: vec![620.0 * (i + 1) as f64, -1.5],
+            metrics: (0..COLUMNS.len())
+                .map(|m| match (m + i) % 4 {
+                    0 => None,
+                    1 => Some(f64::NAN),
+                    _ => Some((m * 7 + i) as f64 / 3.0),
+                })
+                .collect(),
+            sample_index: Some(i as u64 * 2),
+            iteration: (i > 0).then_some(i as u32),
+        };
+        let rows = vec![
+            row(0, RowStatus::Ok),
+            row(1, RowStatus::Diverged),
+            row(2, RowStatus::Error),
+        ];
+        let keys = ["mounts.k1".to_string(), "mounts.c1".to_string()];
+        let meta = TableMeta {
+            plan_hash: "plan".into(),
+            model_fingerprint: "model".into(),
+            version: crate::VERSION.into(),
+            shard: "1/3".into(),
+            jobs: 9,
+            schema_version: SCHEMA_VERSION,
+            model_toml: Some("[mounts]\nk1 = 620.0\n".into()),
+            sweep_toml: Some("name = \"s\"\n".into()),
+            sweep_path: Some("sweeps/s.toml".into()),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let (part, table) = (dir.path().join("p.parquet"), dir.path().join("t.parquet"));
+        write_table(&part, &rows, &keys, &meta, Kind::Part).unwrap();
+        write_table(&table, &rows, &keys, &meta, Kind::Table).unwrap();
+        let back = read_table(&part, &keys).unwrap();
+        assert_eq!(back.meta, meta);
+        // Debug text, so that a NaN compares equal to itself.
+        assert_eq!(format!("{:?}", back.rows), format!("{rows:?}"));
+        let schema = |path: &Path| {
+            ParquetReader::new(File::open(path).unwrap())
+                .finish()
+                .unwrap()
+                .schema()
+                .clone()
+        };
+        assert_eq!(schema(&part), schema(&table));
+        // The same key-value metadata, the Arrow schema polars writes among it.
+        let metadata = |path: &Path| {
+            ParquetReader::new(File::open(path).unwrap())
+                .get_metadata()
+                .unwrap()
+                .key_value_metadata()
+                .clone()
+                .unwrap()
+        };
+        assert_eq!(metadata(&part), metadata(&table));
+    }
 
     /// The result columns of [`frame`] are each column's values built one by one as options,
     /// the plain construction: for columns with a value in every row, in none, in some, and
