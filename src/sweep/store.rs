@@ -25,7 +25,7 @@ use polars::prelude::{Column, CompatLevel, DataFrame, DataType, PolarsError, Sch
 use polars_io::SerReader;
 use polars_io::parquet::read::ParquetReader;
 use polars_io::parquet::write::{
-    KeyValueMetadata, ParquetCompression, ParquetWriter, StatisticsOptions,
+    KeyValueMetadata, ParquetCompression, ParquetWriter, StatisticsOptions, get_encodings,
 };
 use polars_parquet::write::{
     CompressionOptions, Encoding, FileWriter, KeyValue, Version, WriteOptions, ZstdLevel,
@@ -500,15 +500,21 @@ fn write_part(
         compression: CompressionOptions::Uncompressed,
         data_page_size: None,
     };
-    let mut writer = FileWriter::try_new(sink, schema.clone(), options)?;
+    // Plain for every leaf of every column, where polars-io asks for a dictionary.
+    let plain: Vec<Vec<Encoding>> = get_encodings(&schema)
+        .iter()
+        .map(|leaves| vec![Encoding::Plain; leaves.len()])
+        .collect();
+    let mut writer = FileWriter::try_new(sink, schema, options)?;
     let fields = writer.parquet_schema().fields().to_vec();
     for batch in df.iter_chunks(CompatLevel::newest(), false) {
+        // As polars-io's writer: no row group for an empty batch.
+        if batch.is_empty() {
+            continue;
+        }
         let rows = batch.len() as u64;
-        let plain = schema
-            .iter_values()
-            .map(|_| vec![Encoding::Plain])
-            .collect();
-        writer.write(rows, row_group_iter(batch, plain, fields.clone(), options))?;
+        let group = row_group_iter(batch, plain.clone().into(), fields.clone(), options);
+        writer.write(rows, group)?;
     }
     let mut metadata = vec![schema_to_metadata_key(writer.schema())];
     metadata.extend(pairs.into_iter().map(|(key, value)| KeyValue {
@@ -885,34 +891,35 @@ mod tests {
 
     /// A part, which is written plainly encoded by [`write_part`] rather than by polars' own
     /// writer, reads back as the rows and metadata it was written from, and has the column
-    /// types and the file metadata of the same rows written as a table by polars.
+    /// types and the file metadata of the same rows written as a table by polars: for rows
+    /// with an error among them, and for rows of several pages with none (the error column
+    /// all null), each with a result column no row has.
     #[test]
     fn a_part_reads_back_as_the_rows_it_was_written_from() {
         let row = |i: usize, status: RowStatus| JobRow {
             plan_index: 10 + i as u64,
             job_key: format!("{:064x}", 977 * (i + 1)),
-            design_id: format!("{:064x}", 31 * (i + 1)),
-            replicate: i as u32,
+            design_id: format!("{:064x}", 31 * (i / 8 + 1)),
+            replicate: (i % 8) as u32,
             seed: u64::MAX - i as u64,
             status,
             error: (status == RowStatus::Error).then(|| format!("bad value {i}")),
             elapsed_s: 0.25 * i as f64,
-            params: vec![620.0 * (i + 1) as f64, -1.5],
+            params: vec![620.0 * (i % 5 + 1) as f64, -1.5],
             metrics: (0..COLUMNS.len())
-                .map(|m| match (m + i) % 4 {
-                    0 => None,
-                    1 => Some(f64::NAN),
+                .map(|m| match (m % 5, (m + i) % 4) {
+                    (4, _) | (_, 0) => None,
+                    (_, 1) => Some(f64::NAN),
                     _ => Some((m * 7 + i) as f64 / 3.0),
                 })
                 .collect(),
             sample_index: Some(i as u64 * 2),
             iteration: (i > 0).then_some(i as u32),
         };
-        let rows = vec![
-            row(0, RowStatus::Ok),
-            row(1, RowStatus::Diverged),
-            row(2, RowStatus::Error),
-        ];
+        let statuses = [RowStatus::Ok, RowStatus::Diverged, RowStatus::Error];
+        let with_an_error: Vec<JobRow> = (0..3).map(|i| row(i, statuses[i])).collect();
+        // Two pages of the 64-character keys (a page holds about 1 MB).
+        let without: Vec<JobRow> = (0..20_000).map(|i| row(i, statuses[i % 2])).collect();
         let keys = ["mounts.k1".to_string(), "mounts.c1".to_string()];
         let meta = TableMeta {
             plan_hash: "plan".into(),
@@ -926,31 +933,33 @@ mod tests {
             sweep_path: Some("sweeps/s.toml".into()),
         };
         let dir = tempfile::tempdir().unwrap();
-        let (part, table) = (dir.path().join("p.parquet"), dir.path().join("t.parquet"));
-        write_table(&part, &rows, &keys, &meta, Kind::Part).unwrap();
-        write_table(&table, &rows, &keys, &meta, Kind::Table).unwrap();
-        let back = read_table(&part, &keys).unwrap();
-        assert_eq!(back.meta, meta);
-        // Debug text, so that a NaN compares equal to itself.
-        assert_eq!(format!("{:?}", back.rows), format!("{rows:?}"));
-        let schema = |path: &Path| {
-            ParquetReader::new(File::open(path).unwrap())
-                .finish()
-                .unwrap()
-                .schema()
-                .clone()
-        };
-        assert_eq!(schema(&part), schema(&table));
-        // The same key-value metadata, the Arrow schema polars writes among it.
-        let metadata = |path: &Path| {
-            ParquetReader::new(File::open(path).unwrap())
-                .get_metadata()
-                .unwrap()
-                .key_value_metadata()
-                .clone()
-                .unwrap()
-        };
-        assert_eq!(metadata(&part), metadata(&table));
+        let open = |path: &Path| ParquetReader::new(File::open(path).unwrap());
+        for rows in [with_an_error, without] {
+            let (part, table) = (dir.path().join("p.parquet"), dir.path().join("t.parquet"));
+            write_table(&part, &rows, &keys, &meta, Kind::Part).unwrap();
+            write_table(&table, &rows, &keys, &meta, Kind::Table).unwrap();
+            let back = read_table(&part, &keys).unwrap();
+            assert_eq!(back.meta, meta);
+            // Debug text, so that a NaN compares equal to itself.
+            assert_eq!(format!("{:?}", back.rows), format!("{rows:?}"));
+            let schema = |path: &Path| open(path).finish().unwrap().schema().clone();
+            assert_eq!(schema(&part), schema(&table));
+            // The same key-value metadata, the Arrow schema polars writes among it.
+            let metadata = |path: &Path| open(path).get_metadata().unwrap().clone();
+            let (written, polars) = (metadata(&part), metadata(&table));
+            assert_eq!(written.key_value_metadata(), polars.key_value_metadata());
+            // One row group, no column of it with a dictionary.
+            assert_eq!(written.row_groups.len(), 1);
+            let columns = written.row_groups[0].parquet_columns();
+            assert!(columns.iter().all(|c| c.dictionary_page_offset().is_none()));
+            assert!(
+                polars.row_groups[0]
+                    .parquet_columns()
+                    .iter()
+                    .any(|c| c.dictionary_page_offset().is_some()),
+                "polars' own writer gives some column a dictionary"
+            );
+        }
     }
 
     /// The result columns of [`frame`] are each column's values built one by one as options,
