@@ -4,6 +4,11 @@
 //! on first in even ones), and each pair's ratio is printed with the median of them: a
 //! machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
 //! separate benches taken minutes apart move apart. Target: the median ratio ≤ 1.4.
+//!
+//! The analysis waits on memory and the physics does not, so the ratio moves with how long a
+//! load takes to come from beyond the L2 on a machine shared with others. The bench prints
+//! that latency before and after the pairs, so that ratios measured at different times can be
+//! compared.
 
 mod common;
 
@@ -32,6 +37,7 @@ fn main() {
     common::run(&off, dir.path(), 1);
     common::run(&on, dir.path(), 1);
     println!("{NAME}, 1 thread, {pairs} pairs:");
+    println!("  {}", latencies());
     let mut ratios = Vec::with_capacity(pairs);
     for pair in 1..=pairs {
         let time = |plan| common::run(plan, dir.path(), 1).wall_s;
@@ -55,4 +61,43 @@ fn main() {
         ratios[0],
         ratios[ratios.len() - 1]
     );
+    println!("  {}", latencies());
+}
+
+/// The time of one dependent load (ns) from a block of `bytes`, its cache lines visited in a
+/// fixed pseudo-random order, so that neither the prefetchers nor the line's neighbours help.
+fn load_latency_ns(bytes: usize) -> f64 {
+    const LINE: usize = 8; // usize a 64-byte line
+    let lines = bytes / 64;
+    // A random cycle through every line: Sattolo's shuffle with a fixed xorshift.
+    let mut order: Vec<usize> = (0..lines).collect();
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    for i in (1..lines).rev() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        order.swap(i, (state % i as u64) as usize);
+    }
+    let mut next = vec![0usize; lines * LINE];
+    for i in 0..lines {
+        next[order[i] * LINE] = order[(i + 1) % lines] * LINE;
+    }
+    let loads = 4_000_000;
+    let mut at = 0;
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let start = std::time::Instant::now();
+        for _ in 0..loads {
+            at = next[at];
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(at);
+    best / loads as f64 * 1e9
+}
+
+/// One line of [`load_latency_ns`] for blocks in L2, beyond it and far beyond it.
+fn latencies() -> String {
+    let [l2, near, far] = [1 << 20, 8 << 20, 64 << 20].map(load_latency_ns);
+    format!("a dependent load from 1 / 8 / 64 MB: {l2:.0} / {near:.0} / {far:.0} ns")
 }
