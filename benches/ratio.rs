@@ -5,10 +5,10 @@
 //! machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
 //! separate benches taken minutes apart move apart. Target: the median ratio ≤ 1.4.
 //!
-//! The analysis waits on memory and the physics does not, so the ratio moves with how long a
-//! load takes to come from beyond the L2 on a machine shared with others. The bench prints
-//! that latency before and after the pairs, so that ratios measured at different times can be
-//! compared.
+//! On the shared reference VM the same code's ratio moved from 1.44 to 1.55 within hours
+//! while the physics' time did not (docs/performance.md), so the bench also prints the time of
+//! a dependent load from blocks of 1, 8 and 64 MiB before and after its pairs: a ratio can
+//! then be read beside the state of the machine's memory at the time.
 
 mod common;
 
@@ -64,12 +64,16 @@ fn main() {
     println!("  {}", latencies());
 }
 
-/// The time of one dependent load (ns) from a block of `bytes`, its cache lines visited in a
-/// fixed pseudo-random order, so that neither the prefetchers nor the line's neighbours help.
+/// The time of one dependent load (ns) from a block of `bytes` (at least one 64-byte line), its
+/// cache lines visited in a fixed pseudo-random order, so that neither the prefetchers nor the
+/// line's neighbours help: the fastest of three passes of 4 000 000 loads. Beyond a few MiB
+/// each load also misses the TLB (4 KiB pages), which is part of the figure.
 fn load_latency_ns(bytes: usize) -> f64 {
     const LINE: usize = 8; // usize a 64-byte line
     let lines = bytes / 64;
-    // A random cycle through every line: Sattolo's shuffle with a fixed xorshift.
+    assert!(lines > 0, "a block of at least one line");
+    // The lines in a fixed pseudo-random order (a shuffle driven by xorshift), each linked to
+    // the next, the last to the first: one cycle through them all.
     let mut order: Vec<usize> = (0..lines).collect();
     let mut state = 0x2545_F491_4F6C_DD1Du64;
     for i in (1..lines).rev() {
@@ -99,5 +103,5 @@ fn load_latency_ns(bytes: usize) -> f64 {
 /// One line of [`load_latency_ns`] for blocks in L2, beyond it and far beyond it.
 fn latencies() -> String {
     let [l2, near, far] = [1 << 20, 8 << 20, 64 << 20].map(load_latency_ns);
-    format!("a dependent load from 1 / 8 / 64 MB: {l2:.0} / {near:.0} / {far:.0} ns")
+    format!("a dependent load from 1 / 8 / 64 MiB: {l2:.0} / {near:.0} / {far:.0} ns")
 }
