@@ -5,10 +5,11 @@
 //! machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
 //! separate benches taken minutes apart move apart. Target: the median ratio ≤ 1.4.
 //!
-//! On the shared reference VM the same code's ratio moved from 1.44 to 1.55 within hours
-//! while the physics' time did not (docs/performance.md), so the bench also prints the time of
-//! a dependent load from blocks of 1, 8 and 64 MiB before and after its pairs: a ratio can
-//! then be read beside the state of the machine's memory at the time.
+//! On the shared reference VM the same code's ratio moved between 1.43 and 1.55 within an
+//! hour while the physics' time did not (docs/performance.md). The bench also prints the time
+//! of a dependent load from blocks of 1, 8 and 64 MiB before and after its pairs, so that a
+//! ratio is read beside that state of the machine's memory; on that day the load times stayed
+//! the same while the ratio moved.
 
 mod common;
 
