@@ -174,23 +174,36 @@ pub fn hold_chunk<E>(
         let end = samples.min(t + common.held.capacity - common.held.filled);
         let alike = &common.alike;
         let stretch = &chunk[t * width..end * width];
-        // With 8 lanes of the job's nine channels, every channel is copied as it is tested:
-        // the copies of the shared channels' samples found the same are the ones put_run
-        // would make, and the rest (of the channels the jobs keep, and from a sample that
-        // parts) are never read.
-        let copied = match (lanes, &common.same[..]) {
-            (8, same) if same.len() == CHANNELS_COPIED => {
-                let same: &[bool; CHANNELS_COPIED] = same.try_into().expect("the length matched");
-                let fed: &[u64; 8] = rows.fed.try_into().expect("a mask for every lane");
-                Some(copy_and_compare(
+        // With the lanes of a SIMD path and the job's nine channels, every channel is copied
+        // as it is tested: the copies of the shared channels' samples found the same are the
+        // ones put_run would make, and the rest (of the channels the jobs keep, and from a
+        // sample that parts) are never read.
+        let copied = match <&[bool; CHANNELS_COPIED]>::try_from(&common.same[..]) {
+            Ok(same) => match lanes {
+                8 => Some(copy_and_compare::<8, CHANNELS_COPIED>(
                     stretch,
                     first,
-                    fed,
+                    rows.fed.try_into().expect("a mask for every lane"),
                     same,
                     &mut common.held,
-                ))
-            }
-            _ => None,
+                )),
+                4 => Some(copy_and_compare::<4, CHANNELS_COPIED>(
+                    stretch,
+                    first,
+                    rows.fed.try_into().expect("a mask for every lane"),
+                    same,
+                    &mut common.held,
+                )),
+                2 => Some(copy_and_compare::<2, CHANNELS_COPIED>(
+                    stretch,
+                    first,
+                    rows.fed.try_into().expect("a mask for every lane"),
+                    same,
+                    &mut common.held,
+                )),
+                _ => None,
+            },
+            Err(_) => None,
         };
         let run = if copied.unwrap_or_else(|| rows.same_throughout(stretch, alike)) {
             end - t
@@ -469,10 +482,18 @@ mod tests {
     /// finish with the bits of each job's estimator fed alone: a channel the same in every
     /// job throughout, one the same until long after the first flush, one different, one
     /// still (zero) in every job, one coming alive late in one job; and a job that stops
-    /// being fed partway (a diverged lane), the others going on without it.
+    /// being fed partway (a diverged lane), the others going on without it. With a job's
+    /// nine channels and 2, 4 or 8 lanes the runs are copied as they are tested
+    /// ([`copy_and_compare`]), with five channels or other lanes copied after the test.
     #[test]
     fn estimators_flushed_together_equal_each_alone() {
-        let (channels, nperseg, len) = (5, 64, 6000);
+        for channels in [5, CHANNELS_COPIED] {
+            flushed_together_equal_each_alone(channels);
+        }
+    }
+
+    fn flushed_together_equal_each_alone(channels: usize) {
+        let (nperseg, len) = (64, 6000);
         let value = |job: usize, c: usize, t: usize| -> f64 {
             let x = (t as f64 * 0.37 + c as f64).sin() + (t as f64 * 0.011).cos();
             match c {
@@ -487,8 +508,9 @@ mod tests {
         };
         let stops = |job: usize| if job == 2 { 4000 } else { len };
         // Fed one sample at a time (`None`), or in chunks of so many samples.
-        for (jobs, chunk) in
-            (1..=4).flat_map(|j| [None, Some(1), Some(7), Some(64), Some(1000)].map(|c| (j, c)))
+        for (jobs, chunk) in [1, 2, 3, 4, 8]
+            .into_iter()
+            .flat_map(|j| [None, Some(1), Some(7), Some(64), Some(1000)].map(|c| (j, c)))
         {
             let alone: Vec<CrossSpectra> = (0..jobs)
                 .map(|job| {
@@ -547,7 +569,11 @@ mod tests {
             common.settle(&mut group);
             for (job, w) in fed.iter_mut().enumerate() {
                 if let Some(w) = w {
-                    assert_eq!(w.finish(), alone[job], "{jobs} jobs, job {job}, {chunk:?}");
+                    assert_eq!(
+                        w.finish(),
+                        alone[job],
+                        "{channels} channels, {jobs} jobs, job {job}, {chunk:?}"
+                    );
                 }
             }
             assert_eq!(parked.len(), usize::from(jobs > 2));
