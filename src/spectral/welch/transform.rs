@@ -73,6 +73,11 @@ impl Transform {
                 unsafe { self.run_avx512(segment, window, re, im) };
                 return;
             }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                unsafe { self.run_avx2(segment, window, re, im) };
+                return;
+            }
         }
         self.run_portable(segment, window, re, im);
     }
@@ -87,6 +92,13 @@ impl Transform {
         re: &mut [f64],
         im: &mut [f64],
     ) {
+        self.run_portable(segment, window, re, im);
+    }
+
+    /// The same passes compiled for AVX2 (no FMA: the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
         self.run_portable(segment, window, re, im);
     }
 
