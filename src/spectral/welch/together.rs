@@ -178,28 +178,17 @@ pub fn hold_chunk<E>(
         // as it is tested: the copies of the shared channels' samples found the same are the
         // ones put_run would make, and the rest (of the channels the jobs keep, and from a
         // sample that parts) are never read.
+        let held = &mut common.held;
         let copied = match <&[bool; CHANNELS_COPIED]>::try_from(&common.same[..]) {
             Ok(same) => match lanes {
-                8 => Some(copy_and_compare::<8, CHANNELS_COPIED>(
-                    stretch,
-                    first,
-                    rows.fed.try_into().expect("a mask for every lane"),
-                    same,
-                    &mut common.held,
+                8 => Some(copy_and_compare::<8, _>(
+                    stretch, first, rows.fed, same, held,
                 )),
-                4 => Some(copy_and_compare::<4, CHANNELS_COPIED>(
-                    stretch,
-                    first,
-                    rows.fed.try_into().expect("a mask for every lane"),
-                    same,
-                    &mut common.held,
+                4 => Some(copy_and_compare::<4, _>(
+                    stretch, first, rows.fed, same, held,
                 )),
-                2 => Some(copy_and_compare::<2, CHANNELS_COPIED>(
-                    stretch,
-                    first,
-                    rows.fed.try_into().expect("a mask for every lane"),
-                    same,
-                    &mut common.held,
+                2 => Some(copy_and_compare::<2, _>(
+                    stretch, first, rows.fed, same, held,
                 )),
                 _ => None,
             },
@@ -263,17 +252,18 @@ const CHANNELS_COPIED: usize = crate::spectral::CHANNELS;
 /// For a run of samples of L lanes and C channels laid out as [`hold_chunk`]'s, copies lane
 /// `first` of every channel into `held`'s rows from the sample it holds next (not moving it
 /// on: room for the run is the caller's to check), and says whether each channel `same` says
-/// is the same in every lane `fed` says (all bits set) as in lane `first`, bit for bit,
-/// throughout. One pass with every channel's difference in a register of its own, masked
-/// once at the end.
+/// is the same in every lane `fed` says (all bits set; L masks) as in lane `first`, bit for
+/// bit, throughout. One pass with every channel's difference in a register of its own,
+/// masked once at the end.
 #[inline(always)]
 fn copy_and_compare<const L: usize, const C: usize>(
     samples: &[f64],
     first: usize,
-    fed: &[u64; L],
+    fed: &[u64],
     same: &[bool; C],
     held: &mut Held,
 ) -> bool {
+    let fed: &[u64; L] = fed.try_into().expect("a mask for every lane");
     let n = samples.len() / (L * C);
     let (start, stride) = (held.filled, held.stride);
     debug_assert!(start + n <= held.capacity && held.samples.len() >= C * stride);
