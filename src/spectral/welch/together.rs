@@ -252,9 +252,9 @@ const CHANNELS_COPIED: usize = crate::spectral::CHANNELS;
 /// For a run of samples of L lanes and C channels laid out as [`hold_chunk`]'s, copies lane
 /// `first` of every channel into `held`'s rows from the sample it holds next (not moving it
 /// on: room for the run is the caller's to check), and says whether each channel `same` says
-/// is the same in every lane `fed` says (all bits set; L masks) as in lane `first`, bit for
-/// bit, throughout. One pass with every channel's difference in a register of its own,
-/// masked once at the end.
+/// is the same in every lane `fed` says as in lane `first`, bit for bit, throughout (`fed`
+/// holds L masks, all bits set for a lane fed). One pass with every channel's difference in
+/// a register of its own, masked once at the end.
 #[inline(always)]
 fn copy_and_compare<const L: usize, const C: usize>(
     samples: &[f64],
@@ -472,17 +472,24 @@ mod tests {
     /// finish with the bits of each job's estimator fed alone: a channel the same in every
     /// job throughout, one the same until long after the first flush, one different, one
     /// still (zero) in every job, one coming alive late in one job; and a job that stops
-    /// being fed partway (a diverged lane), the others going on without it. With a job's
-    /// nine channels and 2, 4 or 8 lanes the runs are copied as they are tested
-    /// ([`copy_and_compare`]), with five channels or other lanes copied after the test.
+    /// being fed partway (a diverged lane), the others going on without it — the first lane
+    /// or a later one, its lane holding after it stops every other sample the value the
+    /// others have and every other one a value none of them has, neither of which may part
+    /// the channel the others still share. With a job's nine channels and 2, 4 or 8 lanes
+    /// the runs are copied as they are tested ([`copy_and_compare`]), with five channels or
+    /// other lanes copied after the test. (A run's tests that wrongly found a difference
+    /// would only cost time: the samples are then tested one by one.)
     #[test]
     fn estimators_flushed_together_equal_each_alone() {
         for channels in [5, CHANNELS_COPIED] {
-            flushed_together_equal_each_alone(channels);
+            for stopping in [2, 0] {
+                flushed_together_equal_each_alone(channels, stopping);
+            }
         }
     }
 
-    fn flushed_together_equal_each_alone(channels: usize) {
+    /// The test above with job `stopping` no longer fed after its 4000th sample.
+    fn flushed_together_equal_each_alone(channels: usize, stopping: usize) {
         let (nperseg, len) = (64, 6000);
         let value = |job: usize, c: usize, t: usize| -> f64 {
             let x = (t as f64 * 0.37 + c as f64).sin() + (t as f64 * 0.011).cos();
@@ -496,7 +503,7 @@ mod tests {
                 _ => x - job as f64,
             }
         };
-        let stops = |job: usize| if job == 2 { 4000 } else { len };
+        let stops = |job: usize| if job == stopping { 4000 } else { len };
         // Fed one sample at a time (`None`), or in chunks of so many samples.
         for (jobs, chunk) in [1, 2, 3, 4, 8]
             .into_iter()
@@ -533,7 +540,11 @@ mod tests {
                         parked.push(w.take());
                     }
                     for c in 0..channels {
-                        flat[c * jobs + job] = value(job, c, t);
+                        flat[c * jobs + job] = if t < stops(job) || t % 2 == 0 {
+                            value(job, c, t)
+                        } else {
+                            -1e9 - t as f64
+                        };
                     }
                 }
                 match chunk {
@@ -562,11 +573,17 @@ mod tests {
                     assert_eq!(
                         w.finish(),
                         alone[job],
-                        "{channels} channels, {jobs} jobs, job {job}, {chunk:?}"
+                        "{channels} channels, {jobs} jobs, job {job}, {chunk:?}, job \
+                         {stopping} stopping"
                     );
                 }
             }
-            assert_eq!(parked.len(), usize::from(jobs > 2));
+            assert!(
+                common.same[0],
+                "channel 0 stays the same in the lanes fed: {channels} channels, {jobs} jobs, \
+                 {chunk:?}, job {stopping} stopping"
+            );
+            assert_eq!(parked.len(), usize::from(jobs > stopping));
         }
     }
 }

@@ -95,7 +95,8 @@ impl Transform {
         self.run_portable(segment, window, re, im);
     }
 
-    /// The same passes compiled for AVX2 (no FMA: the same bits).
+    /// The same passes compiled for AVX2. No FMA is enabled, and LLVM does not contract
+    /// a·b + c unasked, so the bits are the portable build's.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&mut self, segment: &[f64], window: &[f64], re: &mut [f64], im: &mut [f64]) {
