@@ -1,68 +1,147 @@
-//! Issue 20's first target as one number: the 64 paper jobs of `--bench sweep` on one thread
-//! with spectral analysis on, over the same sweep with it off. The two are run in turn, a
-//! pair at a time (environment `MOUNTSWEEP_PAIRS` pairs, 7 unless set; off first in odd pairs,
-//! on first in even ones), and each pair's ratio is printed with the median of them: a
-//! machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
-//! separate benches taken minutes apart move apart. Target: the median ratio ≤ 1.4.
+//! Issue 20's paired targets, each as one number with how firm it is.
 //!
-//! On the shared reference VM the same code's ratio moved between 1.43 and 1.55 within an
-//! hour while the physics' time did not (docs/performance.md). The bench also prints the time
-//! of a dependent load from blocks of 1, 8 and 64 MiB before and after its pairs, so that a
-//! ratio is read beside that state of the machine's memory; on that day the load times stayed
-//! the same while the ratio moved.
+//! - `paper_sweep_64_jobs_on_over_off`: the 64 paper jobs of `--bench sweep` on one thread
+//!   with spectral analysis on, over the same sweep with it off. Target: the median ≤ 1.4.
+//! - `paper_sweep_64_jobs_on_two_threads_over_one`: the same sweep with analysis on, on one
+//!   thread over on two. Target: the median ≥ 1.9.
+//!
+//! The two runs of a target are made in turn, a pair at a time (environment
+//! `MOUNTSWEEP_PAIRS` pairs, 7 unless set; the first run first in odd pairs, the second in
+//! even ones), and each pair's ratio is printed with their median, their range and the middle
+//! 95 % of the medians of the pairs resampled: a machine whose speed drifts moves both runs
+//! of a pair alike, where medians of separate benches taken minutes apart move apart, and on
+//! a machine whose speed moves within a pair the resampled medians show how far the median
+//! can be trusted.
+//!
+//! On the shared reference VMs the same code's ratio moved between 1.43 and 1.55 within an
+//! hour while the physics' time did not, and on a later one single pairs ranged over a factor
+//! of 1.6 (docs/performance.md). The bench also prints the time of a dependent load from
+//! blocks of 1, 8 and 64 MiB before and after each bench's pairs, so that a ratio is read
+//! beside that state of the machine's memory.
 
 mod common;
+
+use std::path::Path;
+
+use mountsweep::sweep::Plan;
+
+const ON_OVER_OFF: &str = "paper_sweep_64_jobs_on_over_off";
+const TWO_THREADS: &str = "paper_sweep_64_jobs_on_two_threads_over_one";
 
 fn main() {
     let pairs: usize = std::env::var("MOUNTSWEEP_PAIRS")
         .ok()
         .and_then(|p| p.parse().ok())
         .unwrap_or(7);
-    const NAME: &str = "paper_sweep_64_jobs_on_over_off";
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--list") {
         // `cargo bench -- --list`, as divan's benches answer it.
-        println!("{NAME}: bench");
+        println!("{ON_OVER_OFF}: bench\n{TWO_THREADS}: bench");
         return;
     }
-    // `cargo bench -- FILTER` runs this bench only if a filter is part of its name, as
-    // divan's benches do with theirs.
+    // `cargo bench -- FILTER` runs a bench only if a filter is part of its name, as divan's
+    // benches do with theirs.
     let filters: Vec<&String> = args.iter().filter(|a| !a.starts_with('-')).collect();
-    if !filters.is_empty() && !filters.iter().any(|f| NAME.contains(f.as_str())) {
-        return;
-    }
+    let wanted =
+        |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
     let off = common::plan(common::PAPER_64);
     let on = common::plan(&common::with_spectral(common::PAPER_64));
     let dir = tempfile::tempdir().expect("a temporary folder");
-    // One untimed run of each first, so that neither pays for the first touch of memory.
-    common::run(&off, dir.path(), 1);
-    common::run(&on, dir.path(), 1);
-    println!("{NAME}, 1 thread, {pairs} pairs:");
+    if wanted(ON_OVER_OFF) {
+        println!("{ON_OVER_OFF}, 1 thread, {pairs} pairs:");
+        let ratios = paired(dir.path(), pairs, ("off", &off, 1), ("on", &on, 1));
+        summarise("on/off", ratios);
+    }
+    if wanted(TWO_THREADS) {
+        println!("{TWO_THREADS}, spectral on, {pairs} pairs:");
+        let ratios = paired(
+            dir.path(),
+            pairs,
+            ("2 threads", &on, 2),
+            ("1 thread", &on, 1),
+        );
+        summarise("1 thread / 2 threads", ratios);
+    }
+}
+
+/// A run to time: its label, its plan and its threads.
+type Run<'a> = (&'a str, &'a Plan, usize);
+
+/// `pairs` pairs of runs of `a` and `b`, `a` first in odd pairs and `b` first in even ones,
+/// after one untimed run of each (so that neither pays for the first touch of memory); each
+/// pair printed, with the dependent loads' times before and after. Returns each pair's time
+/// of `b` over that of `a`.
+fn paired(dir: &Path, pairs: usize, a: Run<'_>, b: Run<'_>) -> Vec<f64> {
+    let time = |(_, plan, threads): Run<'_>| common::run(plan, dir, threads).wall_s;
+    time(a);
+    time(b);
     println!("  {}", latencies());
     let mut ratios = Vec::with_capacity(pairs);
     for pair in 1..=pairs {
-        let time = |plan| common::run(plan, dir.path(), 1).wall_s;
-        let (off_s, on_s) = if pair % 2 == 1 {
-            let off_s = time(&off);
-            (off_s, time(&on))
+        let (a_s, b_s) = if pair % 2 == 1 {
+            let a_s = time(a);
+            (a_s, time(b))
         } else {
-            let on_s = time(&on);
-            (time(&off), on_s)
+            let b_s = time(b);
+            (time(a), b_s)
         };
-        ratios.push(on_s / off_s);
+        ratios.push(b_s / a_s);
         println!(
-            "  pair {pair}: off {off_s:.3} s, on {on_s:.3} s, on/off {:.3}",
-            on_s / off_s
+            "  pair {pair}: {} {a_s:.3} s, {} {b_s:.3} s, ratio {:.3}",
+            a.0,
+            b.0,
+            b_s / a_s
         );
     }
+    println!("  {}", latencies());
+    ratios
+}
+
+/// Prints the median of `ratios`, their range, and the middle 95 % of the medians of 10 000
+/// resamplings of them (pairs drawn with replacement): how firm the median is on a machine
+/// whose speed moves from pair to pair.
+fn summarise(what: &str, mut ratios: Vec<f64>) {
+    let (low, high) = median_interval(&ratios, 10_000);
     ratios.sort_by(f64::total_cmp);
     println!(
-        "  on/off: median {:.3}, range {:.3} … {:.3}",
-        ratios[ratios.len() / 2],
+        "  {what}: median {:.3}, range {:.3} … {:.3}; 95 % of resampled medians {low:.3} … {high:.3}",
+        median(&ratios),
         ratios[0],
         ratios[ratios.len() - 1]
     );
-    println!("  {}", latencies());
+}
+
+/// The median of `sorted` (the mean of the middle two for an even count).
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+    }
+}
+
+/// The 2.5 % and 97.5 % points of the medians of `resamples` resamplings of `x` with
+/// replacement (a percentile bootstrap), drawn by a fixed xorshift so that the same pairs
+/// give the same interval.
+fn median_interval(x: &[f64], resamples: usize) -> (f64, f64) {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut draw = |n: usize| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % n as u64) as usize
+    };
+    let mut medians: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let mut sample: Vec<f64> = (0..x.len()).map(|_| x[draw(x.len())]).collect();
+            sample.sort_by(f64::total_cmp);
+            median(&sample)
+        })
+        .collect();
+    medians.sort_by(f64::total_cmp);
+    let at = |q: f64| medians[((resamples - 1) as f64 * q).round() as usize];
+    (at(0.025), at(0.975))
 }
 
 /// The time of one dependent load (ns) from a block of `bytes` (at least one 64-byte line), its
