@@ -2,22 +2,18 @@
 //!
 //! - `paper_sweep_64_jobs_on_over_off`: the 64 paper jobs of `--bench sweep` on one thread
 //!   with spectral analysis on, over the same sweep with it off. Target: the median ≤ 1.4.
-//! - `paper_sweep_64_jobs_on_two_threads_over_one`: the same sweep with analysis on, on one
-//!   thread over on two. Target: the median ≥ 1.9.
+//! - `paper_sweep_64_jobs_on_one_thread_over_two`: the same sweep with analysis on, its time
+//!   on one thread over its time on two. Target: the median ≥ 1.9.
 //!
 //! The two runs of a target are made in turn, a pair at a time (environment
-//! `MOUNTSWEEP_PAIRS` pairs, 7 unless set; the first run first in odd pairs, the second in
-//! even ones), and each pair's ratio is printed with their median, their range and the middle
-//! 95 % of the medians of the pairs resampled: a machine whose speed drifts moves both runs
-//! of a pair alike, where medians of separate benches taken minutes apart move apart, and on
-//! a machine whose speed moves within a pair the resampled medians show how far the median
-//! can be trusted.
-//!
-//! On the shared reference VMs the same code's ratio moved between 1.43 and 1.55 within an
-//! hour while the physics' time did not, and on a later one single pairs ranged over a factor
-//! of 1.6 (docs/performance.md). The bench also prints the time of a dependent load from
-//! blocks of 1, 8 and 64 MiB before and after each bench's pairs, so that a ratio is read
-//! beside that state of the machine's memory.
+//! `MOUNTSWEEP_PAIRS` pairs, 7 unless it is a positive count): the denominator's run (off, two
+//! threads) first in odd pairs, the numerator's in even ones. Each pair's ratio is printed, then their median,
+//! their range and the middle 95 % of the medians of the pairs resampled. A machine whose
+//! speed drifts over minutes moves both runs of a pair alike, where medians of separate
+//! benches taken minutes apart move apart; where the speed moves within a pair as well, the
+//! resampled medians show how far the median can be trusted. The bench also prints the time
+//! of a dependent load from blocks of 1, 8 and 64 MiB before and after each bench's pairs, so
+//! that a ratio is read beside that state of the machine's memory.
 
 mod common;
 
@@ -26,17 +22,18 @@ use std::path::Path;
 use mountsweep::sweep::Plan;
 
 const ON_OVER_OFF: &str = "paper_sweep_64_jobs_on_over_off";
-const TWO_THREADS: &str = "paper_sweep_64_jobs_on_two_threads_over_one";
+const ONE_OVER_TWO: &str = "paper_sweep_64_jobs_on_one_thread_over_two";
 
 fn main() {
     let pairs: usize = std::env::var("MOUNTSWEEP_PAIRS")
         .ok()
         .and_then(|p| p.parse().ok())
+        .filter(|&p| p > 0)
         .unwrap_or(7);
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--list") {
         // `cargo bench -- --list`, as divan's benches answer it.
-        println!("{ON_OVER_OFF}: bench\n{TWO_THREADS}: bench");
+        println!("{ON_OVER_OFF}: bench\n{ONE_OVER_TWO}: bench");
         return;
     }
     // `cargo bench -- FILTER` runs a bench only if a filter is part of its name, as divan's
@@ -52,8 +49,8 @@ fn main() {
         let ratios = paired(dir.path(), pairs, ("off", &off, 1), ("on", &on, 1));
         summarise("on/off", ratios);
     }
-    if wanted(TWO_THREADS) {
-        println!("{TWO_THREADS}, spectral on, {pairs} pairs:");
+    if wanted(ONE_OVER_TWO) {
+        println!("{ONE_OVER_TWO}, spectral on, {pairs} pairs:");
         let ratios = paired(
             dir.path(),
             pairs,
