@@ -7,13 +7,13 @@
 //!
 //! The two runs of a target are made in turn, a pair at a time (environment
 //! `MOUNTSWEEP_PAIRS` pairs, 7 unless it is a positive count): the denominator's run (off, two
-//! threads) first in odd pairs, the numerator's in even ones. Each pair's ratio is printed, then their median,
-//! their range and the middle 95 % of the medians of the pairs resampled. A machine whose
-//! speed drifts over minutes moves both runs of a pair alike, where medians of separate
-//! benches taken minutes apart move apart; where the speed moves within a pair as well, the
-//! resampled medians show how far the median can be trusted. The bench also prints the time
-//! of a dependent load from blocks of 1, 8 and 64 MiB before and after each bench's pairs, so
-//! that a ratio is read beside that state of the machine's memory.
+//! threads) first in odd pairs, the numerator's in even ones. Each pair's ratio is printed,
+//! then their median, their range and the middle 95 % of the medians of the pairs resampled.
+//! A machine whose speed drifts over minutes moves both runs of a pair alike, where medians of
+//! separate benches taken minutes apart move apart; where the speed moves within a pair as
+//! well, the resampled medians show how far the median can be trusted. The bench also prints
+//! the time of a dependent load from blocks of 1, 8 and 64 MiB before and after each bench's
+//! pairs, so that a ratio is read beside that state of the machine's memory.
 
 mod common;
 
