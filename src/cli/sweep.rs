@@ -10,7 +10,7 @@ use anyhow::anyhow;
 use mountsweep::format::duration;
 use mountsweep::job;
 use mountsweep::model::Model;
-use mountsweep::sweep::executor::{Progress, RunSummary};
+use mountsweep::sweep::executor::{Ending, Progress, RunSummary};
 use mountsweep::sweep::{self, Plan, RunOptions, SweepFile};
 use serde_json::json;
 
@@ -540,75 +540,40 @@ fn print_summary(plan: &Plan, s: &RunSummary, threads: usize, sweep: &Path) {
 /// How the run ends: done (exit 0, the table named), or stopped by a signal, by
 /// `--max-fails` or early, with what was kept and how to resume (exit 1).
 fn outcome(s: &RunSummary) -> Result<(), Failure> {
-    if s.interrupted && !s.stopped_early {
-        // The signal came after the last job: the table is complete, the run is done.
+    if s.signal_after_last_job() {
         note!("a signal arrived after the last job; the table is complete");
-    } else if s.interrupted {
-        return Err(Failure::Failed(anyhow!(
+    }
+    let parts = || sweep::store::parts_dir(&s.out).display().to_string();
+    match s.ending() {
+        Ending::Interrupted => Err(Failure::Failed(anyhow!(
             "stopped by a signal after {} jobs; they are kept in {} — run again to resume",
             s.ran,
-            sweep::store::parts_dir(&s.out).display()
-        )));
-    }
-    if s.too_many_failures {
-        let kept = if s.stopped_early {
-            format!(
-                "the finished jobs are kept in {}; run again to resume",
-                sweep::store::parts_dir(&s.out).display()
-            )
-        } else {
-            format!("every job ran; the table is {}", s.out.display())
-        };
-        return Err(Failure::Failed(anyhow!(
-            "{} jobs failed, reaching --max-fails: {kept}",
-            s.failed
-        )));
-    }
-    if s.stopped_early {
-        return Err(Failure::Failed(anyhow!(
+            parts()
+        ))),
+        Ending::TooManyFailures { every_job_ran } => {
+            let kept = if every_job_ran {
+                format!("every job ran; the table is {}", s.out.display())
+            } else {
+                format!(
+                    "the finished jobs are kept in {}; run again to resume",
+                    parts()
+                )
+            };
+            Err(Failure::Failed(anyhow!(
+                "{} jobs failed, reaching --max-fails: {kept}",
+                s.failed
+            )))
+        }
+        Ending::Done => {
+            note!("results: {}", s.out.display());
+            Ok(())
+        }
+        _ => Err(Failure::Failed(anyhow!(
             "the run ended with {} of its {} jobs in the table; the finished ones are kept in {} \
              — run again to resume",
             s.ran + s.skipped,
             s.jobs,
-            sweep::store::parts_dir(&s.out).display()
-        )));
-    }
-    note!("results: {}", s.out.display());
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn summary(interrupted: bool, stopped_early: bool) -> RunSummary {
-        RunSummary {
-            out: PathBuf::from("results/late.parquet"),
-            jobs: 2,
-            ran: if stopped_early { 1 } else { 2 },
-            skipped: 0,
-            failed: 0,
-            failed_total: 0,
-            wall_s: 0.1,
-            compute_s: 0.1,
-            engine_s: 0.01,
-            reused_from_other_plans: 0,
-            older_rows: 0,
-            absent_columns: Vec::new(),
-            stopped_early,
-            too_many_failures: false,
-            interrupted,
-        }
-    }
-
-    /// A signal after the last job (the library's side: tests/sweep.rs) ends the run with
-    /// exit status 0 and nothing said of kept parts; one before it, with 1 and where they are.
-    #[test]
-    fn a_signal_after_the_last_job_is_success() {
-        assert!(outcome(&summary(true, false)).is_ok());
-        let Err(Failure::Failed(e)) = outcome(&summary(true, true)) else {
-            panic!("a signal before the last job is a failed run");
-        };
-        assert!(e.to_string().contains("kept in"), "{e}");
+            parts()
+        ))),
     }
 }

@@ -72,6 +72,7 @@ pub struct HotMounts {
 
 /// The result of one job.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct JobResult {
     pub status: Status,
     pub seed: u64,

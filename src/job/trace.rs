@@ -104,6 +104,7 @@ impl Trace {
 
 /// Why a trace could not be written (an I/O failure, not bad input).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum TraceError {
     #[error("cannot write trace {path}: {source}")]
     Io {

@@ -17,6 +17,7 @@ pub struct Signals {
 
 /// Why a signals file could not be used: bad input, reported with exit status 2.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SignalError {
     #[error("cannot read {path}: {source}")]
     Read {

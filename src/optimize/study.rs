@@ -94,6 +94,7 @@ pub enum Halt {
 
 /// Why a search could not go on.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StudyError {
     #[error(transparent)]
     Run(#[from] RunError),

@@ -65,6 +65,7 @@ pub fn merge_column_limits(base: &[ColumnLimit], over: &[ColumnLimit]) -> Vec<Co
 
 /// One design's line in the ranking.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DesignRank {
     pub rank: usize,
     pub design_id: String,
@@ -91,6 +92,7 @@ pub struct DesignRank {
 
 /// A ranking of a table's designs.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Ranking {
     pub by: String,
     pub param_keys: Vec<String>,
@@ -104,6 +106,7 @@ pub struct Ranking {
 
 /// Why a table could not be ranked (bad input, exit status 2).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RankError {
     #[error("not a mountsweep results table: {0}")]
     NotResults(String),

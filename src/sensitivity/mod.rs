@@ -63,6 +63,7 @@ pub struct Report {
 
 /// Why a table cannot be analysed (bad input, exit status 2).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SensitivityError {
     #[error(
         "{sweep} has no [design]: sensitivity needs a sampled sweep (method = \"saltelli\" or \"morris\")"

@@ -75,6 +75,7 @@ pub struct SweepFile {
 
 /// Why a sweep could not be planned: bad input (exit status 2).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SweepError {
     #[error("cannot read sweep file {path}: {source}")]
     Read {

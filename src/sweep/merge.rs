@@ -40,6 +40,7 @@ pub struct Coverage {
 
 /// Why inputs could not be merged (bad input: exit status 2), or the output not written.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum MergeError {
     #[error("no results files found in {}", .0.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
     Nothing(Vec<PathBuf>),

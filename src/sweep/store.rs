@@ -110,6 +110,7 @@ impl TableMeta {
 
 /// Why the store could not be read or written.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StoreError {
     #[error("{path}: {source}")]
     Io {

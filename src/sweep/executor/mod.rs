@@ -165,6 +165,7 @@ impl RunOptions {
 
 /// What a run did.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct RunSummary {
     pub out: PathBuf,
     /// Jobs of the plan this run is responsible for (its shard's, or all).
@@ -201,8 +202,48 @@ pub struct RunSummary {
     pub interrupted: bool,
 }
 
+/// How a run ended, as its summary tells: whether the table is complete, and if not why.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Ending {
+    /// Every job of the run is in the table.
+    Done,
+    /// A signal stopped the run before its last job; the finished jobs are kept in the parts.
+    Interrupted,
+    /// `--max-fails` was reached: after every job ran (the table is written), or before (the
+    /// finished jobs are kept in the parts).
+    TooManyFailures { every_job_ran: bool },
+    /// The run ended with jobs not run, neither by a signal nor by `--max-fails`; the
+    /// finished jobs are kept in the parts.
+    StoppedEarly,
+}
+
+impl RunSummary {
+    /// How the run ended. A signal that arrives after the last job does not stop the run: the
+    /// table is complete ([`RunSummary::signal_after_last_job`] says so).
+    pub fn ending(&self) -> Ending {
+        if self.interrupted && self.stopped_early {
+            Ending::Interrupted
+        } else if self.too_many_failures {
+            Ending::TooManyFailures {
+                every_job_ran: !self.stopped_early,
+            }
+        } else if self.stopped_early {
+            Ending::StoppedEarly
+        } else {
+            Ending::Done
+        }
+    }
+
+    /// Whether a signal arrived once every job had run, too late to stop any.
+    pub fn signal_after_last_job(&self) -> bool {
+        self.interrupted && !self.stopped_early
+    }
+}
+
 /// Why a run could not finish (exit status 1), or found foreign results (exit status 2).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RunError {
     #[error(transparent)]
     Store(#[from] StoreError),
@@ -373,4 +414,58 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         too_many_failures,
         interrupted: options.interrupted(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(interrupted: bool, stopped_early: bool, too_many_failures: bool) -> RunSummary {
+        RunSummary {
+            out: PathBuf::from("results/late.parquet"),
+            jobs: 2,
+            ran: if stopped_early { 1 } else { 2 },
+            skipped: 0,
+            failed: 0,
+            failed_total: 0,
+            wall_s: 0.1,
+            compute_s: 0.1,
+            engine_s: 0.01,
+            reused_from_other_plans: 0,
+            older_rows: 0,
+            absent_columns: Vec::new(),
+            stopped_early,
+            too_many_failures,
+            interrupted,
+        }
+    }
+
+    /// A signal after the last job (the run's side: tests/sweep.rs) leaves a complete table;
+    /// one before it stops the run, whatever else happened.
+    #[test]
+    fn a_signal_after_the_last_job_is_success() {
+        let late = summary(true, false, false);
+        assert_eq!(late.ending(), Ending::Done);
+        assert!(late.signal_after_last_job());
+        assert_eq!(summary(true, true, false).ending(), Ending::Interrupted);
+        assert_eq!(summary(true, true, true).ending(), Ending::Interrupted);
+        assert!(!summary(true, true, false).signal_after_last_job());
+    }
+
+    /// `--max-fails` says whether the table was written; a short run without a reason is
+    /// stopped early; a full one is done.
+    #[test]
+    fn each_ending_from_its_flags() {
+        let every = Ending::TooManyFailures {
+            every_job_ran: true,
+        };
+        let some = Ending::TooManyFailures {
+            every_job_ran: false,
+        };
+        assert_eq!(summary(false, false, true).ending(), every);
+        assert_eq!(summary(false, true, true).ending(), some);
+        assert_eq!(summary(true, false, true).ending(), every);
+        assert_eq!(summary(false, true, false).ending(), Ending::StoppedEarly);
+        assert_eq!(summary(false, false, false).ending(), Ending::Done);
+    }
 }
