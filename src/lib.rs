@@ -19,7 +19,7 @@
 //! The physics and every column are documented in the repository's `docs/`.
 //!
 //! **Determinism.** A job is a pure function of its checked model and its seed: one ChaCha8
-//! stream per job, drawn in a documented order ([`physics::excitation`]), a fixed operation
+//! stream per job, drawn in a documented order (docs/physics.md), a fixed operation
 //! order in the step loop, and no parallelism inside a job. The same model and seed give the
 //! same numbers bit for bit on any thread of any run, alone or in a batch.
 //!
@@ -64,27 +64,58 @@
 // `cargo doc --document-private-items`, where a link into a private item resolves.
 #![allow(rustdoc::private_intra_doc_links)]
 
+// The modules are public for the binary, the tests and the benches, which reach into the
+// layers; they are not the library's API, which is the re-exports below.
+#[doc(hidden)]
 pub mod explore;
+#[doc(hidden)]
 pub mod format;
 mod fsutil;
+#[doc(hidden)]
 pub mod job;
+#[doc(hidden)]
 pub mod model;
+#[doc(hidden)]
 pub mod optimize;
+#[doc(hidden)]
 pub mod physics;
+#[cfg(feature = "plot")]
+#[doc(hidden)]
 pub mod plot;
+#[doc(hidden)]
 pub mod rank;
+#[doc(hidden)]
 pub mod sensitivity;
 mod simd;
+#[doc(hidden)]
 pub mod spectral;
 mod step;
+#[doc(hidden)]
 pub mod sweep;
 
-pub use job::{JobOptions, JobResult, Workspace, run_batch, run_jobs, simulate};
-pub use model::{Model, ModelError, ModelSource};
-pub use rank::{Limits, RankError, Ranking, rank};
-pub use sweep::executor::RunError;
+// A model: a preset or a model file, with `--set` overrides, checked.
+pub use model::{Model, ModelError, ModelFile, ModelSource, PRESETS, preset};
+
+// Jobs: one, or several side by side in SIMD lanes, and what a job yields.
+pub use job::{
+    Curves, Divergence, EnergyAudit, FluxStats, HeatLedger, HotMounts, JobOptions, JobResult,
+    MotionStats, Status, Trace, TruckAudit, TruckModes, Workspace, run_batch, run_jobs, simulate,
+};
+pub use physics::modal::Modes;
+pub use spectral::{CoherenceSummary, Conditioning};
+
+// Sweeps: a sweep file planned into jobs, run into a results table, and the table read back.
+pub use sweep::executor::{Ending, RunError};
+pub use sweep::store::{StoreError, Table, TableMeta, read_meta, read_table};
 pub use sweep::{
-    JobSpec, Plan, Progress, RunOptions, RunSummary, SweepError, SweepFile, run as run_sweep,
+    COLUMNS, JobRow, JobSpec, Plan, Progress, ProgressFn, ResultColumn, RowStatus, RunOptions,
+    RunSummary, SCHEMA_VERSION, SweepError, SweepFile, run as run_sweep,
+};
+
+// Ranking a table's designs.
+pub use rank::{
+    ColumnLimit, DesignRank, FailedReplicate, Limits, Paired, RankError, Ranking, ScenarioRank,
+    ScenarioSetup, Stat, Violation, rank,
 };
 
 /// The version users see and results carry.

@@ -22,7 +22,7 @@ pub mod trace;
 use std::time::Instant;
 
 use observers::Observers;
-pub use result::{EnergyAudit, JobResult, TruckAudit, TruckModes};
+pub use result::{EnergyAudit, HotMounts, JobResult, TruckAudit, TruckModes};
 
 pub use crate::job::stats::{Curves, FluxStats, MotionStats};
 pub use crate::job::trace::{TRACE_COLUMNS, Trace};

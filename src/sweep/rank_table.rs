@@ -72,7 +72,8 @@ pub fn unit(metric: &str) -> &'static str {
 }
 
 /// How a design's metric is taken over its scenarios, replicate by replicate.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Aggregate {
     /// The plain mean over the scenarios (default).
     #[default]
