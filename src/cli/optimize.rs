@@ -26,7 +26,8 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     threads: Option<u32>,
-    /// Start over: remove what the outputs hold instead of resuming.
+    /// Start over instead of resuming: what the outputs hold is replaced once the new tables
+    /// are written.
     #[arg(long)]
     fresh: bool,
     /// Print one JSON object on stdout instead of the report.

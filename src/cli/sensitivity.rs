@@ -33,8 +33,9 @@ pub struct Args {
     /// Analyse ln Y rather than Y (for metrics that span decades, like heat).
     #[arg(long)]
     log: bool,
-    /// Bootstrap resamples for the confidence intervals.
-    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    /// Bootstrap resamples for the confidence intervals (at least 2: one resample has no
+    /// spread to give an interval).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
     resamples: u32,
     /// Seed of the bootstrap (default: the sweep's seed).
     #[arg(long)]

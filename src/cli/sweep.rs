@@ -42,7 +42,8 @@ pub struct RunArgs {
     /// Worker threads (default: all cores; at most 1024).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=sweep::executor::MAX_THREADS as i64))]
     threads: Option<u32>,
-    /// Start over: remove what the output already holds instead of resuming.
+    /// Start over instead of resuming: what the output holds is replaced once the new table
+    /// is written.
     #[arg(long)]
     fresh: bool,
     /// Stop early, with exit status 1, once this many jobs have failed.

@@ -25,6 +25,10 @@ pub const MAXIMIN_CANDIDATES: u32 = 100;
 pub const MAXIMIN_MAX_POINTS: u64 = 4096;
 /// Largest n for a classic Latin hypercube (it is held in memory, n·D doubles).
 pub const LHS_MAX_POINTS: u64 = 1 << 24;
+/// Most rows of a random design or of Morris trajectories: as many as a sweep's plan may hold
+/// jobs (`sweep::MAX_JOBS`), so that a size beyond is refused here, naming `n` or
+/// `trajectories`, before a row is drawn.
+pub const STREAM_MAX_ROWS: u64 = 1 << 24;
 
 /// How a Latin hypercube is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +87,15 @@ pub enum SampleError {
     },
     #[error("levels = {levels}: Morris needs an even number of grid levels, at least 2")]
     BadLevels { levels: u32 },
+    #[error(
+        "trajectories = {trajectories}: Morris with {dims} factors allows at most {max} \
+         trajectories ({max} × (factors + 1) rows); lower trajectories to {max} or less"
+    )]
+    TooManyTrajectories {
+        trajectories: u64,
+        dims: usize,
+        max: u64,
+    },
     #[error("trajectories = 0: Morris needs at least one trajectory")]
     NoTrajectories,
 }
@@ -140,6 +153,7 @@ impl Sampler {
             }
             Method::Random => {
                 check_nonzero(name, n)?;
+                check_max(name, n, STREAM_MAX_ROWS)?;
                 State::Streams {
                     key: stats::key(id(&method), seed),
                 }
@@ -166,8 +180,14 @@ impl Sampler {
                 if levels < 2 || levels % 2 != 0 {
                     return Err(SampleError::BadLevels { levels });
                 }
-                let max = u64::MAX / (dims as u64 + 1);
-                check_max(name, trajectories, max)?;
+                let max = (STREAM_MAX_ROWS / (dims as u64 + 1)).max(1);
+                if trajectories > max {
+                    return Err(SampleError::TooManyTrajectories {
+                        trajectories,
+                        dims,
+                        max,
+                    });
+                }
                 State::Streams {
                     key: stats::key(id(&method), seed),
                 }

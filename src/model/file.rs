@@ -582,6 +582,9 @@ fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
         fn visit_f64<E: serde::de::Error>(self, f: f64) -> Result<u64, E> {
             if f >= 0.0 && f.fract() == 0.0 && f < 2f64.powi(63) {
                 Ok(f as u64)
+            } else if f.abs() >= 1e16 {
+                // Not the 300 digits a value like 1e300 prints with `{}`.
+                Err(wrong(format!("{f:e}")))
             } else {
                 Err(wrong(f))
             }

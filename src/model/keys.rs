@@ -250,16 +250,32 @@ pub fn parse_value(text: &str) -> Result<Value, String> {
                 && text
                     .chars()
                     .all(|c| c.is_alphanumeric() || c == '-' || c == '_');
-            if bare {
+            // A number TOML cannot hold (300 digits, 1e400) is no word meant as a string.
+            let numeric = text
+                .trim_start_matches(['+', '-'])
+                .starts_with(|c: char| c.is_ascii_digit());
+            if bare && !numeric {
                 Ok(Value::String(text.to_string()))
             } else {
                 Err(format!(
-                    "`{text}` is not a TOML value: {}",
+                    "`{}` is not a TOML value: {}",
+                    shortened(text),
                     e.message().trim()
                 ))
             }
         }
     }
+}
+
+/// `text` as a message quotes it: whole up to 60 characters, else its first 40 and how long
+/// it is, so that a 300-digit value does not fill the screen.
+pub fn shortened(text: &str) -> String {
+    let chars = text.chars().count();
+    if chars <= 60 {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(40).collect();
+    format!("{head}… ({chars} characters)")
 }
 
 /// The 1-based line of every key (tables and leaves) in a TOML text, by dotted path.

@@ -45,7 +45,7 @@ impl fmt::Display for Place {
                 line: Some(l),
             } => write!(f, "{}:{l}", path.display()),
             Place::File { path, line: None } => write!(f, "{}", path.display()),
-            Place::Set(arg) => write!(f, "--set {arg}"),
+            Place::Set(arg) => write!(f, "--set {}", keys::shortened(arg)),
             Place::Preset(name) => write!(f, "preset `{name}`"),
         }
     }
@@ -364,6 +364,28 @@ impl ModelSource {
         }
     }
 
+    /// Where a checker's problem of `key` came from: the place of `key`, unless the preset
+    /// gave it and the problem is of its relation to another key the message names that an
+    /// override gave (`spectral.nperseg` longer than a record shortened by `--set
+    /// solver.steps=…`): then that override, the value the user changed.
+    fn blamed(&self, key: &str, message: &str) -> Place {
+        let own = self.place_of(key);
+        if !matches!(own, Place::Preset(_)) {
+            return own;
+        }
+        let named = |k: &str| {
+            message.match_indices(k).any(|(i, _)| {
+                let after = message[i + k.len()..].chars().next();
+                !after.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
+            })
+        };
+        self.overrides
+            .iter()
+            .rev()
+            .find(|(k, _)| k != key && named(k))
+            .map_or(own, |(_, place)| place.clone())
+    }
+
     /// The TOML tree as it stands.
     pub fn table(&self) -> &Table {
         &self.table
@@ -431,7 +453,7 @@ impl ModelSource {
                 problems
                     .into_iter()
                     .map(|(key, message)| Problem {
-                        place: self.place_of(&key),
+                        place: self.blamed(&key, &message),
                         key,
                         message,
                     })

@@ -2,6 +2,7 @@
 //! frequency band no design meets, search the factors, choose the finalists, validate them on
 //! fresh seeds and judge which holds up — returned as a [`Report`] for the caller to print.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use super::finalists::{self, Finalist};
@@ -101,7 +102,8 @@ impl OptimizeError {
 /// anything twice. `observe` sees every batch as it finishes.
 ///
 /// Nothing is written or removed before the frequency band is known to be reachable and both
-/// tables' locks are known to be plain lock files.
+/// tables' locks are known to be plain lock files; with `fresh`, an old table is replaced only
+/// once the new one is written.
 pub fn optimize<'a>(
     plan: &'a Plan,
     search: RunOptions,
@@ -115,13 +117,14 @@ pub fn optimize<'a>(
         .clone()
         .ok_or(OptimizeError::NoOptimizeTable)?;
     let limits = limits_of(plan);
+    let search = search.fresh(fresh);
     let mut study = Study::new(plan, search.clone(), limits.clone());
     screen_the_band(plan, &study, &limits)?;
     // A lock's name holding a planted file is refused before the search, not after it.
     for path in [&search.out, &validation.out] {
         store::check_lock(path).map_err(OptimizeError::Lock)?;
     }
-    prepare_outputs(&search.out, &validation.out, fresh)?;
+    make_folder(&search.out)?;
     let outcome = search_phase(plan, &setup, &mut study, &search.out, observe)?;
     let finalists = finalists::choose(
         &study,
@@ -130,7 +133,7 @@ pub fn optimize<'a>(
         setup.validate,
         setup.finalists,
     );
-    let validated = validate(plan, &setup, &mut study, &finalists, &validation)?;
+    let validated = validate(plan, &setup, &mut study, &finalists, &validation, fresh)?;
     // A margin design was not run on the search's seeds: its search statistics stay empty.
     let saa: Vec<Assessed> = finalists
         .iter()
@@ -224,20 +227,14 @@ fn screen_the_band(plan: &Plan, study: &Study<'_>, limits: &Limits) -> Result<()
     })
 }
 
-/// Makes the tables' folder and, for a fresh search, removes what the tables and their parts
-/// hold.
-fn prepare_outputs(out: &Path, validate_out: &Path, fresh: bool) -> Result<(), OptimizeError> {
+/// Makes the tables' folder. What a fresh search replaces is removed by the runs, once each
+/// new table is written ([`RunOptions::fresh`]).
+fn make_folder(out: &Path) -> Result<(), OptimizeError> {
     if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| OptimizeError::Folder {
             path: dir.to_path_buf(),
             source,
         })?;
-    }
-    if fresh {
-        for path in [out, validate_out] {
-            let _ = std::fs::remove_file(path);
-            let _ = std::fs::remove_dir_all(store::parts_dir(path));
-        }
     }
     Ok(())
 }
@@ -280,13 +277,16 @@ fn search_phase(
 }
 
 /// Runs every finalist on `setup.validate` fresh seeds (another stream than the sweep's) into
-/// `validation.out`; per finalist its statistics there, or nothing when `validate = 0`.
+/// `validation.out`; per finalist its statistics there, or nothing when `validate = 0`. A
+/// validation table of other finalists (a search since extended by a raised budget) is
+/// replaced, as with `fresh`, rather than refused: it is derived from the search alone.
 fn validate(
     plan: &Plan,
     setup: &OptimizeTable,
     study: &mut Study<'_>,
     finalists: &[Finalist],
     validation: &RunOptions,
+    fresh: bool,
 ) -> Result<Vec<Option<Assessed>>, OptimizeError> {
     if setup.validate == 0 {
         return Ok(Vec::new());
@@ -298,7 +298,14 @@ fn validate(
         .map(|(i, f)| study.specs_of(f.x(), i as u64, seed, setup.validate))
         .collect();
     let all: Vec<JobSpec> = specs.iter().flatten().cloned().collect();
-    study.run(&all, validation)?;
+    let stale = !fresh && {
+        let wanted: HashSet<&str> = all.iter().map(|s| s.job_key.as_str()).collect();
+        let (found, _) = store::rows_on_disk(&validation.out, plan)
+            .map_err(|e| OptimizeError::Study(e.into()))?;
+        found.keys().any(|k| !wanted.contains(k.as_str()))
+    };
+    let validation = validation.clone().fresh(fresh || stale);
+    study.run(&all, &validation)?;
     if let Some(Halt::Stopped(_)) = study.halted.take() {
         return Err(OptimizeError::StoppedInValidation);
     }

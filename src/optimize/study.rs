@@ -191,7 +191,13 @@ impl<'a> Study<'a> {
     /// Found rows that a rewrite dropped are put back as a part before they are needed.
     fn run_search(&mut self, all: &[JobSpec], fresh: usize) -> Result<(), StudyError> {
         if self.found.is_none() {
-            let (found, in_parts) = store::rows_on_disk(&self.options.out, self.plan)?;
+            // Starting over: nothing on disk is replayed, and the first batch's run replaces
+            // the table (`RunOptions::fresh`) once its own is written.
+            let (found, in_parts) = if self.options.fresh {
+                (HashMap::new(), false)
+            } else {
+                store::rows_on_disk(&self.options.out, self.plan)?
+            };
             self.found = Some(found);
             self.found_in_parts = in_parts;
         }
@@ -222,6 +228,8 @@ impl<'a> Study<'a> {
         let options = self.options.clone();
         self.run_table(all, &options)?;
         self.rewrote = true;
+        // The table is this search's now: later batches resume it.
+        self.options.fresh = false;
         Ok(())
     }
 

@@ -352,6 +352,20 @@ impl Parser {
             );
             return None;
         }
+        // A value is lo·(hi/lo)^u: a ratio beyond the doubles would make every value ∞.
+        if log && !(hi / lo).is_finite() {
+            self.fail(
+                &range_at,
+                "factor.range",
+                format!(
+                    "a log scale needs high/low within the floating-point range (at most \
+                     {:e}), got [{lo:e}, {hi:e}], a ratio of {:e}; narrow the range",
+                    f64::MAX,
+                    hi / lo
+                ),
+            );
+            return None;
+        }
         if bad_key {
             return None;
         }
@@ -464,10 +478,17 @@ impl Parser {
             out.initial = self.whole("optimize.initial", v, 1).unwrap_or(out.initial);
         }
         if let Some(v) = t.get("validate") {
-            out.validate = self
-                .whole("optimize.validate", v, 0)
-                .filter(|&n| n <= u32::MAX as u64)
-                .unwrap_or(out.validate as u64) as u32;
+            match self.whole("optimize.validate", v, 0) {
+                Some(n) if n <= u64::from(u32::MAX) => out.validate = n as u32,
+                // Refused, never replaced by the default: a count silently changed is a
+                // search validated on other seeds than asked.
+                Some(n) => self.fail(
+                    "optimize.validate",
+                    "optimize.validate",
+                    format!("expected at most {} validation seeds, got {n}", u32::MAX),
+                ),
+                None => {}
+            }
         }
         if let Some(v) = t.get("finalists") {
             out.finalists = self.whole("optimize.finalists", v, 1).unwrap_or(3) as usize;

@@ -85,6 +85,15 @@ pub enum SweepError {
     Invalid(Vec<Problem>),
 }
 
+/// The longest `name` (bytes): the longest file made from it, the temporary name of the
+/// validation table `optimize` writes (`.NAME.validate.parquet.tmp-PID`, with a PID of up to
+/// ten digits), then fits in [`FILE_NAME_MAX`](crate::sweep::store::FILE_NAME_MAX) bytes.
+pub const MAX_NAME_BYTES: usize =
+    crate::sweep::store::FILE_NAME_MAX - ".".len() - ".validate.parquet".len() - TMP_SUFFIX_MAX;
+
+/// The longest suffix a temporary name adds: `.tmp-` and a PID of up to ten digits.
+const TMP_SUFFIX_MAX: usize = ".tmp-".len() + 10;
+
 const TOP_KEYS: [&str; 11] = [
     "name",
     "base",
@@ -134,6 +143,11 @@ impl SweepFile {
     /// The place of a key of the sweep file (`axis.2.values`, `set`, `replicates`).
     pub fn place(&self, key: &str) -> Place {
         place_in(&self.path, &self.lines, key)
+    }
+
+    /// Whether the file gives `key` (a dotted sweep key, `optimize.minimize`).
+    pub fn has_key(&self, key: &str) -> bool {
+        self.lines.contains_key(key)
     }
 
     /// The folder relative paths in the sweep file are resolved against.
@@ -214,6 +228,20 @@ impl Parser {
             .map_or("sweep".to_string(), |s| s.to_string_lossy().into_owned());
         match t.get("name") {
             None => stem,
+            Some(Value::String(s)) if valid_name(s) && s.len() > MAX_NAME_BYTES => {
+                self.fail(
+                    "name",
+                    "name",
+                    format!(
+                        "{} bytes long; a name may have at most {MAX_NAME_BYTES}, so that the \
+                         files made from it (the longest `.NAME.validate.parquet.tmp-PID`) fit \
+                         the {} bytes a file name may have",
+                        s.len(),
+                        crate::sweep::store::FILE_NAME_MAX
+                    ),
+                );
+                stem
+            }
             Some(Value::String(s)) if valid_name(s) => s.clone(),
             Some(v) => {
                 self.fail(

@@ -17,6 +17,6 @@ pub use axis::Axis;
 pub use design::{DesignTable, Factor, OptimizeTable, Sense};
 pub use executor::{Progress, ProgressFn, RunOptions, RunSummary, batch_size, run};
 pub use file::{Base, SeedScope, SweepError, SweepFile};
-pub use plan::{JobSpec, Plan, SCHEMA_VERSION};
+pub use plan::{JobSpec, MAX_JOBS, Plan, SCHEMA_VERSION};
 pub use rank_table::RankTable;
 pub use row::{COLUMNS, IDENTITY, JobRow, ResultColumn, RowStatus, is_result, result_column};

@@ -166,6 +166,23 @@ pub enum StoreError {
         lock: PathBuf,
         what: String,
     },
+    /// A name made from the output's would be longer than a file name may be (bad input).
+    #[error(
+        "{path}: its file name has {bytes} bytes, and the temporary name written beside it \
+         (`.NAME.tmp-PID`) would be longer than the {FILE_NAME_MAX} bytes a file name may have; \
+         give a file name of at most {max} bytes (--out, or the sweep file's `name`)"
+    )]
+    NameTooLong {
+        path: PathBuf,
+        bytes: usize,
+        max: usize,
+    },
+    /// The name of the output's parts folder holds something other than a folder (bad input).
+    #[error(
+        "{parts}, where the parts of {path} go, is not a folder; it is left as it is: move it \
+         away, or pass --out to write elsewhere"
+    )]
+    PartsNotAFolder { path: PathBuf, parts: PathBuf },
     /// The output is a folder (bad input).
     #[error("{path} is a folder; expected a results file ending in .parquet")]
     NotAFile { path: PathBuf },
@@ -196,6 +213,41 @@ fn pq(path: &Path) -> impl Fn(PolarsError) -> StoreError + '_ {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
+}
+
+/// The most bytes a file name may have on the file systems a sweep writes to (Linux's
+/// `NAME_MAX`, and most others').
+pub const FILE_NAME_MAX: usize = 255;
+
+/// Refuses an output whose own name or the longest name derived from it — its temporary
+/// `.NAME.tmp-PID` (a PID of up to ten digits), beyond its lock `.NAME.lock` and its parts
+/// folder `NAME.parts` — would not fit in [`FILE_NAME_MAX`] bytes: found before a job runs, not
+/// when the table is written.
+pub fn check_name_length(out: &Path) -> Result<(), StoreError> {
+    let name = out.file_name().map_or(0, |n| n.len());
+    let longest = ".".len() + name + ".tmp-".len() + 10;
+    if longest > FILE_NAME_MAX {
+        return Err(StoreError::NameTooLong {
+            path: out.to_path_buf(),
+            bytes: name,
+            max: FILE_NAME_MAX - (longest - name),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses an output whose names cannot be written: a file name too long for the temporary
+/// name beside it ([`check_name_length`]), or a parts folder's name that holds a file.
+fn check_names(out: &Path) -> Result<(), StoreError> {
+    check_name_length(out)?;
+    let parts = parts_dir(out);
+    if std::fs::metadata(&parts).is_ok_and(|m| !m.is_dir()) {
+        return Err(StoreError::PartsNotAFolder {
+            path: out.to_path_buf(),
+            parts,
+        });
+    }
+    Ok(())
 }
 
 /// The folder of part files of an output.
@@ -265,6 +317,7 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
             path: out.to_path_buf(),
         });
     }
+    check_names(out)?;
     let path = lock_path(out);
     // Never through a symlink, never truncated before it is held: a name planted there must
     // not make this process cut or write another file.
@@ -326,9 +379,10 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
 }
 
 /// Refuses an output whose lock's name holds something other than a plain lock file
-/// ([`StoreError::LockNotPlain`]), without taking the lock: for a command that writes the
+/// ([`StoreError::LockNotPlain`]), or whose names cannot be written, without taking the lock: for a command that writes the
 /// output only after long work, so that it is told before the work.
 pub fn check_lock(out: &Path) -> Result<(), StoreError> {
+    check_names(out)?;
     let path = lock_path(out);
     match fsutil::check_lock(&path) {
         Ok(()) => Ok(()),
@@ -836,14 +890,17 @@ pub fn output_files(out: &Path) -> Result<Vec<PathBuf>, StoreError> {
     Ok(files)
 }
 
-/// Removes the output table and its parts for `--fresh`, once each is known to be a
-/// mountsweep file: another program's file is refused, never removed.
-pub fn remove_output(out: &Path) -> Result<(), StoreError> {
+/// Starts an output over for `--fresh`, once each of its files is known to be a mountsweep
+/// file (another program's file is refused, never removed): its parts, which a new run's parts
+/// replace, are removed; its table is left in place until the new table is renamed over it,
+/// so that a run that fails (a full disk) or stops early loses no complete table. A table left
+/// so holds results of the same job keys (the same numbers) or is refused on the next resume.
+pub fn remove_parts_for_fresh(out: &Path) -> Result<(), StoreError> {
     let files = output_files(out)?;
     for path in &files {
         read_meta(path)?;
     }
-    for path in &files {
+    for path in files.iter().filter(|p| p.as_path() != out) {
         std::fs::remove_file(path).map_err(io(path))?;
     }
     let dir = parts_dir(out);

@@ -1,5 +1,6 @@
 //! A run's second phase: what the output already holds (its table and the parts of killed
-//! runs), removed first with `fresh`, and so the jobs left to run; and whether the table is
+//! runs), ignored with `fresh` (its parts removed, its table replaced once the new one is
+//! written), and so the jobs left to run; and whether the table is
 //! already what the run would write.
 
 use super::keys::Keys;
@@ -31,13 +32,16 @@ pub(super) fn resume(
         path: path.to_path_buf(),
         source: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
     };
-    if options.fresh {
+    let existing = if options.fresh {
         if !lock.writable && (out.exists() || parts.exists()) {
             return Err(unwritable(out).into());
         }
-        store::remove_output(out)?;
-    }
-    let existing = store::existing(out, source.plan, &keys.wanted)?;
+        // The old table stays until the new one replaces it; none of its rows is read.
+        store::remove_parts_for_fresh(out)?;
+        store::Existing::default()
+    } else {
+        store::existing(out, source.plan, &keys.wanted)?
+    };
     let mut pending: Vec<u64> = keys
         .ids
         .iter()

@@ -17,9 +17,12 @@ use crate::explore::sample::Sampler;
 use crate::model::{Model, ModelError, ModelSource, Place, Problem, SignalCache};
 
 mod check;
+mod fills;
 mod identity;
 
+use crate::explore::sample::Method;
 use check::Warnings;
+pub use fills::never_filled;
 use identity::PlanInputs;
 pub use identity::{FINGERPRINT_FORMAT, design_id, job_key, job_seed};
 
@@ -99,27 +102,83 @@ fn fingerprint_of(file: &SweepFile, base: &ModelSource) -> Result<(String, Strin
     Ok((canonical, fingerprint))
 }
 
+/// The most jobs one plan may hold (2²⁴ = 16 777 216), and the most a search's budget ×
+/// replicates or its finalists × validation seeds may make. A run holds every job key of its
+/// share and every finished row in memory until the table is written (about 1–2 KB a job),
+/// so this keeps the largest plan within what one machine holds: a size beyond it is refused
+/// at plan time, before any job runs, naming the key that made it.
+pub const MAX_JOBS: u64 = 1 << 24;
+
+/// The problem of a count `n` beyond [`MAX_JOBS`], at `key`, made of `what`.
+fn too_many(file: &SweepFile, key: &str, what: String) -> Problem {
+    Problem {
+        place: file.place(key),
+        key: key.into(),
+        message: format!(
+            "{what}: more than the {MAX_JOBS} jobs a plan may hold (each job's key and row are \
+             held in memory until the table is written); lower it, or split the sweep into \
+             several files"
+        ),
+    }
+}
+
 /// The number of designs: the sampler's rows, none yet for a search (it makes its designs as
-/// it goes), or the product of the axis lengths; an error when designs × replicates does not
-/// fit in 64 bits.
+/// it goes), or the product of the axis lengths; an error naming the key when designs ×
+/// replicates, or a search's budget × replicates or validation, is beyond [`MAX_JOBS`].
 fn count_designs(
     file: &SweepFile,
     radix: &[u64],
     sampled: Option<&(Sampler, Vec<Factor>)>,
 ) -> Result<u64, SweepError> {
-    match (sampled, &file.optimize) {
-        (Some((sampler, _)), _) => Some(sampler.rows()),
-        (None, Some(_)) => Some(0),
-        (None, None) => radix.iter().try_fold(1u64, |acc, &n| acc.checked_mul(n)),
+    let r = file.replicates as u64;
+    let times_r = |n: u64| n.checked_mul(r).filter(|&j| j <= MAX_JOBS);
+    let (designs, key, what) = match (sampled, &file.optimize) {
+        (Some((sampler, _)), _) => {
+            let rows = sampler.rows();
+            let key = match sampler.method() {
+                Method::Morris { .. } => "design.trajectories",
+                _ => "design.n",
+            };
+            (rows, key, format!("{rows} design rows × {r} replicates"))
+        }
+        (None, Some(o)) => {
+            let validation = o.validate as u64 * o.finalists as u64;
+            if validation > MAX_JOBS {
+                return Err(SweepError::Invalid(vec![too_many(
+                    file,
+                    "optimize.validate",
+                    format!(
+                        "{} validation seeds × {} finalists = {validation} jobs",
+                        o.validate, o.finalists
+                    ),
+                )]));
+            }
+            if times_r(o.budget).is_none() {
+                return Err(SweepError::Invalid(vec![too_many(
+                    file,
+                    "optimize.budget",
+                    format!("a budget of {} designs × {r} replicates", o.budget),
+                )]));
+            }
+            return Ok(0);
+        }
+        (None, None) => {
+            let product = radix.iter().try_fold(1u64, |acc, &n| acc.checked_mul(n));
+            let lengths: Vec<String> = radix.iter().map(|n| n.to_string()).collect();
+            let what = format!("{} designs × {r} replicates", lengths.join(" × "));
+            (product.unwrap_or(u64::MAX), "axis", what)
+        }
+    };
+    if times_r(designs).is_some() {
+        return Ok(designs);
     }
-    .filter(|d| d.checked_mul(file.replicates as u64).is_some())
-    .ok_or_else(|| {
-        SweepError::Invalid(vec![Problem {
-            place: file.place("axis"),
-            key: "axis".into(),
-            message: "the product of the axes is too large to count".into(),
-        }])
-    })
+    // The replicates alone, or the designs, whichever is beyond the limit on its own.
+    let key = if designs <= MAX_JOBS {
+        "replicates"
+    } else {
+        key
+    };
+    Err(SweepError::Invalid(vec![too_many(file, key, what)]))
 }
 
 impl Plan {
@@ -162,13 +221,28 @@ impl Plan {
             warnings: warnings.0,
         };
         // The first design as a whole (combinations beyond it become error rows).
-        if plan.jobs() > 0
-            && let Err(e) = plan.design_model(0)
-        {
-            return Err(SweepError::Invalid(check::model_problem(
-                e,
-                plan.file.place("axis"),
-            )));
+        let first = if plan.jobs() > 0 {
+            match plan.design_model(0) {
+                Ok(model) => Some(model),
+                Err(e) => {
+                    return Err(SweepError::Invalid(check::model_problem(
+                        e,
+                        plan.file.place("axis"),
+                    )));
+                }
+            }
+        } else {
+            // A search: the centre of its factors (a design it may never run, but of the
+            // same tables as every design it does).
+            let centre = vec![0.5; plan.file.factors.len()];
+            plan.model_of(&plan.params_at(&centre)).ok()
+        };
+        // The columns it judges by, which a model may never fill whatever the seed.
+        if let Some(model) = first {
+            let problems = fills::unfilled(&plan, &model);
+            if !problems.is_empty() {
+                return Err(SweepError::Invalid(problems));
+            }
         }
         Ok(plan)
     }
