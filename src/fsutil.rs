@@ -12,6 +12,10 @@ use std::fs::{File, Metadata, OpenOptions};
 use std::io::ErrorKind;
 use std::path::Path;
 
+/// The most bytes a file name may have on the file systems a sweep writes to (Linux's
+/// `NAME_MAX`, and most others').
+pub const FILE_NAME_MAX: usize = 255;
+
 /// Why a lock file was not opened.
 #[derive(Debug)]
 pub enum LockFileError {

@@ -1,6 +1,11 @@
 //! A fuzz target on stable Rust: mutated sweep files, model files and signal CSVs from a
 //! seeded generator, fed to the parsers through the library (no process per case), asserting
-//! that none panics. A bad input is an error, never a crash.
+//! that none panics. A bad input is an error, never a crash. The sweep corpus covers every
+//! table a sweep file has — axes and `[rank]` scenarios and weights, `[design]` of each method
+//! with `[[factor]]`s, `[optimize]` with limits, `[thermal.coupling]` and vehicle keys under
+//! `[set]` — and a share of the mutated sweeps also goes through the binary (`plan --job 0`),
+//! whose every outcome is exit 0 or exit 2 with one error report, never a panic, an abort or
+//! a signal.
 //!
 //! Every input that ever panicked is kept in `tests/fixtures/fuzz/` (`*.sweep.toml`,
 //! `*.model.toml`, `*.csv`) and replayed first, so a fixed crash stays fixed. A new one is
@@ -11,6 +16,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
+use mountsweep::explore::sample::{LhsCriterion, Method};
 use mountsweep::model::ModelSource;
 use mountsweep::model::signals::Signals;
 use mountsweep::sweep::{Plan, SweepFile};
@@ -141,6 +147,20 @@ impl Kind {
     }
 }
 
+/// Whether planning `file` is quick: it checks each axis value on the model, and a Latin
+/// hypercube is drawn whole (a maximin one by comparing every pair of n points, 100 times).
+fn small(file: &SweepFile) -> bool {
+    let axes = file.axes.iter().map(|a| a.len()).sum::<usize>() <= 64;
+    let design = file.design.as_ref().is_none_or(|d| match d.method {
+        Method::Lhs {
+            criterion: LhsCriterion::Maximin,
+        } => d.n <= 64,
+        Method::Morris { trajectories, .. } => trajectories <= 4096,
+        _ => d.n <= 4096,
+    });
+    axes && design
+}
+
 /// Feeds one input to its parser (and, for a small sweep that parses, to the plan).
 fn feed(kind: Kind, input: &[u8], scratch: &Path) {
     match kind {
@@ -148,8 +168,7 @@ fn feed(kind: Kind, input: &[u8], scratch: &Path) {
             let text = String::from_utf8_lossy(input);
             let path = scratch.join("fuzz.toml");
             if let Ok(file) = SweepFile::parse(&path, &text) {
-                // Planning checks each axis value on the model: only for small grids.
-                if file.axes.iter().map(|a| a.len()).sum::<usize>() <= 64
+                if small(&file)
                     && let Ok(plan) = Plan::expand(file)
                 {
                     for i in 0..plan.jobs().min(3) {
@@ -187,6 +206,11 @@ fn corpus() -> Vec<(Kind, Vec<u8>)> {
         "psd.toml",
         "road.toml",
         "vehicle.toml",
+        "sensitivity.toml",
+        "optimize.toml",
+        "optimize-sampled.toml",
+        "thermal.toml",
+        "stiffness-damping.toml",
     ] {
         if let Ok(bytes) = std::fs::read(root.join("sweeps").join(name)) {
             out.push((Kind::Sweep, bytes));
@@ -200,6 +224,7 @@ fn corpus() -> Vec<(Kind, Vec<u8>)> {
           \"mounts.k2\" = [1.0, 100.0] }\n[rank]\nfz_band_hz = [8.0, 12.0]\n"
             .to_vec(),
     ));
+    out.extend(NEWER.iter().map(|s| (Kind::Sweep, s.as_bytes().to_vec())));
     for preset in ["paper-classic", "paper-hydraulic"] {
         let file = ModelSource::preset(preset).unwrap().model_file().unwrap();
         out.push((Kind::Model, toml::to_string(&file).unwrap().into_bytes()));
@@ -211,6 +236,55 @@ fn corpus() -> Vec<(Kind, Vec<u8>)> {
     out.push((Kind::Csv, csv));
     out
 }
+
+/// Small sweeps of the newer tables, each with its options spelled out, so that mutations
+/// reach every key: each `[design]` method, `[optimize]` with `[rank]` limits, `[rank]`
+/// scenarios weighted by a table, `[thermal.coupling]` and a vehicle under `[set]`.
+const NEWER: &[&str] = &[
+    "name = \"s\"\nseed = 7\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+     [design]\nmethod = \"saltelli\"\nn = 8\nsecond_order = true\n\
+     [[factor]]\nkey = \"mounts.k1\"\nrange = [300.0, 3000.0]\nscale = \"log\"\n\
+     [[factor]]\nkeys = [\"mounts.c1\", \"mounts.c2\"]\nrange = [1.0e6, 2.0e6]\n",
+    "name = \"m\"\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+     [design]\nmethod = \"morris\"\ntrajectories = 6\nlevels = 4\n\
+     [[factor]]\nkey = \"mounts.k1\"\nrange = [300.0, 3000.0]\n\
+     [[factor]]\nkey = \"mounts.c1\"\nrange = [1.0e6, 2.0e6]\nscale = \"linear\"\n",
+    "name = \"l\"\n[set]\n\"solver.steps\" = 2000\n[design]\nmethod = \"lhs\"\nn = 16\n\
+     criterion = \"maximin\"\n[[factor]]\nkey = \"mounts.k1\"\nrange = [300.0, 3000.0]\n",
+    "name = \"r\"\n[set]\n\"solver.steps\" = 2000\n[design]\nmethod = \"random\"\nn = 5\n\
+     [[factor]]\nkey = \"mounts.k1\"\nrange = [300.0, 3000.0]\n",
+    "name = \"o\"\nseed = 3\nreplicates = 2\n[set]\n\"solver.steps\" = 2000\n\
+     \"spectral.enabled\" = false\n[optimize]\nminimize = \"heat_j\"\nbudget = 20\n\
+     initial = 8\nvalidate = 4\nfinalists = 2\n[[factor]]\nkey = \"mounts.c1\"\n\
+     range = [1.0e6, 2.0e6]\n[rank]\nfz_band_hz = [9.0, 11.0]\nmax_deform_xy_mm = 3.0\n\
+     [rank.limits]\nforce_rms_z_n = { max = 1.0e4 }\nf1_hz = { min = 2.0, max = 40.0 }\n",
+    "name = \"w\"\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+     [[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0, 6200.0]\n\
+     [[axis]]\nkey = \"excitation.frame.amplitude\"\nvalues = [0.002, 0.01]\n\
+     [rank]\nby = \"heat_j\"\nscenarios = [\"excitation.frame.amplitude\"]\n\
+     aggregate = \"weighted\"\nweights = { \"0.002\" = 0.7, \"0.01\" = 0.3 }\n",
+    "name = \"t\"\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
+     \"thermal.alpha\" = 15.0\n\"thermal.area\" = 0.02\n\"thermal.heat_capacity\" = 400.0\n\
+     \"thermal.coupling.stiffness_per_k\" = -0.004\n\"thermal.coupling.damping_law\" = \"wlf\"\n\
+     \"thermal.coupling.wlf_reference_c\" = -20.0\n\"thermal.coupling.reference_c\" = 20.0\n\
+     [[axis]]\nkey = \"thermal.coupling.floor\"\nvalues = [0.2, 0.5]\n\
+     [rank]\nmax_temp_rise_k = 40.0\n[rank.limits]\nf_z_hot_hz = { min = 5.0 }\n",
+    "name = \"v\"\nseed = 12\n[set]\n\"excitation.frame.kind\" = \"vehicle\"\n\
+     \"excitation.frame.road.class\" = \"C\"\n\"excitation.frame.road.speed_kmh\" = 60.0\n\
+     \"excitation.frame.road.wheelbase_m\" = 4.5\n\"excitation.frame.road.track_m\" = 2.0\n\
+     \"excitation.frame.road.sprung_mass_kg\" = 2500.0\n\
+     \"excitation.frame.road.unsprung_mass_kg\" = 450.0\n\
+     \"excitation.frame.road.tyre_stiffness\" = 1.8e6\n\
+     \"excitation.frame.road.suspension_stiffness\" = 3.0e5\n\
+     \"excitation.frame.road.suspension_damping\" = 1.2e4\n\
+     \"excitation.frame.road.frame_mass_kg\" = 9000.0\n\
+     \"excitation.frame.road.frame_inertia\" = [8000.0, 40000.0]\n\
+     \"excitation.frame.road.frame_position_m\" = 2.2\n\
+     \"excitation.frame.road.powertrain_position_m\" = 1.2\n\"body.mass\" = 1000.0\n\
+     \"solver.steps\" = 4096\n\"spectral.enabled\" = false\n\
+     [[axis]]\nkey = \"excitation.frame.road.suspension_damping\"\nvalues = [8.0e3, 1.6e4]\n\
+     [rank.limits]\nheat_suspension_j = 1.0e6\n",
+];
 
 /// Runs `feed` and says whether it panicked; the panic's message is not printed (the input is
 /// kept instead).
@@ -277,6 +351,66 @@ fn the_parsers_never_panic_on_mutated_input() {
     assert!(
         failures.is_empty(),
         "{} inputs made a parser panic (replayed {replayed} kept cases):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Mutated sweeps through the binary per kind of seed (a few seconds in all): a process each.
+const BINARY_CASES: usize = 24;
+
+/// Whether `plan --job 0` on a mutated sweep ended as a bad input should: exit 0, or exit 2
+/// with one error report on stderr — never a panic (101), an abort (134) or a signal.
+fn binary_outcome(input: &[u8], scratch: &Path) -> Result<(), String> {
+    let path = scratch.join("fuzz.toml");
+    std::fs::write(&path, input).expect("a scratch file");
+    if SweepFile::parse(&path, &String::from_utf8_lossy(input)).is_ok_and(|f| !small(&f)) {
+        return Ok(());
+    }
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mountsweep"))
+        .args(["plan", "--job", "0", "fuzz.toml"])
+        .current_dir(scratch)
+        .output()
+        .expect("the binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    match out.status.code() {
+        Some(0) => Ok(()),
+        Some(2) if err.starts_with("error: ") && !err.contains("panicked") => Ok(()),
+        code => Err(format!("exit {code:?}: {err}")),
+    }
+}
+
+#[test]
+fn the_binary_exits_0_or_2_on_mutated_sweeps_of_every_table() {
+    let scratch = tempfile::tempdir().unwrap();
+    let seeds: Vec<Vec<u8>> = corpus()
+        .into_iter()
+        .filter(|(k, _)| *k == Kind::Sweep)
+        .map(|(_, b)| b)
+        .collect();
+    let mut rng = Rng(0x7061_7273_6564_2121);
+    let mut failures = Vec::new();
+    for seed in &seeds {
+        // The seed itself, as shipped, then its mutations.
+        if let Err(e) = binary_outcome(seed, scratch.path()) {
+            failures.push(format!("unmutated seed: {e}"));
+        }
+        for _ in 0..BINARY_CASES {
+            let mut input = seed.clone();
+            for _ in 0..1 + rng.below(3) {
+                input = mutate(&mut rng, &input);
+            }
+            if let Err(e) = binary_outcome(&input, scratch.path()) {
+                let name = format!("{}.sweep.toml", &blake3::hash(&input).to_hex()[..16]);
+                std::fs::create_dir_all(fixtures()).unwrap();
+                std::fs::write(fixtures().join(&name), &input).unwrap();
+                failures.push(format!("tests/fixtures/fuzz/{name}: {e}"));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} sweeps ended otherwise than exit 0 or 2:\n{}",
         failures.len(),
         failures.join("\n")
     );

@@ -19,7 +19,7 @@ const SHORT: &str = "[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = fals
 const FACTOR: &str = "[[factor]]\nkey = \"mounts.k1\"\nrange = [600.0, 700.0]\n";
 
 /// The most jobs a plan may hold, as docs/guide/sweeps.md states it.
-const MAX_JOBS: u64 = 1 << 24;
+const MAX_JOBS: u64 = 1 << 22;
 
 /// Writes `dir/NAME.toml` with `body` and returns its file name.
 fn sweep(dir: &Path, name: &str, body: &str) -> String {
@@ -93,9 +93,9 @@ fn every_count_a_plan_multiplies_is_refused_beyond_the_limit_naming_its_key() {
             "run"
         };
         let limit = if *name == "morris" {
-            "at most 8388608 trajectories"
+            "at most 2097152 trajectories"
         } else {
-            "16777216"
+            "4194304"
         };
         refused(&mountsweep(&[command, &file], d), &[needle, limit]);
         refused(&mountsweep(&["plan", &file], d), &[needle]);
@@ -115,7 +115,7 @@ fn every_count_a_plan_multiplies_is_refused_beyond_the_limit_naming_its_key() {
 fn the_limit_is_exact_a_grid_of_max_jobs_plans_and_one_more_row_does_not() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let side = 4096u64;
+    let side = 2048u64;
     assert_eq!(side * side, MAX_JOBS);
     let grid = |n: u64| {
         format!(
@@ -130,7 +130,7 @@ fn the_limit_is_exact_a_grid_of_max_jobs_plans_and_one_more_row_does_not() {
     let beyond = sweep(d, "beyond", &grid(side + 1));
     refused(
         &mountsweep(&["plan", "--job", "0", &beyond], d),
-        &["`axis`", "4096 × 4097 designs"],
+        &["`axis`", "2048 × 2049 designs"],
     );
 }
 
@@ -472,19 +472,19 @@ fn numbers_of_300_digits_are_told_in_a_line() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let digits = "9".repeat(300);
-    for (arg, needle) in [
+    for (arg, needles) in [
         (
             format!("solver.steps={digits}"),
-            "integer number overflowed",
+            ["expected a whole number ≥ 1", "\"999999999999"],
         ),
-        (format!("mounts.k1={digits}"), "integer number overflowed"),
         (
-            "mounts.k1=1e400".to_string(),
-            "floating-point number overflowed",
+            format!("mounts.k1={digits}"),
+            ["expected a number", "\"999999999999"],
         ),
     ] {
         let out = mountsweep(&["simulate", "--set", &arg], d);
-        refused(&out, &[needle, "not a TOML value"]);
+        refused(&out, &needles);
+        refused(&out, &["(300 characters)"]);
         let err = text(&out.stderr);
         assert!(err.len() < 300, "a line, not the digits twice: {err}");
     }

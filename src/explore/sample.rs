@@ -28,7 +28,7 @@ pub const LHS_MAX_POINTS: u64 = 1 << 24;
 /// Most rows of a random design or of Morris trajectories: as many as a sweep's plan may hold
 /// jobs (`sweep::MAX_JOBS`), so that a size beyond is refused here, naming `n` or
 /// `trajectories`, before a row is drawn.
-pub const STREAM_MAX_ROWS: u64 = 1 << 24;
+pub const STREAM_MAX_ROWS: u64 = 1 << 22;
 
 /// How a Latin hypercube is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

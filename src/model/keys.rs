@@ -250,11 +250,9 @@ pub fn parse_value(text: &str) -> Result<Value, String> {
                 && text
                     .chars()
                     .all(|c| c.is_alphanumeric() || c == '-' || c == '_');
-            // A number TOML cannot hold (300 digits, 1e400) is no word meant as a string.
-            let numeric = text
-                .trim_start_matches(['+', '-'])
-                .starts_with(|c: char| c.is_ascii_digit());
-            if bare && !numeric {
+            // A number TOML cannot hold (300 digits) stays a word too: the key's own check
+            // then names what it expects.
+            if bare {
                 Ok(Value::String(text.to_string()))
             } else {
                 Err(format!(
@@ -267,11 +265,12 @@ pub fn parse_value(text: &str) -> Result<Value, String> {
     }
 }
 
-/// `text` as a message quotes it: whole up to 60 characters, else its first 40 and how long
-/// it is, so that a 300-digit value does not fill the screen.
+/// `text` as a message quotes it: whole up to 200 characters (a list of twelve positions
+/// fits), else its first 40 and how long it is, so that a 300-digit value does not fill the
+/// screen.
 pub fn shortened(text: &str) -> String {
     let chars = text.chars().count();
-    if chars <= 60 {
+    if chars <= 200 {
         return text.to_string();
     }
     let head: String = text.chars().take(40).collect();

@@ -506,11 +506,30 @@ fn missing_field(message: &str) -> Option<&str> {
 
 /// serde's type names in words a model-file author uses.
 fn plain_types(message: &str) -> String {
-    message
+    shortened_quotes(message)
         .replace("invalid type: ", "wrong type: ")
         .replace("expected f64", "expected a number")
         .replace("expected u64", "expected a whole number")
         .replace("expected a boolean", "expected true or false")
+}
+
+/// `message` with every double-quoted text in it [shortened](keys::shortened): a value of 300
+/// digits given as a word is quoted in a line.
+fn shortened_quotes(message: &str) -> String {
+    let parts: Vec<&str> = message.split('"').collect();
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            // Odd pieces lie between a pair of quotes; a last unpaired one is left whole.
+            if i % 2 == 1 && i + 1 < parts.len() {
+                keys::shortened(p)
+            } else {
+                p.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\"")
 }
 
 /// `mounts.positions[2][0]` → `mounts.positions`: the dotted key of a serde path.

@@ -87,9 +87,9 @@ pub enum SweepError {
 
 /// The longest `name` (bytes): the longest file made from it, the temporary name of the
 /// validation table `optimize` writes (`.NAME.validate.parquet.tmp-PID`, with a PID of up to
-/// ten digits), then fits in [`FILE_NAME_MAX`](crate::sweep::store::FILE_NAME_MAX) bytes.
+/// ten digits), then fits in the 255 bytes a file name may have.
 pub const MAX_NAME_BYTES: usize =
-    crate::sweep::store::FILE_NAME_MAX - ".".len() - ".validate.parquet".len() - TMP_SUFFIX_MAX;
+    crate::fsutil::FILE_NAME_MAX - ".".len() - ".validate.parquet".len() - TMP_SUFFIX_MAX;
 
 /// The longest suffix a temporary name adds: `.tmp-` and a PID of up to ten digits.
 const TMP_SUFFIX_MAX: usize = ".tmp-".len() + 10;
@@ -237,7 +237,7 @@ impl Parser {
                          files made from it (the longest `.NAME.validate.parquet.tmp-PID`) fit \
                          the {} bytes a file name may have",
                         s.len(),
-                        crate::sweep::store::FILE_NAME_MAX
+                        crate::fsutil::FILE_NAME_MAX
                     ),
                 );
                 stem

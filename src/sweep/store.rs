@@ -215,9 +215,7 @@ fn pq(path: &Path) -> impl Fn(PolarsError) -> StoreError + '_ {
     }
 }
 
-/// The most bytes a file name may have on the file systems a sweep writes to (Linux's
-/// `NAME_MAX`, and most others').
-pub const FILE_NAME_MAX: usize = 255;
+pub use crate::fsutil::FILE_NAME_MAX;
 
 /// Refuses an output whose own name or the longest name derived from it — its temporary
 /// `.NAME.tmp-PID` (a PID of up to ten digits), beyond its lock `.NAME.lock` and its parts

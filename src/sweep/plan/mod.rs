@@ -102,14 +102,15 @@ fn fingerprint_of(file: &SweepFile, base: &ModelSource) -> Result<(String, Strin
     Ok((canonical, fingerprint))
 }
 
-/// The most jobs one plan may hold (2²⁴ = 16 777 216), and the most a search's budget ×
-/// replicates or its finalists × validation seeds may make. A run holds every job key of its
-/// share and every finished row in memory until the table is written (about 1–2 KB a job),
-/// so this keeps the largest plan within what one machine holds: a size beyond it is refused
-/// at plan time, before any job runs, naming the key that made it.
-pub const MAX_JOBS: u64 = 1 << 24;
+/// The most jobs one plan may hold (2²² = 4 194 304), and the most a search's budget ×
+/// replicates or its finalists × validation seeds may make. A run makes every job key of its
+/// share at once and holds them and every finished row in memory until the table is written
+/// (about 2.5 KB a job), so this keeps the largest plan within about 10 GB, what a
+/// workstation holds: a size beyond it is refused at plan time, before any job runs, naming
+/// the key that made it.
+pub const MAX_JOBS: u64 = 1 << 22;
 
-/// The problem of a count `n` beyond [`MAX_JOBS`], at `key`, made of `what`.
+/// The problem of a count beyond [`MAX_JOBS`] at `key`, `what` saying how it is made.
 fn too_many(file: &SweepFile, key: &str, what: String) -> Problem {
     Problem {
         place: file.place(key),
@@ -142,7 +143,7 @@ fn count_designs(
             (rows, key, format!("{rows} design rows × {r} replicates"))
         }
         (None, Some(o)) => {
-            let validation = o.validate as u64 * o.finalists as u64;
+            let validation = u64::from(o.validate).saturating_mul(o.finalists as u64);
             if validation > MAX_JOBS {
                 return Err(SweepError::Invalid(vec![too_many(
                     file,
