@@ -1,5 +1,5 @@
 //! Numbers as the tool writes them for people: rounded to significant digits, plain or with
-//! an exponent, and durations with their unit. Every message, table, legend and tick label
+//! an exponent, and durations with their unit; and a value quoted in a message, shortened. Every message, table, legend and tick label
 //! formats its floats here, so one value reads the same wherever it appears. (JSON, CSV and
 //! Parquet carry full precision and do not come here.)
 
@@ -94,6 +94,18 @@ pub fn duration(s: f64) -> String {
     }
 }
 
+/// `text` as a message quotes it: whole up to 200 characters (a list of twelve positions
+/// fits), else its first 40 and how long it is, so that a 300-digit value does not fill the
+/// screen.
+pub fn shortened(text: &str) -> String {
+    let chars = text.chars().count();
+    if chars <= 200 {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(40).collect();
+    format!("{head}… ({chars} characters)")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,5 +128,16 @@ mod tests {
         assert_eq!(hundredths(0.0012), "1.2e-3");
         assert_eq!(duration(95.0), "95.0 s");
         assert_eq!(duration(750.0), "12.5 min");
+    }
+
+    #[test]
+    fn a_long_value_is_quoted_by_its_head_and_length() {
+        let digits = "9".repeat(300);
+        assert_eq!(
+            shortened(&digits),
+            format!("{}… (300 characters)", "9".repeat(40))
+        );
+        let list = "x".repeat(200);
+        assert_eq!(shortened(&list), list);
     }
 }

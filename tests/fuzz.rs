@@ -167,13 +167,12 @@ fn feed(kind: Kind, input: &[u8], scratch: &Path) {
         Kind::Sweep => {
             let text = String::from_utf8_lossy(input);
             let path = scratch.join("fuzz.toml");
-            if let Ok(file) = SweepFile::parse(&path, &text) {
-                if small(&file)
-                    && let Ok(plan) = Plan::expand(file)
-                {
-                    for i in 0..plan.jobs().min(3) {
-                        let _ = plan.model(&plan.job(i));
-                    }
+            if let Ok(file) = SweepFile::parse(&path, &text)
+                && small(&file)
+                && let Ok(plan) = Plan::expand(file)
+            {
+                for i in 0..plan.jobs().min(3) {
+                    let _ = plan.model(&plan.job(i));
                 }
             }
         }

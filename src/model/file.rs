@@ -590,7 +590,7 @@ fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
             }
         }
         fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<u64, E> {
-            Err(wrong(format!("\"{}\"", crate::model::keys::shortened(s))))
+            Err(wrong(format!("\"{}\"", crate::format::shortened(s))))
         }
         fn visit_bool<E: serde::de::Error>(self, b: bool) -> Result<u64, E> {
             Err(wrong(b))

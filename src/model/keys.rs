@@ -257,24 +257,12 @@ pub fn parse_value(text: &str) -> Result<Value, String> {
             } else {
                 Err(format!(
                     "`{}` is not a TOML value: {}",
-                    shortened(text),
+                    crate::format::shortened(text),
                     e.message().trim()
                 ))
             }
         }
     }
-}
-
-/// `text` as a message quotes it: whole up to 200 characters (a list of twelve positions
-/// fits), else its first 40 and how long it is, so that a 300-digit value does not fill the
-/// screen.
-pub fn shortened(text: &str) -> String {
-    let chars = text.chars().count();
-    if chars <= 200 {
-        return text.to_string();
-    }
-    let head: String = text.chars().take(40).collect();
-    format!("{head}… ({chars} characters)")
 }
 
 /// The 1-based line of every key (tables and leaves) in a TOML text, by dotted path.

@@ -45,7 +45,7 @@ impl fmt::Display for Place {
                 line: Some(l),
             } => write!(f, "{}:{l}", path.display()),
             Place::File { path, line: None } => write!(f, "{}", path.display()),
-            Place::Set(arg) => write!(f, "--set {}", keys::shortened(arg)),
+            Place::Set(arg) => write!(f, "--set {}", crate::format::shortened(arg)),
             Place::Preset(name) => write!(f, "preset `{name}`"),
         }
     }
@@ -513,7 +513,7 @@ fn plain_types(message: &str) -> String {
         .replace("expected a boolean", "expected true or false")
 }
 
-/// `message` with every double-quoted text in it [shortened](keys::shortened): a value of 300
+/// `message` with every double-quoted text in it [shortened](crate::format::shortened): a value of 300
 /// digits given as a word is quoted in a line.
 fn shortened_quotes(message: &str) -> String {
     let parts: Vec<&str> = message.split('"').collect();
@@ -523,7 +523,7 @@ fn shortened_quotes(message: &str) -> String {
         .map(|(i, p)| {
             // Odd pieces lie between a pair of quotes; a last unpaired one is left whole.
             if i % 2 == 1 && i + 1 < parts.len() {
-                keys::shortened(p)
+                crate::format::shortened(p)
             } else {
                 p.to_string()
             }
