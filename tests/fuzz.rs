@@ -359,7 +359,8 @@ fn the_parsers_never_panic_on_mutated_input() {
 const BINARY_CASES: usize = 24;
 
 /// Whether `plan --job 0` on a mutated sweep ended as a bad input should: exit 0, or exit 2
-/// with one error report on stderr — never a panic (101), an abort (134) or a signal.
+/// with one error report on stderr that says where the bad value is — never a panic (101),
+/// an abort (134) or a signal.
 fn binary_outcome(input: &[u8], scratch: &Path) -> Result<(), String> {
     let path = scratch.join("fuzz.toml");
     std::fs::write(&path, input).expect("a scratch file");
@@ -374,7 +375,17 @@ fn binary_outcome(input: &[u8], scratch: &Path) -> Result<(), String> {
     let err = String::from_utf8_lossy(&out.stderr);
     match out.status.code() {
         Some(0) => Ok(()),
-        Some(2) if err.starts_with("error: ") && !err.contains("panicked") => Ok(()),
+        // Placed: the sweep file (path:line), the model value of a design (`--set` of an
+        // axis value or a factor bound) or the preset it kept, or the flag.
+        Some(2)
+            if err.starts_with("error: ")
+                && !err.contains("panicked")
+                && ["fuzz.toml", "--set ", "preset `", "--job 0"]
+                    .iter()
+                    .any(|p| err.contains(p)) =>
+        {
+            Ok(())
+        }
         code => Err(format!("exit {code:?}: {err}")),
     }
 }
