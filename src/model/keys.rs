@@ -250,11 +250,14 @@ pub fn parse_value(text: &str) -> Result<Value, String> {
                 && text
                     .chars()
                     .all(|c| c.is_alphanumeric() || c == '-' || c == '_');
+            // A number TOML cannot hold (300 digits) stays a word too: the key's own check
+            // then names what it expects.
             if bare {
                 Ok(Value::String(text.to_string()))
             } else {
                 Err(format!(
-                    "`{text}` is not a TOML value: {}",
+                    "`{}` is not a TOML value: {}",
+                    crate::format::shortened(text),
                     e.message().trim()
                 ))
             }

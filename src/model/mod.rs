@@ -45,7 +45,7 @@ impl fmt::Display for Place {
                 line: Some(l),
             } => write!(f, "{}:{l}", path.display()),
             Place::File { path, line: None } => write!(f, "{}", path.display()),
-            Place::Set(arg) => write!(f, "--set {arg}"),
+            Place::Set(arg) => write!(f, "--set {}", crate::format::shortened(arg)),
             Place::Preset(name) => write!(f, "preset `{name}`"),
         }
     }
@@ -364,6 +364,28 @@ impl ModelSource {
         }
     }
 
+    /// Where a checker's problem of `key` came from: the place of `key`, unless the preset
+    /// gave it and the problem is of its relation to another key the message names that an
+    /// override gave (`spectral.nperseg` longer than a record shortened by `--set
+    /// solver.steps=…`): then that override, the value the user changed.
+    fn blamed(&self, key: &str, message: &str) -> Place {
+        let own = self.place_of(key);
+        if !matches!(own, Place::Preset(_)) {
+            return own;
+        }
+        let named = |k: &str| {
+            message.match_indices(k).any(|(i, _)| {
+                let after = message[i + k.len()..].chars().next();
+                !after.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
+            })
+        };
+        self.overrides
+            .iter()
+            .rev()
+            .find(|(k, _)| k != key && named(k))
+            .map_or(own, |(_, place)| place.clone())
+    }
+
     /// The TOML tree as it stands.
     pub fn table(&self) -> &Table {
         &self.table
@@ -431,7 +453,7 @@ impl ModelSource {
                 problems
                     .into_iter()
                     .map(|(key, message)| Problem {
-                        place: self.place_of(&key),
+                        place: self.blamed(&key, &message),
                         key,
                         message,
                     })
@@ -484,11 +506,30 @@ fn missing_field(message: &str) -> Option<&str> {
 
 /// serde's type names in words a model-file author uses.
 fn plain_types(message: &str) -> String {
-    message
+    shortened_quotes(message)
         .replace("invalid type: ", "wrong type: ")
         .replace("expected f64", "expected a number")
         .replace("expected u64", "expected a whole number")
         .replace("expected a boolean", "expected true or false")
+}
+
+/// `message` with every double-quoted text in it [shortened](crate::format::shortened): a value of 300
+/// digits given as a word is quoted in a line.
+fn shortened_quotes(message: &str) -> String {
+    let parts: Vec<&str> = message.split('"').collect();
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            // Odd pieces lie between a pair of quotes; a last unpaired one is left whole.
+            if i % 2 == 1 && i + 1 < parts.len() {
+                crate::format::shortened(p)
+            } else {
+                p.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\"")
 }
 
 /// `mounts.positions[2][0]` → `mounts.positions`: the dotted key of a serde path.
