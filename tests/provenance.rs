@@ -16,7 +16,11 @@ use common::{mountsweep, read, text, without_time};
 const ADDED: [&str; 3] = ["deform_rms_x_m", "deform_rms_y_m", "deform_rms_z_m"];
 
 /// Metadata keys an older table does not have.
-const NEWER_KEYS: [&str; 3] = ["model_toml", "sweep_toml", "sweep_path"];
+const NEWER_KEYS: [&str; 4] = ["model_toml", "sweep_toml", "sweep_path", "content_hash"];
+
+/// The schema an older table says it is of: one before the current, whose tables may lack
+/// the current one's columns (a table of the current schema without one is refused).
+const OLDER_SCHEMA: &str = "6";
 
 fn sweep(dir: &Path) -> String {
     std::fs::write(
@@ -58,6 +62,10 @@ fn as_older(from: &Path, to: &Path, keep: impl Fn(usize) -> bool) {
     let pairs: Vec<(String, String)> = metadata(from)
         .into_iter()
         .filter(|(k, _)| !NEWER_KEYS.contains(&k.as_str()))
+        .map(|(k, v)| match k.as_str() {
+            "schema_version" => (k, OLDER_SCHEMA.to_string()),
+            _ => (k, v),
+        })
         .collect();
     ParquetWriter::new(File::create(to).unwrap())
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(pairs)))

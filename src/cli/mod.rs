@@ -84,20 +84,16 @@ pub enum Failure {
     Closed,
 }
 
-/// A results table read whole for a command that looks at it (`rank`, `show`); a missing or
-/// unreadable file is bad input.
-pub fn read_table(path: &std::path::Path) -> Result<polars::prelude::DataFrame, Failure> {
-    use polars_io::SerReader as _;
-    let file = std::fs::File::open(path)
-        .map_err(|e| Failure::BadInput(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
-    polars_io::parquet::read::ParquetReader::new(file)
-        .finish()
-        .map_err(|e| {
-            Failure::BadInput(anyhow::anyhow!(
-                "{}: not a readable Parquet file: {e}",
-                path.display()
-            ))
-        })
+/// A results table read whole and checked for a command that looks at it (`rank`, `show`);
+/// a missing, unreadable or damaged file is bad input.
+pub fn read_table(path: &std::path::Path) -> Result<mountsweep::sweep::store::Frame, Failure> {
+    use mountsweep::sweep::store::{self, StoreError};
+    store::read_frame(path).map_err(|e| match e {
+        StoreError::Io { path, source } => {
+            Failure::BadInput(anyhow::anyhow!("cannot read {}: {source}", path.display()))
+        }
+        other => Failure::BadInput(other.into()),
+    })
 }
 
 /// Writes to stdout and flushes, so a closed pipe is seen here and ends the command quietly.

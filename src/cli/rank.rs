@@ -123,7 +123,16 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .collect::<anyhow::Result<_>>()
         .map_err(bad)?;
     let path = &args.results;
-    let table = super::read_table(path)?;
+    let frame = super::read_table(path)?;
+    if frame.duplicates > 0 {
+        note!(
+            "note: {}: {} rows repeat another row of the same job at the same place, and are \
+             counted once",
+            path.display(),
+            frame.duplicates
+        );
+    }
+    let table = frame.df;
     let jobs = table.height();
     let sweep = match &args.sweep {
         Some(p) => Some(SweepFile::load(p).map_err(|e| bad(e.into()))?),

@@ -186,8 +186,9 @@ fn sobol_text(
     for (j, f) in r.factors.iter().enumerate() {
         let _ = writeln!(
             s,
-            "  {f:width$}  {:>8.4} ± {:<6.4}  {:>8.4} ± {:<6.4}",
-            indices.s1[j], indices.s1_conf[j], indices.st[j], indices.st_conf[j]
+            "  {f:width$}  {}  {}",
+            with_conf(indices.s1[j], indices.s1_conf[j]),
+            with_conf(indices.st[j], indices.st_conf[j])
         );
     }
     if let Some(s2) = &indices.s2 {
@@ -200,18 +201,27 @@ fn sobol_text(
         }
         pairs.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
         for (v, j, k) in pairs.into_iter().take(5) {
-            let _ = writeln!(s, "    {} × {}: {v:.4}", r.factors[j], r.factors[k]);
+            let _ = writeln!(
+                s,
+                "    {} × {}: {}",
+                r.factors[j],
+                r.factors[k],
+                fixed(v, 4)
+            );
         }
     }
     let sum: f64 = indices.s1.iter().sum();
-    let reading = if sum > 1.1 {
+    let reading = if sum.is_nan() {
+        "undefined: the metric does not vary over the designs (its variance is 0, and every \
+         index a share of it)"
+    } else if sum > 1.1 {
         "above 1, so the estimates are still noisy at this many base points: raise n"
     } else if sum > 0.9 {
         "the factors act nearly additively"
     } else {
         "interactions carry the rest (ST − S1 shows where)"
     };
-    let _ = writeln!(s, "  Σ S1 = {sum:.3}: {reading}");
+    let _ = writeln!(s, "  Σ S1 = {}: {reading}", fixed(sum, 3));
     if let Some(c) = convergence {
         let _ = writeln!(
             s,
@@ -234,9 +244,44 @@ fn morris_text(s: &mut String, r: &Report, ix: &MorrisIndices, width: usize) {
     for (j, f) in r.factors.iter().enumerate() {
         let _ = writeln!(
             s,
-            "  {f:width$}  {:>10.4e}  {:>10.4e} ± {:<7.2e}  {:>10.4e}",
-            ix.mu[j], ix.mu_star[j], ix.mu_star_conf[j], ix.sigma[j]
+            "  {f:width$}  {:>10}  {:>10} ± {:<7}  {:>10}",
+            exp(ix.mu[j], 4),
+            exp(ix.mu_star[j], 4),
+            exp(ix.mu_star_conf[j], 2),
+            exp(ix.sigma[j], 4)
         );
+    }
+}
+
+/// What the text prints for an index that is not defined (NaN in the report, null in
+/// `--json`): a constant metric's Sobol' indices, an interval from one base point.
+const UNDEFINED: &str = "undefined";
+
+/// `x` with `digits` decimals, or [`UNDEFINED`].
+fn fixed(x: f64, digits: usize) -> String {
+    if x.is_nan() {
+        UNDEFINED.into()
+    } else {
+        format!("{x:.digits$}")
+    }
+}
+
+/// `x` in scientific notation with `digits` decimals, or [`UNDEFINED`].
+fn exp(x: f64, digits: usize) -> String {
+    if x.is_nan() {
+        UNDEFINED.into()
+    } else {
+        format!("{x:.digits$e}")
+    }
+}
+
+/// An index and its ± half-width in the 17 characters of a column, or [`UNDEFINED`] for
+/// whichever is not defined.
+fn with_conf(x: f64, conf: f64) -> String {
+    match (x.is_nan(), conf.is_nan()) {
+        (true, _) => format!("{UNDEFINED:>17}"),
+        (false, true) => format!("{x:>8.4} ± {UNDEFINED}"),
+        (false, false) => format!("{x:>8.4} ± {conf:<6.4}"),
     }
 }
 

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
-use mountsweep::sweep::store::{self, StoreError, TableMeta};
+use mountsweep::sweep::store::{self, ModelCheck, StoreError, TableMeta};
 use mountsweep::sweep::{COLUMNS, IDENTITY, RowStatus, is_result};
 use polars::prelude::DataFrame;
 use serde_json::json;
@@ -30,9 +30,12 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), Failure> {
     let path = &args.table;
     let bad = |e: anyhow::Error| Failure::BadInput(e);
-    let meta = store::read_meta(path).map_err(|e| match e {
-        StoreError::Io { path, source } => bad(anyhow!("cannot read {}: {source}", path.display())),
-        other => bad(other.into()),
+    let frame = super::read_table(path)?;
+    let meta = frame.meta.clone().ok_or_else(|| {
+        bad(StoreError::NotOurs {
+            path: path.to_path_buf(),
+        }
+        .into())
     })?;
     let older = |what: &str| bad(older_table(path, &meta, what));
     if args.model {
@@ -40,6 +43,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
             .model_toml
             .as_deref()
             .ok_or_else(|| older("their model"))?;
+        match store::check_model(path, &meta).map_err(|e| bad(e.into()))? {
+            ModelCheck::Verified => {}
+            ModelCheck::SignalUnchecked { signal, why } => note!(
+                "note: the model reads the measured signal {signal}, and {why}: the model \
+                 printed is not checked against the table's fingerprint"
+            ),
+        }
         out!("{text}");
         return Ok(());
     }
@@ -51,7 +61,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         out!("{text}");
         return Ok(());
     }
-    let contents = Contents::of(&super::read_table(path)?);
+    if frame.duplicates > 0 {
+        note!(
+            "note: {}: {} rows repeat another row of the same job at the same place, and are \
+             counted once",
+            path.display(),
+            frame.duplicates
+        );
+    }
+    let contents = Contents::of(&frame.df, frame.hashed);
     if args.json {
         outln!("{}", json_of(path, &meta, &contents));
         Ok(())
@@ -86,10 +104,12 @@ struct Contents {
     absent: Vec<&'static str>,
     /// Rows ok, diverged and error.
     counts: [usize; 3],
+    /// Whether the table carries a content hash (which matched, or it would not be read).
+    hashed: bool,
 }
 
 impl Contents {
-    fn of(df: &DataFrame) -> Self {
+    fn of(df: &DataFrame, hashed: bool) -> Self {
         let names: Vec<String> = df
             .get_column_names()
             .iter()
@@ -121,6 +141,7 @@ impl Contents {
             parameters,
             absent,
             counts,
+            hashed,
         }
     }
 }
@@ -139,6 +160,7 @@ fn json_of(path: &Path, meta: &TableMeta, c: &Contents) -> serde_json::Value {
         "jobs": meta.jobs,
         "parameters": c.parameters,
         "absent_columns": c.absent,
+        "content_hash_checked": c.hashed,
         "sweep_path": meta.sweep_path,
         "model_toml": meta.model_toml,
         "sweep_toml": meta.sweep_toml,
@@ -193,6 +215,14 @@ fn print(path: &Path, meta: &TableMeta, c: &Contents) -> Result<(), Failure> {
         _ => outln!(
             "the table does not hold its model or sweep file (written before tables kept them)"
         ),
+    }
+    if c.hashed {
+        outln!("its rows and metadata match the content hash it was written with");
+    } else {
+        outln!(
+            "the table carries no content hash (written before tables had one): its rows \
+             cannot be checked for damage"
+        );
     }
     Ok(())
 }

@@ -207,6 +207,18 @@ fn min_max(x: &[f64]) -> (f64, f64) {
         })
 }
 
+/// Whether the indices of outputs `y` are 0/0 — the output does not vary over the base points'
+/// A and B rows (SALib's `ptp ≤ ε` or V ≤ ε), where SALib and [`analyze`] give 0 — so that a
+/// report can say they are undefined rather than print a share of nothing.
+pub fn is_degenerate(y: &[f64], dims: usize, second_order: bool) -> Result<bool, SobolError> {
+    let layout = Layout::new(y, dims, second_order)?;
+    let ab: Vec<f64> = (0..layout.base_points())
+        .flat_map(|b| [layout.a(b), layout.b(b)])
+        .collect();
+    let (lo, hi) = min_max(&ab);
+    Ok(hi - lo <= f64::EPSILON || stats::variance(&ab, 0) <= f64::EPSILON)
+}
+
 /// Point estimates from outputs `y` in Saltelli row order (N(D+2) values, or N(2D+2) with
 /// `second_order`).
 pub fn estimates(y: &[f64], dims: usize, second_order: bool) -> Result<Estimates, SobolError> {

@@ -109,6 +109,12 @@ pub enum SensitivityError {
     },
     #[error("{metric}: {message}")]
     Estimator { metric: String, message: String },
+    /// A row whose job, design or place is not the plan's (bad input).
+    #[error(
+        "the row of job {job_key} {why}: the table's indices disagree with the plan, so \
+         its rows cannot be matched to the design matrix; run the sweep again into a new table"
+    )]
+    Misplaced { job_key: String, why: String },
 }
 
 /// Analyses `rows`, the results of `plan` (the caller checks that the table is the plan's).
@@ -118,6 +124,7 @@ pub fn analyze(
     options: &Options,
 ) -> Result<Report, SensitivityError> {
     let (sampler, factors, method) = estimator_of(plan)?;
+    check_places(plan, rows)?;
     let metrics = options
         .metrics
         .iter()
@@ -129,6 +136,54 @@ pub fn analyze(
         replicates: plan.replicates(),
         metrics,
     })
+}
+
+/// Refuses a row whose job is not the plan's, or whose `design_id`, `replicate` or design
+/// place (`sample_index`, else `plan_index`) is not where the plan puts its job: the analysis
+/// reads a design's place from the row, and a wrong one gives other indices.
+fn check_places(plan: &Plan, rows: &[JobRow]) -> Result<(), SensitivityError> {
+    let reps = plan.replicates() as u64;
+    // Each job key's places (a Morris design can stand at several).
+    let mut places: std::collections::HashMap<String, (String, u32, Vec<u64>)> = Default::default();
+    for i in 0..plan.jobs() {
+        let spec = plan.job(i);
+        let entry = places
+            .entry(spec.job_key)
+            .or_insert_with(|| (spec.design_id, spec.replicate, Vec::new()));
+        entry.2.push(spec.sample_index.unwrap_or(spec.design));
+    }
+    for row in rows {
+        let misplaced = |why: String| SensitivityError::Misplaced {
+            job_key: row.job_key.clone(),
+            why,
+        };
+        let Some((design_id, replicate, designs)) = places.get(&row.job_key) else {
+            return Err(misplaced("is not a job of the plan".into()));
+        };
+        if row.design_id != *design_id || row.replicate != *replicate {
+            return Err(misplaced(format!(
+                "says design {} replicate {}, where the plan's job is design {design_id} \
+                 replicate {replicate}",
+                row.design_id, row.replicate
+            )));
+        }
+        let place = row.sample_index.unwrap_or(row.plan_index / reps);
+        let plan_index_agrees = row.plan_index % reps == u64::from(row.replicate)
+            && row.sample_index.is_none_or(|d| row.plan_index / reps == d);
+        if !designs.contains(&place) || !plan_index_agrees {
+            return Err(misplaced(format!(
+                "stands at sample_index {place} (plan_index {}), where the plan puts its \
+                 design at sample_index {}",
+                row.plan_index,
+                designs
+                    .iter()
+                    .map(u64::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The plan's sampler and factors, and the name of the estimator its method has.
@@ -174,8 +229,11 @@ fn analyze_metric(
     };
     let indices = match sampler.method() {
         Method::Saltelli { second_order } => {
-            let indices = sobol::analyze(&y, dims, second_order, &options.bootstrap)
+            let mut indices = sobol::analyze(&y, dims, second_order, &options.bootstrap)
                 .map_err(|e| estimator(e.to_string()))?;
+            let degenerate = sobol::is_degenerate(&y, dims, second_order)
+                .map_err(|e| estimator(e.to_string()))?;
+            mark_undefined(&mut indices, degenerate, kept.len());
             let convergence = (kept.len() >= 4)
                 .then(|| sobol::convergence(&y, dims, second_order).ok())
                 .flatten();
@@ -186,10 +244,17 @@ fn analyze_metric(
         }
         Method::Morris { levels, .. } => {
             let x: Vec<Vec<f64>> = kept_designs.iter().map(|&d| sampler.row(d)).collect();
-            Indices::Morris(
-                morris::analyze(&x, &y, levels, &options.bootstrap)
-                    .map_err(|e| estimator(e.to_string()))?,
-            )
+            let mut indices = morris::analyze(&x, &y, levels, &options.bootstrap)
+                .map_err(|e| estimator(e.to_string()))?;
+            // One trajectory: σ is 0/0, and every resample is that trajectory.
+            if kept.len() < 2 {
+                for v in [&mut indices.sigma, &mut indices.mu_star_conf] {
+                    v.iter_mut().for_each(|x| *x = f64::NAN);
+                }
+                let nan = [f64::NAN; 2];
+                indices.mu_star_interval.iter_mut().for_each(|x| *x = nan);
+            }
+            Indices::Morris(indices)
         }
         _ => unreachable!("checked by estimator_of"),
     };
@@ -204,6 +269,35 @@ fn analyze_metric(
         used: kept.len(),
         dropped: (blocks as usize) - kept.len(),
     })
+}
+
+/// Makes the Sobol' indices that are not defined NaN (null in `--json`, "undefined" in the
+/// text): every index and interval when the metric does not vary over the designs
+/// (`degenerate`: S1 and ST are 0/0, where SALib's estimators give 0), and the intervals when
+/// there is one base point (`base_points`), whose resamples are all the same point.
+fn mark_undefined(ix: &mut SobolIndices, degenerate: bool, base_points: usize) {
+    let nan = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x = f64::NAN);
+    let nan_pairs = |v: &mut Vec<[f64; 2]>| v.iter_mut().for_each(|x| *x = [f64::NAN; 2]);
+    let nan_matrix = |m: &mut Option<Vec<Vec<f64>>>| {
+        for row in m.iter_mut().flatten() {
+            nan(row);
+        }
+    };
+    if degenerate {
+        nan(&mut ix.s1);
+        nan(&mut ix.st);
+        nan_matrix(&mut ix.s2);
+    }
+    if degenerate || base_points < 2 {
+        nan(&mut ix.s1_conf);
+        nan(&mut ix.st_conf);
+        nan_pairs(&mut ix.s1_interval);
+        nan_pairs(&mut ix.st_interval);
+        nan_matrix(&mut ix.s2_conf);
+        for row in ix.s2_interval.iter_mut().flatten() {
+            nan_pairs(row);
+        }
+    }
 }
 
 /// The position of result column `metric` among the row's metrics, or the nearest name.

@@ -12,9 +12,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use polars_io::SerReader;
-
-use super::row::{IDENTITY, JobRow, is_result};
+use super::row::JobRow;
 use super::store::{self, Kind, StoreError, TableMeta};
 
 /// What a merge found.
@@ -104,51 +102,6 @@ pub fn collect_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, MergeError> {
     Ok(files.into_iter().collect())
 }
 
-/// The swept-parameter columns of a results file: those that are neither identity nor metric.
-fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
-    let file = std::fs::File::open(path).map_err(|source| StoreError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let schema = polars_io::parquet::read::ParquetReader::new(file)
-        .schema()
-        .map_err(|e| StoreError::Parquet {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-    Ok(schema
-        .iter_names()
-        .map(|n| n.to_string())
-        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
-        .collect())
-}
-
-/// Two rows of the same job agree when everything but the time they took is equal, in the
-/// result columns both of their files have (`absent`: those either lacks, by index into
-/// [`COLUMNS`](super::COLUMNS); a table of an earlier version has fewer).
-fn same(a: &JobRow, b: &JobRow, absent: &[usize]) -> bool {
-    let bits = |v: &[Option<f64>]| {
-        v.iter()
-            .enumerate()
-            .filter(|(m, _)| !absent.contains(m))
-            .map(|(_, x)| x.map(f64::to_bits))
-            .collect::<Vec<_>>()
-    };
-    a.design_id == b.design_id
-        && a.replicate == b.replicate
-        && a.seed == b.seed
-        && a.status == b.status
-        && a.error == b.error
-        && a.plan_index == b.plan_index
-        && a.sample_index == b.sample_index
-        && a.iteration == b.iteration
-        && a.params
-            .iter()
-            .map(|x| x.to_bits())
-            .eq(b.params.iter().map(|x| x.to_bits()))
-        && bits(&a.metrics) == bits(&b.metrics)
-}
-
 /// How often a merge looks at its folders again when a part vanished while it read them.
 const RESCANS: usize = 5;
 
@@ -183,7 +136,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
 type Rows = BTreeMap<(String, u64), (JobRow, PathBuf, Vec<usize>)>;
 
 fn merge_files(files: &[PathBuf], out: &Path) -> Result<Coverage, MergeError> {
-    let keys = param_columns(&files[0])?;
+    let keys = store::param_columns(&files[0])?;
     let mut first: Option<(PathBuf, TableMeta)> = None;
     let mut rows: Rows = BTreeMap::new();
     let mut duplicates = 0;
@@ -273,13 +226,25 @@ fn same_plan(a: &Path, m: &mut TableMeta, b: &Path, meta: &TableMeta) -> Result<
 /// already. A row met twice must be the same result (an error if not), and the copy with
 /// more columns is kept.
 fn add_rows(rows: &mut Rows, table: store::Table, path: &Path) -> Result<usize, MergeError> {
-    let mut duplicates = 0;
+    let mut duplicates = table.duplicates;
     for row in table.rows {
+        // The job at any place: a result differing from it is a conflict too.
+        let places = (row.job_key.clone(), 0)..=(row.job_key.clone(), u64::MAX);
+        if let Some((other, from, lacks)) = rows.range(places).next().map(|(_, v)| v) {
+            let either: Vec<usize> = lacks.iter().chain(&table.absent).copied().collect();
+            if !store::same_result(other, &row, &either) {
+                return Err(MergeError::Conflict {
+                    key: row.job_key.clone(),
+                    a: from.clone(),
+                    b: path.to_path_buf(),
+                });
+            }
+        }
         let place = (row.job_key.clone(), row.plan_index);
         match rows.get_mut(&place) {
             Some((other, from, lacks)) => {
                 let either: Vec<usize> = lacks.iter().chain(&table.absent).copied().collect();
-                if !same(other, &row, &either) {
+                if !(store::same_result(other, &row, &either) && store::same_place(other, &row)) {
                     return Err(MergeError::Conflict {
                         key: row.job_key.clone(),
                         a: from.clone(),

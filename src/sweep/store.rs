@@ -21,7 +21,9 @@ use std::fs::File;
 use std::io::{Read as _, Seek as _, Write};
 use std::path::{Path, PathBuf};
 
-use polars::prelude::{Column, CompatLevel, DataFrame, DataType, PolarsError, SchemaExt};
+use polars::prelude::{
+    BooleanChunked, Column, CompatLevel, DataFrame, DataType, PolarsError, SchemaExt,
+};
 use polars_io::SerReader;
 use polars_io::parquet::read::ParquetReader;
 use polars_io::parquet::write::{
@@ -32,8 +34,12 @@ use polars_parquet::write::{
     row_group_iter, schema_to_metadata_key,
 };
 
+mod check;
+
+pub use check::{HASH_KEY, ModelCheck, check_model, digest, same_place, same_result};
+
 use super::plan::{Plan, SCHEMA_VERSION};
-use super::row::{COLUMNS, JobRow, RowStatus};
+use super::row::{COLUMNS, IDENTITY, JobRow, RowStatus, is_result};
 use crate::fsutil::{self, LockFileError};
 use crate::job::trace::temporary_name;
 
@@ -118,6 +124,37 @@ pub enum StoreError {
     },
     #[error("{path}: {message}")]
     Parquet { path: PathBuf, message: String },
+    /// A file that cannot be read as a results table: not Parquet, damaged, or a column of
+    /// another type (bad input).
+    #[error("{path}: {message}")]
+    Unreadable { path: PathBuf, message: String },
+    /// A file whose values or metadata are not those it was written with (bad input).
+    #[error(
+        "{path}: its rows or metadata differ from those it was written with (its content \
+         hash does not match): the file is damaged, or was changed by another program; \
+         nothing of it is used. Restore it, or delete it to run its jobs again"
+    )]
+    Corrupt { path: PathBuf },
+    /// A file of the current schema without one of its columns (bad input).
+    #[error(
+        "{path}: column `{column}` is missing, which every table of schema {schema} has: the \
+         file is damaged, or was changed by another program; nothing of it is used"
+    )]
+    MissingColumn {
+        path: PathBuf,
+        column: String,
+        schema: u32,
+    },
+    /// A kept model that does not give the table's fingerprint (bad input).
+    #[error(
+        "{path}: the model the table keeps (model_toml) does not give its model fingerprint \
+         {fingerprint}: the metadata is damaged or was changed by another program, so the \
+         model is not printed"
+    )]
+    ModelMismatch { path: PathBuf, fingerprint: String },
+    /// One job with two different results (bad input): which is right cannot be told.
+    #[error("job {key} has different results in {a} and {b}; refusing to choose one")]
+    Conflict { key: String, a: PathBuf, b: PathBuf },
     /// Results of another model are there: refusing to mix them in (bad input).
     #[error(
         "{path} holds results of another model (fingerprint {found}, this sweep's is {expected}); \
@@ -486,6 +523,8 @@ pub fn write_table(
     kind: Kind,
 ) -> Result<(), StoreError> {
     let mut df = frame(rows, param_keys).map_err(pq(path))?;
+    let mut pairs = meta.pairs();
+    pairs.push((HASH_KEY.to_string(), digest(&df, &pairs)));
     let tmp = temporary_name(path);
     let file = fsutil::create_temporary(&tmp).map_err(io(&tmp))?;
     let mut sink = Recording {
@@ -493,9 +532,9 @@ pub fn write_table(
         error: None,
     };
     let written = match kind {
-        Kind::Part => write_part(&mut df, &mut sink, meta.pairs()),
+        Kind::Part => write_part(&mut df, &mut sink, pairs),
         Kind::Table => ParquetWriter::new(&mut sink)
-            .with_key_value_metadata(Some(KeyValueMetadata::from_static(meta.pairs())))
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(pairs)))
             .with_compression(ParquetCompression::Zstd(Some(
                 ZstdLevel::try_new(TABLE_ZSTD_LEVEL).expect("a level zstd has"),
             )))
@@ -570,11 +609,13 @@ pub struct Table {
     /// The result columns ([`COLUMNS`]) the file lacks, by index: it was written by a version
     /// before they were added, and its rows hold no value for them.
     pub absent: Vec<usize>,
+    /// Rows dropped as exact copies of another row at the same place.
+    pub duplicates: usize,
 }
 
-/// A Parquet error, with what to do when the file is a part cut short.
-fn parquet_error(path: &Path, e: PolarsError) -> StoreError {
-    let mut message = e.to_string();
+/// A file that cannot be read as a results table, with what to do when it is a part cut
+/// short.
+fn unreadable(path: &Path, mut message: String) -> StoreError {
     if path
         .parent()
         .is_some_and(|d| d.to_string_lossy().ends_with(".parts"))
@@ -584,32 +625,57 @@ fn parquet_error(path: &Path, e: PolarsError) -> StoreError {
              --fresh to start over",
         );
     }
-    StoreError::Parquet {
+    StoreError::Unreadable {
         path: path.to_path_buf(),
         message,
     }
 }
 
-/// The mountsweep metadata of a results file; a file without it is not ours.
+/// The mountsweep metadata of a results file, without reading its rows (nor so checking
+/// them: [`read_table`] and [`read_frame`] do); a file without it is not ours.
 pub fn read_meta(path: &Path) -> Result<TableMeta, StoreError> {
     let file = File::open(path).map_err(io(path))?;
-    meta_of(path, &mut ParquetReader::new(file))
+    let mut reader = ParquetReader::new(file);
+    let kv = check::guarded(path, || {
+        Ok(reader
+            .get_metadata()
+            .map_err(|e| unreadable(path, e.to_string()))?
+            .key_value_metadata()
+            .clone()
+            .unwrap_or_default())
+    })?;
+    let pairs: Vec<(String, String)> = kv
+        .into_iter()
+        .map(|p| (p.key, p.value.unwrap_or_default()))
+        .collect();
+    meta_from(path, &pairs)
 }
 
-fn meta_of(path: &Path, reader: &mut ParquetReader<File>) -> Result<TableMeta, StoreError> {
-    let kv = reader
-        .get_metadata()
-        .map_err(|e| parquet_error(path, e))?
-        .key_value_metadata()
-        .clone()
-        .unwrap_or_default();
-    let get = |k: &str| {
-        kv.iter()
-            .find(|p| p.key == k)
-            .and_then(|p| p.value.clone())
-            .unwrap_or_default()
+/// The swept-parameter columns of a results file (those that are neither identity nor
+/// result), from its schema.
+pub fn param_columns(path: &Path) -> Result<Vec<String>, StoreError> {
+    let file = File::open(path).map_err(io(path))?;
+    let schema = check::guarded(path, || {
+        ParquetReader::new(file)
+            .schema()
+            .map_err(|e| unreadable(path, e.to_string()))
+    })?;
+    Ok(schema
+        .iter_names()
+        .map(|n| n.to_string())
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
+        .collect())
+}
+
+/// The metadata among a file's key-value `pairs`; none of ours is [`StoreError::NotOurs`].
+fn meta_from(path: &Path, pairs: &[(String, String)]) -> Result<TableMeta, StoreError> {
+    let optional = |k: &str| {
+        pairs
+            .iter()
+            .find(|(key, _)| key == k)
+            .map(|(_, v)| v.clone())
     };
-    let optional = |k: &str| kv.iter().find(|p| p.key == k).and_then(|p| p.value.clone());
+    let get = |k: &str| optional(k).unwrap_or_default();
     let meta = TableMeta {
         plan_hash: get("plan_hash"),
         model_fingerprint: get("model_fingerprint"),
@@ -629,28 +695,94 @@ fn meta_of(path: &Path, reader: &mut ParquetReader<File>) -> Result<TableMeta, S
     Ok(meta)
 }
 
-/// Reads a results file, with the parameter columns named by `param_keys`. A file without a
-/// parameter column the plan needs yields no rows, only their count (it belongs to another
-/// grid); a file without mountsweep's metadata is refused.
+/// Reads a results file, with the parameter columns named by `param_keys`, checked as every
+/// reader checks it (see [`check`]: encoding, content hash, columns, one result per job). A
+/// file without a parameter column the plan needs yields no rows, only their count (it
+/// belongs to another grid); a file without mountsweep's metadata is refused.
 pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreError> {
-    let file = File::open(path).map_err(io(path))?;
-    let mut reader = ParquetReader::new(file);
-    let meta = meta_of(path, &mut reader)?;
-    let df = reader.finish().map_err(|e| parquet_error(path, e))?;
+    let loaded = check::load(path)?;
+    let Some(meta) = loaded.meta else {
+        return Err(StoreError::NotOurs {
+            path: path.to_path_buf(),
+        });
+    };
+    let df = loaded.df;
     if param_keys.iter().any(|k| df.column(k).is_err()) {
         return Ok(Table {
             meta,
             rows: Vec::new(),
             unread: df.height(),
             absent: Vec::new(),
+            duplicates: 0,
         });
     }
     let (rows, absent) = Columns { df: &df, path }.rows(param_keys)?;
+    let (keep, duplicates) = check::one_result_per_job(&rows, path, &absent)?;
+    let rows = rows
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(r, k)| k.then_some(r))
+        .collect();
     Ok(Table {
         meta,
         rows,
         unread: 0,
         absent,
+        duplicates,
+    })
+}
+
+/// A results table read whole for a command that looks at its columns (`rank`, `show`).
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Its metadata; None for a Parquet file of another program, which `rank` still ranks.
+    pub meta: Option<TableMeta>,
+    pub df: DataFrame,
+    /// Whether the file carried a content hash, which matched.
+    pub hashed: bool,
+    /// Rows dropped as exact copies of another row at the same place.
+    pub duplicates: usize,
+}
+
+/// Reads a results table whole, checked as [`read_table`] checks it. A file without
+/// mountsweep's metadata is read too (`rank` ranks any table with its columns): its rows are
+/// held to one result per job when they read as a results table's.
+pub fn read_frame(path: &Path) -> Result<Frame, StoreError> {
+    let loaded = check::load(path)?;
+    let (meta, df) = (loaded.meta, loaded.df);
+    let param_keys: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .filter(|n| !IDENTITY.contains(&n.as_str()) && !is_result(n))
+        .collect();
+    let rows = Columns { df: &df, path }.rows(&param_keys);
+    let (rows, absent) = match rows {
+        Ok(read) => read,
+        // Another program's table need not have every column of ours.
+        Err(_) if meta.is_none() => {
+            return Ok(Frame {
+                meta,
+                df,
+                hashed: false,
+                duplicates: 0,
+            });
+        }
+        Err(e) => return Err(e),
+    };
+    let (keep, duplicates) = check::one_result_per_job(&rows, path, &absent)?;
+    let df = if duplicates == 0 {
+        df
+    } else {
+        let mask: BooleanChunked = keep.into_iter().map(Some).collect();
+        df.filter(&mask)
+            .map_err(|e| unreadable(path, e.to_string()))?
+    };
+    Ok(Frame {
+        meta,
+        df,
+        hashed: loaded.hashed,
+        duplicates,
     })
 }
 
@@ -666,10 +798,7 @@ struct Columns<'a> {
 
 impl Columns<'_> {
     fn bad(&self, what: &str) -> StoreError {
-        StoreError::Parquet {
-            path: self.path.to_path_buf(),
-            message: format!("not a mountsweep results table: {what}"),
-        }
+        unreadable(self.path, format!("not a mountsweep results table: {what}"))
     }
 
     fn strings(&self, name: &str) -> Result<Vec<Option<String>>, StoreError> {
@@ -867,6 +996,7 @@ pub fn existing(
     let (mut other_plan_rows, mut other_share_rows) = (0, 0);
     // Rows last read from a file that lacks some result columns.
     let mut older = std::collections::HashSet::new();
+    let mut from = HashMap::new();
     for path in output_files(out)? {
         let table = read_table(&path, &keys)?;
         let meta = &table.meta;
@@ -879,7 +1009,9 @@ pub fn existing(
         }
         let other_plan = meta.plan_hash != plan.plan_hash;
         if path == out {
-            found.table = Some((meta.clone(), table.rows.len() + table.unread));
+            // A row dropped as a copy makes the table one to write again.
+            let rows = table.rows.len() + table.unread + table.duplicates;
+            found.table = Some((meta.clone(), rows));
         }
         other_plan_rows += table.unread;
         for mut row in table.rows {
@@ -903,7 +1035,9 @@ pub fn existing(
                     if other_plan {
                         found.reused_from_other_plans += 1;
                     }
-                    // An exact duplicate (a part consolidated before a crash) is kept once.
+                    // An exact duplicate (a part consolidated before a crash) is kept once;
+                    // another result of the job is a conflict.
+                    agrees(&found.rows, &mut from, &row, &path, &table.absent)?;
                     found.rows.insert(row.job_key.clone(), row);
                 }
                 None if other_plan => other_plan_rows += 1,
@@ -943,6 +1077,7 @@ pub fn rows_on_disk(
 ) -> Result<(HashMap<String, JobRow>, bool), StoreError> {
     let keys = plan.param_keys();
     let mut rows = HashMap::new();
+    let mut from = HashMap::new();
     let mut from_parts = false;
     for path in output_files(out)? {
         let table = read_table(&path, &keys)?;
@@ -955,10 +1090,35 @@ pub fn rows_on_disk(
         }
         from_parts |= path != out && !table.rows.is_empty();
         for row in table.rows {
+            agrees(&rows, &mut from, &row, &path, &table.absent)?;
             rows.insert(row.job_key.clone(), row);
         }
     }
     Ok((rows, from_parts))
+}
+
+/// Whether `row`, read from `path` (whose file lacks the result columns `absent`), is the
+/// result `rows` already holds for its job, if any: [`StoreError::Conflict`] if not. `from`
+/// keeps the file each row of `rows` came from and the columns that file lacks.
+fn agrees(
+    rows: &HashMap<String, JobRow>,
+    from: &mut HashMap<String, (PathBuf, Vec<usize>)>,
+    row: &JobRow,
+    path: &Path,
+    absent: &[usize],
+) -> Result<(), StoreError> {
+    if let (Some(other), Some((file, lacks))) = (rows.get(&row.job_key), from.get(&row.job_key)) {
+        let either: Vec<usize> = lacks.iter().chain(absent).copied().collect();
+        if !same_result(other, row, &either) {
+            return Err(StoreError::Conflict {
+                key: row.job_key.clone(),
+                a: file.clone(),
+                b: path.to_path_buf(),
+            });
+        }
+    }
+    from.insert(row.job_key.clone(), (path.to_path_buf(), absent.to_vec()));
+    Ok(())
 }
 
 #[cfg(test)]

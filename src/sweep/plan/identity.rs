@@ -25,7 +25,7 @@ pub(super) fn hex(hash: &blake3::Hash) -> String {
 /// The model fingerprint: the base model with `[set]` as a model file (`model_toml`), the
 /// format tag, the schema version, and the BLAKE3 of a measured signal's bytes when the model
 /// reads one.
-pub(super) fn fingerprint(model_toml: &str, signal: Option<&blake3::Hash>) -> String {
+pub fn fingerprint(model_toml: &str, signal: Option<&blake3::Hash>) -> String {
     let mut h = blake3::Hasher::new();
     h.update(b"mountsweep model fingerprint\0");
     h.update(model_toml.as_bytes());

@@ -21,7 +21,9 @@ mod identity;
 
 use check::Warnings;
 use identity::PlanInputs;
-pub use identity::{FINGERPRINT_FORMAT, design_id, job_key, job_seed};
+pub use identity::{
+    FINGERPRINT_FORMAT, design_id, fingerprint as model_fingerprint, job_key, job_seed,
+};
 
 /// Version of the results table: its columns and, since 4, the numerics behind them (4: the
 /// engine force's own cosine; 5: 32-bit uniform draws, and later the `t_fail_s` column; 6: the
