@@ -7,6 +7,14 @@
 //! written there by this test when it fails: fix the parser, keep the file. The count of
 //! cases is fixed (the seed too) so the run is the same every time; `MOUNTSWEEP_FUZZ_CASES`
 //! runs more of them, `MOUNTSWEEP_FUZZ_SEED` others.
+//!
+//! Results tables are fuzzed through the binary, a process per command, since what is asked
+//! of them is an exit status: a table with bits flipped, cut short, a column dropped, renamed
+//! or of another type, or a row repeated (as it is or changed) is given to `rank`, `show`,
+//! `merge`, a resuming `run` and `sensitivity`, and each must exit 0 with the original's
+//! numbers or 2 with a message — never a panic (101), an abort (134) or a signal. A table that
+//! failed is kept as `tests/fixtures/fuzz/*.table.parquet`; `MOUNTSWEEP_FUZZ_TABLES` runs
+//! more cases.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -14,6 +22,7 @@ use std::path::{Path, PathBuf};
 use mountsweep::model::ModelSource;
 use mountsweep::model::signals::Signals;
 use mountsweep::sweep::{Plan, SweepFile};
+use polars::prelude::DataFrame;
 
 /// Cases per kind of input in a `cargo test --release` run (a few seconds in all).
 const CASES: usize = 1500;
@@ -277,6 +286,292 @@ fn the_parsers_never_panic_on_mutated_input() {
     assert!(
         failures.is_empty(),
         "{} inputs made a parser panic (replayed {replayed} kept cases):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Mutated results tables per kind of mutation in a `cargo test --release` run: each is
+/// given to `rank`, `show`, `merge`, a resuming `run` (and `sensitivity`, for a sampled
+/// table), a process each (about 20 s in all).
+const TABLE_CASES: usize = 12;
+
+/// Four short jobs without spectra.
+const GRID: &str = "name = \"g\"\nseed = 5\nreplicates = 2\n[set]\n\"solver.steps\" = 2000\n\
+    \"spectral.enabled\" = false\n[[axis]]\nkey = \"mounts.k1\"\nvalues = [620.0, 6200.0]\n";
+
+/// A Saltelli design of 4 base points over one factor (12 short jobs).
+const SAMPLED: &str = "name = \"s\"\nseed = 3\nreplicates = 1\n[set]\n\"solver.steps\" = 2000\n\
+    \"spectral.enabled\" = false\n[design]\nmethod = \"saltelli\"\nn = 4\n[[factor]]\n\
+    key = \"mounts.k1\"\nrange = [620.0, 62000.0]\nscale = \"log\"\n";
+
+/// Runs `mountsweep ARGS` in `dir`.
+fn binary(args: &[&str], dir: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_mountsweep"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// How a mutated table was made: by its bytes (a flipped bit, a cut), so that whatever reads
+/// without an error must read the original's numbers; or by a rewrite of its columns, with
+/// the content hash kept (stale: the same promise) or made anew for what was written (a
+/// table that merely says other things: only no crash is asked for).
+#[derive(Clone, Copy, PartialEq)]
+enum Damage {
+    Bytes,
+    Rewritten { rehashed: bool },
+}
+
+/// The key-value metadata of a results file, the Arrow schema left out.
+fn pairs_of(path: &Path) -> Vec<(String, String)> {
+    use polars_io::SerReader as _;
+    let file = std::fs::File::open(path).unwrap();
+    polars_io::parquet::read::ParquetReader::new(file)
+        .get_metadata()
+        .unwrap()
+        .key_value_metadata()
+        .clone()
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|kv| !kv.key.starts_with("ARROW:"))
+        .map(|kv| (kv.key, kv.value.unwrap_or_default()))
+        .collect()
+}
+
+/// One mutation of the table at `original` (its frame `df`) written to `to`.
+fn mutate_table(rng: &mut Rng, original: &Path, df: &DataFrame, to: &Path) -> Damage {
+    use polars::prelude::*;
+    let bytes = std::fs::read(original).unwrap();
+    let kind = rng.below(6);
+    if kind < 2 {
+        let mut out = bytes;
+        if kind == 0 {
+            for _ in 0..1 + rng.below(3) {
+                let at = rng.below(out.len());
+                out[at] ^= 1 << rng.below(8);
+            }
+        } else {
+            out.truncate(rng.below(out.len()));
+        }
+        std::fs::write(to, out).unwrap();
+        return Damage::Bytes;
+    }
+    let mut df = df.clone();
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let name = names[rng.below(names.len())].clone();
+    match kind {
+        // A column dropped, or renamed.
+        2 if rng.below(2) == 0 => df = df.drop(&name).unwrap(),
+        2 => {
+            df.rename(&name, format!("{name}_x").into()).unwrap();
+        }
+        // A row again, as it is or with another value in one column.
+        3 => {
+            let i = rng.below(df.height()) as i64;
+            let mut row = df.slice(i, 1);
+            if rng.below(2) == 0 {
+                let c = row.column(&name).unwrap().clone();
+                let changed = match c.dtype() {
+                    DataType::Float64 => c.cast(&DataType::Float64).unwrap() * 2.0,
+                    DataType::UInt64 | DataType::UInt32 => (c.cast(&DataType::UInt64).unwrap()
+                        + 1u64)
+                        .cast(c.dtype())
+                        .unwrap(),
+                    _ => Column::new(name.as_str().into(), ["other"]),
+                };
+                row.with_column(changed).unwrap();
+            }
+            df = df.vstack(&row).unwrap();
+        }
+        // A column of another type.
+        _ => {
+            let to_type = [
+                DataType::Float32,
+                DataType::Int64,
+                DataType::String,
+                DataType::UInt32,
+                DataType::Float64,
+            ];
+            let c = df.column(&name).unwrap().clone();
+            if let Ok(cast) = c.cast(&to_type[rng.below(to_type.len())]) {
+                df.with_column(cast).unwrap();
+            }
+        }
+    }
+    let rehashed = rng.below(2) == 0;
+    let mut pairs = pairs_of(original);
+    if rehashed {
+        pairs.retain(|(k, _)| k != "content_hash");
+        let hash = mountsweep::sweep::store::digest(&df, &pairs);
+        pairs.push(("content_hash".into(), hash));
+    }
+    polars_io::parquet::write::ParquetWriter::new(std::fs::File::create(to).unwrap())
+        .with_key_value_metadata(Some(
+            polars_io::parquet::write::KeyValueMetadata::from_static(pairs),
+        ))
+        .finish(&mut df)
+        .unwrap();
+    Damage::Rewritten { rehashed }
+}
+
+/// What a command printed that must not change: stdout with the file's name made neutral.
+fn numbers(out: &std::process::Output, name: &str) -> String {
+    String::from_utf8_lossy(&out.stdout).replace(name, "TABLE")
+}
+
+/// The outcome of one command on a mutated table: exit 0, or exit 2 with a message; with
+/// `Damage::Bytes` or a stale hash, exit 0 only with the `expected` output. A description of
+/// what went wrong otherwise.
+fn judge(
+    out: &std::process::Output,
+    damage: Damage,
+    got: impl FnOnce() -> String,
+    expected: &str,
+) -> Option<String> {
+    match out.status.code() {
+        Some(0) if damage == (Damage::Rewritten { rehashed: true }) => None,
+        Some(0) if got() == expected => None,
+        Some(0) => Some("exit 0 with other numbers".into()),
+        Some(2) if !out.stderr.is_empty() => None,
+        Some(2) => Some("exit 2 without a message".into()),
+        code => Some(format!(
+            "exit {code:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )),
+    }
+}
+
+#[test]
+fn mutated_results_tables_are_read_unchanged_or_refused_never_a_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (file, body) in [("g.toml", GRID), ("s.toml", SAMPLED)] {
+        std::fs::write(d.join(file), body).unwrap();
+        let table = file.replace(".toml", ".parquet");
+        let out = binary(&["run", file, "--out", &table, "--quiet"], d);
+        assert_eq!(out.status.code(), Some(0));
+    }
+    let rank = |table: &str| numbers(&binary(&["rank", table, "--json"], d), table);
+    let show = |table: &str| numbers(&binary(&["show", table, "--json"], d), table);
+    let sensitivity = |table: &str| {
+        let args = [
+            "sensitivity",
+            table,
+            "--sweep",
+            "s.toml",
+            "--json",
+            "--resamples",
+            "20",
+        ];
+        numbers(&binary(&args, d), table)
+    };
+    let expected_rank = rank("g.parquet");
+    let expected_show = show("g.parquet");
+    let expected_sensitivity = sensitivity("s.parquet");
+    let grid = {
+        use polars_io::SerReader as _;
+        let file = std::fs::File::open(d.join("g.parquet")).unwrap();
+        polars_io::parquet::read::ParquetReader::new(file)
+            .finish()
+            .unwrap()
+    };
+    let sampled = {
+        use polars_io::SerReader as _;
+        let file = std::fs::File::open(d.join("s.parquet")).unwrap();
+        polars_io::parquet::read::ParquetReader::new(file)
+            .finish()
+            .unwrap()
+    };
+
+    let mut failures = Vec::new();
+    // The tables that ever failed, first: whatever they were made by, none may crash.
+    for e in std::fs::read_dir(fixtures())
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.ends_with(".table.parquet") {
+            continue;
+        }
+        std::fs::copy(e.path(), d.join("k.parquet")).unwrap();
+        for args in [
+            &["rank", "k.parquet"][..],
+            &["show", "k.parquet"],
+            &["merge", "k.parquet", "--out", "kout.parquet"],
+            &["run", "g.toml", "--out", "k.parquet", "--quiet"],
+        ] {
+            let out = binary(args, d);
+            let stale = Damage::Rewritten { rehashed: true };
+            if let Some(p) = judge(&out, stale, String::new, "") {
+                failures.push(format!("kept case {name}, {}: {p}", args[0]));
+            }
+        }
+    }
+    let mut rng = Rng(0x7461_626c_6573 | 1);
+    let cases = std::env::var("MOUNTSWEEP_FUZZ_TABLES")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(TABLE_CASES);
+    for case in 0..cases * 6 {
+        let damage = mutate_table(&mut rng, &d.join("g.parquet"), &grid, &d.join("m.parquet"));
+        let mut keep = |what: &str, problem: Option<String>| {
+            if let Some(p) = problem {
+                let bytes = std::fs::read(d.join("m.parquet")).unwrap();
+                let name = format!("{}.table.parquet", &blake3::hash(&bytes).to_hex()[..16]);
+                std::fs::create_dir_all(fixtures()).unwrap();
+                std::fs::write(fixtures().join(&name), &bytes).unwrap();
+                failures.push(format!("case {case}, {what}: {p} (kept as {name})"));
+            }
+        };
+        let out = binary(&["rank", "m.parquet", "--json"], d);
+        keep(
+            "rank",
+            judge(&out, damage, || numbers(&out, "m.parquet"), &expected_rank),
+        );
+        let out = binary(&["show", "m.parquet", "--json"], d);
+        keep(
+            "show",
+            judge(&out, damage, || numbers(&out, "m.parquet"), &expected_show),
+        );
+        let _ = std::fs::remove_file(d.join("out.parquet"));
+        let out = binary(&["merge", "m.parquet", "--out", "out.parquet"], d);
+        keep(
+            "merge",
+            judge(&out, damage, || rank("out.parquet"), &expected_rank),
+        );
+        std::fs::copy(d.join("m.parquet"), d.join("r.parquet")).unwrap();
+        let out = binary(&["run", "g.toml", "--out", "r.parquet", "--quiet"], d);
+        keep(
+            "run",
+            judge(&out, damage, || rank("r.parquet"), &expected_rank),
+        );
+        // Every third case, a sampled table into sensitivity.
+        if case % 3 == 0 {
+            let damage = mutate_table(
+                &mut rng,
+                &d.join("s.parquet"),
+                &sampled,
+                &d.join("m.parquet"),
+            );
+            let args = ["sensitivity", "m.parquet", "--sweep", "s.toml", "--json"];
+            let out = binary(&[&args[..], &["--resamples", "20"]].concat(), d);
+            let got = || numbers(&out, "m.parquet");
+            keep(
+                "sensitivity",
+                judge(&out, damage, got, &expected_sensitivity),
+            );
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} outcomes were neither the original's numbers nor a refusal:\n{}",
         failures.len(),
         failures.join("\n")
     );

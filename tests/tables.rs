@@ -97,6 +97,7 @@ fn dictionary_of(values: ArrowDataType) -> ArrowDataType {
     // SAFETY: polars does not re-export the key type (`IntegerType`), a fieldless enum whose
     // eighth variant is UInt32; the type is named by inference, its size checked by
     // `transmute`, and the value checked below.
+    #[allow(clippy::missing_transmute_annotations)] // the type cannot be named here
     let key = unsafe { std::mem::transmute::<u8, _>(7u8) };
     let dtype = ArrowDataType::Dictionary(key, Box::new(values.clone()), false);
     assert_eq!(

@@ -750,6 +750,15 @@ pub struct Frame {
 pub fn read_frame(path: &Path) -> Result<Frame, StoreError> {
     let loaded = check::load(path)?;
     let (meta, df) = (loaded.meta, loaded.df);
+    // Rows are made (a few seconds for a million) only when a job has more than one.
+    if check::keys_unique(&df) {
+        return Ok(Frame {
+            meta,
+            df,
+            hashed: loaded.hashed,
+            duplicates: 0,
+        });
+    }
     let param_keys: Vec<String> = df
         .get_column_names()
         .iter()

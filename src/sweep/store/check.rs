@@ -259,6 +259,15 @@ pub fn same_place(a: &JobRow, b: &JobRow) -> bool {
     a.plan_index == b.plan_index && a.sample_index == b.sample_index
 }
 
+/// Whether every row of `df` has a `job_key` of its own (false without a text `job_key`).
+pub(super) fn keys_unique(df: &DataFrame) -> bool {
+    let Some(keys) = df.column("job_key").ok().and_then(|c| c.str().ok()) else {
+        return false;
+    };
+    let mut seen = std::collections::HashSet::with_capacity(df.height());
+    keys.iter().all(|k| seen.insert(k))
+}
+
 /// The rows of one file with one result per job: two rows of a job with different results
 /// are [`StoreError::Conflict`]; a row that repeats another at the same place is dropped (as
 /// merge drops it). Returns which rows are kept, by position, and how many were dropped.
@@ -267,8 +276,12 @@ pub(super) fn one_result_per_job(
     path: &Path,
     absent: &[usize],
 ) -> Result<(Vec<bool>, usize), StoreError> {
-    let mut first: std::collections::HashMap<&str, Vec<usize>> = Default::default();
     let mut keep = vec![true; rows.len()];
+    let mut keys = std::collections::HashSet::with_capacity(rows.len());
+    if rows.iter().all(|r| keys.insert(r.job_key.as_str())) {
+        return Ok((keep, 0));
+    }
+    let mut first: std::collections::HashMap<&str, Vec<usize>> = Default::default();
     let mut dropped = 0;
     for (i, row) in rows.iter().enumerate() {
         let seen = first.entry(row.job_key.as_str()).or_default();
