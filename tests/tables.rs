@@ -261,7 +261,7 @@ fn a_dictionary_of_another_type_is_refused_naming_the_file_and_column() {
     }
 }
 
-/// The table of `GRID` at `g.parquet` with its first row again, its `heat_j` changed by
+/// The table of `GRID` (in the folder `d`) with its first row again, its `heat_j` changed by
 /// `factor`, written to `name` with a matching content hash.
 fn with_a_second_row(d: &Path, name: &str, factor: f64) {
     let df = read(&d.join("g.parquet"));
@@ -539,7 +539,7 @@ fn the_kept_model_is_checked_against_the_fingerprint() {
     assert!(out.stdout.is_empty());
 }
 
-/// The table of `SAMPLED` at `s.parquet` with `column` of rows `i` and `j` swapped, written to
+/// The table of `SAMPLED` (in the folder `d`) with `column` of rows `i` and `j` swapped, written to
 /// `to` with a matching content hash.
 fn swapped(d: &Path, column: &str, i: usize, j: usize, to: &str) {
     let mut df = read(&d.join("s.parquet"));
@@ -589,7 +589,11 @@ fn indices_that_are_not_defined_are_printed_as_undefined() {
         .find(|l| l.trim_start().starts_with("mounts.k1"))
         .unwrap();
     assert_eq!(row.matches("undefined").count(), 2, "{printed}");
-    assert!(printed.contains("Σ S1 = undefined"), "{printed}");
+    assert!(
+        printed.contains("Σ S1 = undefined: the metric does not vary"),
+        "{printed}"
+    );
+    assert!(!printed.contains("convergence:"), "{printed}");
     let out = mountsweep(&[&args[..], &["--json"]].concat(), d);
     ok(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -598,6 +602,7 @@ fn indices_that_are_not_defined_are_printed_as_undefined() {
         assert_eq!(m[key], serde_json::json!([null]), "{key}: {m}");
     }
     assert_eq!(m["S1_interval"], serde_json::json!([[null, null]]));
+    assert_eq!(m["convergence"], serde_json::Value::Null);
     // heat_j varies with damping: defined.
     let out = mountsweep(&args[..4], d);
     ok(&out);

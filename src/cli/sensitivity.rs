@@ -212,8 +212,8 @@ fn sobol_text(
     }
     let sum: f64 = indices.s1.iter().sum();
     let reading = if sum.is_nan() {
-        "undefined: the metric does not vary over the designs (its variance is 0, and every \
-         index a share of it)"
+        "the metric does not vary over the designs (its variance is 0, and every index a \
+         share of it)"
     } else if sum > 1.1 {
         "above 1, so the estimates are still noisy at this many base points: raise n"
     } else if sum > 0.9 {

@@ -234,7 +234,8 @@ fn analyze_metric(
             let degenerate = sobol::is_degenerate(&y, dims, second_order)
                 .map_err(|e| estimator(e.to_string()))?;
             mark_undefined(&mut indices, degenerate, kept.len());
-            let convergence = (kept.len() >= 4)
+            // Indices that are 0/0 converge to nothing.
+            let convergence = (kept.len() >= 4 && !degenerate)
                 .then(|| sobol::convergence(&y, dims, second_order).ok())
                 .flatten();
             Indices::Sobol {
