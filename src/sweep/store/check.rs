@@ -79,11 +79,36 @@ pub(super) fn load(path: &Path) -> Result<Loaded, StoreError> {
             });
         }
     }
+    if let Some((column, dtype)) = df
+        .columns()
+        .iter()
+        .map(|c| (c.name().as_str(), c.dtype()))
+        .find(|(name, dtype)| *dtype != &expected_type(name))
+    {
+        return Err(super::unreadable(
+            path,
+            format!(
+                "not a mountsweep results table: `{column}` is {dtype}, not {}",
+                expected_type(column)
+            ),
+        ));
+    }
     Ok(Loaded {
         meta: Some(meta),
         hashed: stored.is_some(),
         df,
     })
+}
+
+/// The type of a results table's column `name`: text for the identity strings, u32 and u64
+/// for the counts, f64 for `elapsed_s`, the parameters and the results.
+fn expected_type(name: &str) -> DataType {
+    match name {
+        "job_key" | "design_id" | "status" | "error" => DataType::String,
+        "replicate" | "iteration" => DataType::UInt32,
+        "seed" | "plan_index" | "sample_index" => DataType::UInt64,
+        _ => DataType::Float64,
+    }
 }
 
 /// `read()`, the decoding of `path`, with a panic of the decoder (polars meets a damaged
