@@ -114,6 +114,61 @@ fn lanes_equal_the_scalar_job_bit_for_bit_hydraulic() {
     check_every_path("paper-hydraulic", &[]);
 }
 
+/// Inclined mounts (docs/physics.md §2): the rotation goes into the lanes like every other
+/// coefficient, each lane its own angles, and the lanes still equal the scalar job.
+#[test]
+fn inclined_mounts_in_lanes_equal_the_scalar_job_bit_for_bit() {
+    let jobs: Vec<(Model, u64)> = (0..9)
+        .map(|i| {
+            // Each lane its own angle of mount 2; job 2 diverges on the deformation limit.
+            let mount2 = format!("mounts.2.angles_deg=[{}, 5, 0]", -10.0 * i as f64 - 5.0);
+            let mut sets = vec![
+                "mounts.1.angles_deg=[30, 0, 0]",
+                "mounts.3.angles_deg=[10, -20, 35]",
+                mount2.as_str(),
+            ];
+            if i == 2 {
+                sets.push("solver.divergence_limit=0.0004");
+            }
+            (model("paper-classic", &sets), i as u64 + 1)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert!(scalar.iter().any(|f| f.contains("\"diverged\"")));
+    assert_every_path_equals(&jobs, &scalar, "inclined");
+    check_every_path(
+        "paper-hydraulic",
+        &[
+            "mounts.2.angles_deg=[0, 0, 90]",
+            "mounts.4.angles_deg=[-25, 15, 0]",
+            "excitation.frame.kind=\"vehicle\"",
+            "excitation.frame.road.class=\"E\"",
+        ],
+    );
+}
+
+/// Jobs of different orientations (a mount inclined in some, none in others) are grouped by
+/// shape and each group batched; every job is still the scalar job.
+#[test]
+fn mixed_orientations_are_grouped_and_equal_the_scalar_job() {
+    let jobs: Vec<(Model, u64)> = (0..7)
+        .map(|i| {
+            let angles = match i % 3 {
+                0 => "mounts.angles_deg=[0, 0, 0]",
+                1 => "mounts.1.angles_deg=[0, 20, 0]",
+                _ => "mounts.4.angles_deg=[15, 0, 0]",
+            };
+            (model("paper-classic", &[angles]), i as u64)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    let refs: Vec<(&Model, u64)> = jobs.iter().map(|(m, s)| (m, *s)).collect();
+    let together = job::run_jobs(&refs, JobOptions::default(), &mut job::Workspace::default());
+    for (i, r) in together.iter().enumerate() {
+        assert_eq!(fingerprint(r), scalar[i], "job {i}");
+    }
+}
+
 /// Under a road the analysis is band-limited, and a batch's jobs share one anti-alias filter
 /// fed their vectors side by side: still the scalar job's bits, with a job diverging in the
 /// batch (its lane's filter column runs on, its estimator stops).

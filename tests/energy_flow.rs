@@ -123,6 +123,45 @@ fn the_inputs_works_add_up_to_kinetic_energy_plus_the_mounts_work() {
     }
 }
 
+/// Inclined mounts (docs/physics.md §2) change where the forces act, not the bookkeeping: the
+/// balance closes as for the mounts along the body axes, at the integrator's order, for every
+/// frame kind (the truck's frame receiving Rᵢ fᵢ in vehicle axes).
+#[test]
+fn the_balance_closes_as_well_with_inclined_mounts() {
+    let inclined = [
+        "mounts.1.angles_deg=[30, 0, 0]",
+        "mounts.2.angles_deg=[-30, 0, 0]",
+        "mounts.3.angles_deg=[10, -20, 35]",
+        "mounts.4.angles_deg=[0, 45, -90]",
+        "mounts.y.c1=6e5",
+        "mounts.x.k1=900",
+    ];
+    for preset in ["paper-classic", "paper-hydraulic"] {
+        for (kind, mut sets) in frame_kinds() {
+            sets.extend(inclined.iter().map(|s| s.to_string()));
+            let coarse = balance(preset, &sets, 1e-4);
+            let fine = balance(preset, &sets, 5e-5);
+            let limit = (16.0 * fine - coarse) / 15.0;
+            eprintln!(
+                "inclined, {preset} {kind}: relative residual {coarse:.2e} at Δt = 1e-4 s, \
+                 {fine:.2e} at 5e-5 s (ratio {:.1}), {limit:.1e} extrapolated",
+                coarse / fine
+            );
+            // The hydraulic mounts under per-millisecond samples leave, after one Richardson
+            // step, the next order's term: a few thousandths of the residual at Δt (7e-10 of
+            // the heat for the mounts along the body axes, 4e-9 for these).
+            assert!(
+                limit.abs() < 1e-9_f64.max(5e-3 * coarse.abs()),
+                "{preset} {kind}: {limit:e}"
+            );
+            assert!(
+                coarse.abs() < 1e-12 || (12.0..20.0).contains(&(coarse / fine)),
+                "{preset} {kind}: {coarse:e} → {fine:e} is not the integrator's error"
+            );
+        }
+    }
+}
+
 /// Linear mounts, no engine or torque, sines of amplitude `amps` (m, rad) at `freqs` (Hz).
 fn linear_sines(amps: [f64; 6], freqs: [f64; 6], steps: u64) -> Model {
     let sets = [

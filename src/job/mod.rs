@@ -86,8 +86,8 @@ impl Workspace {
 }
 
 /// What jobs must share to be advanced side by side: the step, the number of steps, the
-/// frame's shape, and whether the engine, the torque, the heat capacities and the temperature
-/// coupling are there — the branches of the step loop.
+/// frame's shape, and whether the engine, the torque, the heat capacities, the temperature
+/// coupling and each mount's rotation are there — the branches of the step loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shape {
     dt_bits: u64,
@@ -97,6 +97,8 @@ pub struct Shape {
     torque: bool,
     heating: bool,
     coupling: bool,
+    /// Which mounts are inclined: an unrotated mount runs without any rotation arithmetic.
+    oriented: [bool; 4],
 }
 
 impl Shape {
@@ -109,6 +111,7 @@ impl Shape {
             torque: model.torque.is_some(),
             heating: assemble::heating(model).is_some(),
             coupling: assemble::coupling(model).is_some(),
+            oriented: model.mounts.map(|m| m.rotation.is_some()),
         }
     }
 }

@@ -192,7 +192,7 @@ fn energy_audit(model: &Model, outcome: &Outcome) -> (EnergyAudit, HeatLedger) {
         .mounts
         .iter()
         .map(|m| {
-            let d = m.deformation(&dq);
+            let d = m.local_deformation(&dq);
             (0..3).map(|j| m.axes[j].elastic_energy(d[j])).sum::<f64>()
         })
         .sum();
@@ -303,6 +303,9 @@ struct Report<'a> {
     flux_rms_w: Option<f64>,
     natural_frequencies_hz: [f64; 6],
     modal_energy_pct: [[f64; 6]; 6],
+    torque_roll_axis: [f64; 3],
+    tra_roll_angle_deg: f64,
+    elastic_centre_m: Option<[f64; 3]>,
     deformation_peak_m: ByAxis,
     deformation_rms_m: ByAxis,
     transmitted_force_rms_n: ByAxis,
@@ -462,6 +465,9 @@ impl JobResult {
             flux_rms_w: num(self.flux.rms_w()),
             natural_frequencies_hz: self.modes.frequencies_hz,
             modal_energy_pct: self.modes.energy_pct,
+            torque_roll_axis: self.modes.torque_roll_axis,
+            tra_roll_angle_deg: self.modes.tra_roll_angle_deg(),
+            elastic_centre_m: self.modes.elastic_centre_m,
             deformation_peak_m: by_axis(self.motion.deformation_peak_m()),
             deformation_rms_m: by_axis(self.motion.deformation_rms_m()),
             transmitted_force_rms_n: by_axis(self.motion.force_rms_n()),

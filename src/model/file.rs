@@ -65,6 +65,10 @@ pub struct MountsFile {
     pub k1: f64,
     /// Quadratic damping k₂ (default: 1 N s²/m², `paper-classic`).
     pub k2: f64,
+    /// Orientation [α, β, γ] of every mount's axes u, v, w: R = R_z(γ) R_y(β) R_x(α)
+    /// (default: [0, 0, 0] °, the body axes; docs/physics.md §2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angles_deg: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -95,6 +99,7 @@ impl Default for MountsFile {
             c3: 6.0e4,
             k1: 620.0,
             k2: 1.0,
+            angles_deg: None,
             x: None,
             y: None,
             z: None,
@@ -143,6 +148,9 @@ pub struct MountOverride {
     pub k1: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k2: Option<f64>,
+    /// This mount's orientation [α, β, γ] (°), over `mounts.angles_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angles_deg: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -170,6 +178,10 @@ pub struct EngineFile {
     pub force_point: Vec<f64>,
     /// Cylinder axis angle γ from vertical, about y (default: 0°).
     pub mounting_angle_deg: f64,
+    /// Direction of the crankshaft in body axes, for the torque-roll axis (default: [1, 0, 0],
+    /// x; any length, normalised).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crank_axis: Option<Vec<f64>>,
 }
 
 impl Default for EngineFile {
@@ -182,6 +194,7 @@ impl Default for EngineFile {
             rod_ratio: 0.283,
             force_point: vec![0.3, 0.0, 0.1],
             mounting_angle_deg: 0.0,
+            crank_axis: None,
         }
     }
 }

@@ -69,12 +69,14 @@ fn full_example() -> ModelFile {
         c3: Some(0.0),
         k1: Some(0.0),
         k2: Some(0.0),
+        angles_deg: Some(vec![0.0; 3]),
         x: Some(all.clone()),
         y: Some(all.clone()),
         z: Some(all.clone()),
     };
     ModelFile {
         mounts: MountsFile {
+            angles_deg: Some(vec![0.0; 3]),
             x: Some(all.clone()),
             y: Some(all.clone()),
             z: Some(all),
@@ -114,6 +116,10 @@ fn full_example() -> ModelFile {
                 }),
                 ..FrameFile::default()
             },
+        },
+        engine: super::file::EngineFile {
+            crank_axis: Some(vec![0.0; 3]),
+            ..super::file::EngineFile::default()
         },
         thermal: Some(ThermalFile {
             alpha: PerMount::All(0.0),
@@ -178,7 +184,7 @@ pub fn unit(key: &str) -> &'static str {
         "inertia" | "products" => "kg m²",
         "speed_rpm" => "rpm",
         "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
-        "mounting_angle_deg" => "°",
+        "mounting_angle_deg" | "angles_deg" => "°",
         "engine_torque" => "N m",
         "amplitude" | "amplitudes" => "m or rad",
         "sample_interval" | "dt" => "s",

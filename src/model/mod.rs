@@ -102,6 +102,8 @@ pub struct Model {
     pub(crate) engine: Option<InertialForce>,
     /// The drive-torque reaction, when enabled.
     pub(crate) torque: Option<DriveTorque>,
+    /// Direction of the crankshaft, a unit vector: the torque-roll axis is computed for it.
+    pub(crate) crank_axis: [f64; 3],
     pub(crate) frame: FrameMotion,
     /// Integration step Δt (s).
     pub(crate) dt_s: f64,

@@ -1,9 +1,10 @@
 //! The equations of motion M_mass q̈ = Q_mounts + Q_engine + Q_torque (docs/physics.md §4) and the
 //! powers that the heat ledger integrates (docs/physics.md §5).
 //!
-//! Q_mounts = −Σᵢ Jᵢᵀ fᵢ is the generalised force that virtual work gives for the kinematics of
-//! paper eqs 20–22 **(decision, docs/physics.md §2)**, so the model conserves energy exactly when
-//! the damping is zero.
+//! Q_mounts = −Σᵢ Jᵢᵀ Rᵢ fᵢ (Rᵢ the orientation of an inclined mount, fᵢ along its own axes) is
+//! the generalised force that virtual work gives for the kinematics of paper eqs 20–22
+//! **(decision, docs/physics.md §2)**, so the model conserves energy exactly when the damping is
+//! zero.
 //!
 //! Generic over [`Real`]: one job, or several of the same shape side by side.
 
@@ -26,6 +27,9 @@ pub struct Powertrain {
     pub engine: Option<InertialForce>,
     /// The drive-torque reaction, when it acts.
     pub torque: Option<DriveTorque>,
+    /// Direction of the crankshaft, a unit vector (default: x): the torque-roll axis is
+    /// computed for it.
+    pub crank_axis: [f64; 3],
 }
 
 /// The powertrain's dynamics, with everything that does not change during a job precomputed.
@@ -56,13 +60,14 @@ pub struct Loads<V = f64> {
 pub struct Rates<V = f64> {
     /// q̈ (m/s², rad/s²).
     pub qdd: [V; 6],
-    /// Deformation dᵢⱼ of mount i along axis j (m).
+    /// Deformation dᵢⱼ of mount i along its own axis j, u, v, w (m).
     pub deformation_m: [[V; 3]; 4],
-    /// Force fᵢⱼ = elastic + damping in mount i along axis j (N); the frame receives +fᵢⱼ.
+    /// Force fᵢⱼ = elastic + damping of mount i along vehicle axis j, x, y, z (N): R times
+    /// the force along its own axes; the frame receives +fᵢⱼ.
     pub force_n: [[V; 3]; 4],
     /// Heat flux P = Σ fᵢⱼ vᵢⱼ, elastic and damping (W, paper eq 39).
     pub power_w: V,
-    /// Dissipated power (k₁v + k₂v|v|)·v of mount i along axis j (W).
+    /// Dissipated power (k₁v + k₂v|v|)·v of mount i along its own axis j (W).
     pub dissipation_w: [[V; 3]; 4],
     /// Power each frame channel k puts in, P₀ₖ = (Q_mounts)ₖ q̇₀ₖ (W, docs/physics.md §8), channels
     /// x₀, y₀, z₀, φ₀, θ₀, ψ₀.
@@ -151,8 +156,9 @@ impl<V: Real> Dynamics<V> {
         let mut qf = [zero; 6];
         let mut power = zero;
         for (i, mount) in self.mounts.iter().enumerate() {
-            let d = mount.deformation(&dq);
-            let v = mount.deformation(&dv);
+            // Along the mount's own axes (docs/physics.md §2): its laws act there.
+            let d = mount.local_deformation(&dq);
+            let v = mount.local_deformation(&dv);
             let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
@@ -168,6 +174,7 @@ impl<V: Real> Dynamics<V> {
                 power = f[j].mul_add(v[j], power);
             }
             out.deformation_m[i] = d;
+            let f = mount.to_vehicle(f);
             out.force_n[i] = f;
             let g = generalised_force(mount.position_m, f);
             for k in 0..6 {

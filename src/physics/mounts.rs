@@ -1,6 +1,11 @@
 //! One mount: where it sits, how it deforms when the powertrain and the frame move (paper
 //! eqs 20–22), and the Kelvin force it answers with (paper eqs 26–27).
 //!
+//! A mount may be inclined (docs/physics.md §2, orientation): its laws act along its own axes
+//! u, v, w, the columns of a rotation R, so the law sees Rᵀ dᵢ and the powertrain R fᵢ. A mount
+//! parallel to the body axes carries no rotation at all, so its arithmetic is exactly that of
+//! the unrotated model (multiplying by an identity would not be: −0.0 and fused products).
+//!
 //! Generic over [`Real`]: `Mount` is one job's mount, `Mount<Lanes<L>>` the same mount of L
 //! jobs side by side.
 
@@ -43,13 +48,51 @@ impl KelvinLaw {
     }
 }
 
-/// One mount: its point on the powertrain and its law along each body axis.
+/// One mount: its point on the powertrain, its orientation and its law along each of its axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mount<V = f64> {
     /// rᵢ = (aᵢ, bᵢ, cᵢ) from the centre of gravity (m).
     pub position_m: [V; 3],
-    /// Laws along x, y, z.
+    /// Laws along the mount's axes u, v, w (x, y, z for a mount without a rotation).
     pub axes: [KelvinLaw<V>; 3],
+    /// R = R_z(γ) R_y(β) R_x(α), `rotation[k][j]` the vehicle component k of local axis j
+    /// (docs/physics.md §2); `None` for a mount whose axes are the body axes (default).
+    pub rotation: Option<[[V; 3]; 3]>,
+}
+
+/// cos and sin of `deg` degrees, exact at multiples of 90° (where `to_radians` would leave
+/// 6e-17 in place of 0, coupling axes a right angle keeps apart).
+fn cos_sin_deg(deg: f64) -> (f64, f64) {
+    let quarter = deg / 90.0;
+    if quarter.fract() == 0.0 && quarter.abs() < 1e15 {
+        match quarter.rem_euclid(4.0) as u8 {
+            0 => (1.0, 0.0),
+            1 => (0.0, 1.0),
+            2 => (-1.0, 0.0),
+            _ => (0.0, -1.0),
+        }
+    } else {
+        let r = deg.to_radians();
+        (r.cos(), r.sin())
+    }
+}
+
+/// R = R_z(γ) R_y(β) R_x(α) for angles [α, β, γ] (degrees; each a right-handed rotation about
+/// the vehicle axis it names), `None` when all three are zero: the mount's axes are the body's.
+pub fn rotation(angles_deg: [f64; 3]) -> Option<[[f64; 3]; 3]> {
+    if angles_deg.iter().all(|&a| a == 0.0) {
+        return None;
+    }
+    let [(ca, sa), (cb, sb), (cg, sg)] = angles_deg.map(cos_sin_deg);
+    let rx = [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]];
+    let ry = [[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]];
+    let rz = [[cg, -sg, 0.0], [sg, cg, 0.0], [0.0, 0.0, 1.0]];
+    Some(product(&rz, &product(&ry, &rx)))
+}
+
+/// The 3×3 product a b.
+fn product(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| a[r][k] * b[k][c]).sum()))
 }
 
 impl<V: Real> Mount<V> {
@@ -62,10 +105,55 @@ impl<V: Real> Mount<V> {
             });
             KelvinLaw { c1, c2, c3, k1, k2 }
         };
+        assert!(
+            jobs.iter()
+                .all(|m| m.rotation.is_some() == jobs[0].rotation.is_some()),
+            "a batch's mounts are all rotated or all not"
+        );
+        let rotation = jobs[0].rotation.map(|_| {
+            let r = gather(jobs, |m: &Mount| {
+                let r = m.rotation.expect("checked above");
+                [
+                    r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+                ]
+            });
+            [0, 1, 2].map(|k| [r[3 * k], r[3 * k + 1], r[3 * k + 2]])
+        });
         Self {
             position_m: gather(jobs, |m: &Mount| m.position_m),
             axes: [law(0), law(1), law(2)],
+            rotation,
         }
+    }
+
+    /// Rᵀ d: a vector `d` in vehicle axes along the mount's axes u, v, w; `d` itself for a
+    /// mount without a rotation.
+    #[inline(always)]
+    pub fn to_local(&self, d: [V; 3]) -> [V; 3] {
+        match &self.rotation {
+            None => d,
+            Some(r) => std::array::from_fn(|j| {
+                r[2][j].mul_add(d[2], r[1][j].mul_add(d[1], r[0][j] * d[0]))
+            }),
+        }
+    }
+
+    /// R f: a vector `f` along the mount's axes u, v, w in vehicle axes; `f` itself for a
+    /// mount without a rotation.
+    #[inline(always)]
+    pub fn to_vehicle(&self, f: [V; 3]) -> [V; 3] {
+        match &self.rotation {
+            None => f,
+            Some(r) => std::array::from_fn(|k| {
+                r[k][2].mul_add(f[2], r[k][1].mul_add(f[1], r[k][0] * f[0]))
+            }),
+        }
+    }
+
+    /// Rᵀ Jᵢ Δq: the deformation along the mount's own axes (m), or its rate.
+    #[inline(always)]
+    pub fn local_deformation(&self, dq: &[V; 6]) -> [V; 3] {
+        self.to_local(self.deformation(dq))
     }
 
     /// dᵢ = Jᵢ Δq (paper eqs 20–22): the deformation (m) for a relative displacement Δq
@@ -85,6 +173,18 @@ impl Mount {
     /// Jᵢ, the 3×6 matrix of [`Mount::deformation`].
     pub fn jacobian(&self) -> [[f64; 6]; 3] {
         jacobian(self.position_m)
+    }
+
+    /// Rᵀ Jᵢ, the 3×6 matrix of [`Mount::local_deformation`]: row j gives the deformation
+    /// along local axis j (Jᵢ itself for a mount without a rotation).
+    pub fn local_jacobian(&self) -> [[f64; 6]; 3] {
+        let j = self.jacobian();
+        match &self.rotation {
+            None => j,
+            Some(r) => std::array::from_fn(|a| {
+                std::array::from_fn(|col| (0..3).map(|k| r[k][a] * j[k][col]).sum())
+            }),
+        }
     }
 }
 
@@ -138,10 +238,79 @@ mod tests {
                 k1: 0.0,
                 k2: 0.0,
             }; 3],
+            rotation: None,
         };
         let d = m.deformation(&dq);
         let w1: f64 = (0..3).map(|i| f[i] * d[i]).sum();
         let w2: f64 = (0..6).map(|k| q[k] * dq[k]).sum();
+        assert!((w1 - w2).abs() < 1e-12);
+    }
+
+    /// R_x, R_y, R_z written out as rotations of a vector, independently of [`rotation`].
+    fn rotate_about(axis: usize, deg: f64, p: [f64; 3]) -> [f64; 3] {
+        let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut out = p;
+        out[i] = c * p[i] - s * p[j];
+        out[j] = s * p[i] + c * p[j];
+        out
+    }
+
+    #[test]
+    fn rotation_is_z_after_y_after_x_and_right_angles_are_exact() {
+        let angles = [20.0, -35.0, 110.0];
+        let r = rotation(angles).unwrap();
+        for (j, e) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+            .into_iter()
+            .enumerate()
+        {
+            let expected = rotate_about(
+                2,
+                angles[2],
+                rotate_about(1, angles[1], rotate_about(0, angles[0], e)),
+            );
+            for k in 0..3 {
+                assert!((r[k][j] - expected[k]).abs() < 1e-15, "{r:?}");
+            }
+        }
+        // 90° about z: u is the vehicle's y, v its −x, exactly.
+        assert_eq!(
+            rotation([0.0, 0.0, 90.0]),
+            Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        assert_eq!(rotation([0.0, -0.0, 0.0]), None);
+    }
+
+    #[test]
+    fn local_axes_round_trip_and_the_local_jacobian_is_rt_j() {
+        let law = KelvinLaw {
+            c1: 0.0,
+            c2: 0.0,
+            c3: 0.0,
+            k1: 0.0,
+            k2: 0.0,
+        };
+        let m = Mount {
+            position_m: [0.5, -0.4, 0.1],
+            axes: [law; 3],
+            rotation: rotation([10.0, 25.0, -40.0]),
+        };
+        let f = [3.0, -7.0, 11.0];
+        let back = m.to_local(m.to_vehicle(f));
+        for k in 0..3 {
+            assert!((back[k] - f[k]).abs() < 1e-13);
+        }
+        let dq = [0.1, 0.2, -0.3, 0.01, -0.02, 0.03];
+        let d = m.local_deformation(&dq);
+        let j = m.local_jacobian();
+        for a in 0..3 {
+            let by_matrix: f64 = (0..6).map(|k| j[a][k] * dq[k]).sum();
+            assert!((by_matrix - d[a]).abs() < 1e-14);
+        }
+        // The virtual work of the local force is that of R f at the point.
+        let g = generalised_force(m.position_m, m.to_vehicle(f));
+        let w1: f64 = (0..3).map(|a| f[a] * d[a]).sum();
+        let w2: f64 = (0..6).map(|k| g[k] * dq[k]).sum();
         assert!((w1 - w2).abs() < 1e-12);
     }
 

@@ -164,9 +164,10 @@ impl Vehicle {
             m[(9 + corner, 9 + corner)] = q.unsprung_mass_kg;
             k[(9 + corner, 9 + corner)] += q.tyre_stiffness_n_m;
         }
-        // A mount's deformation J(q − q₀) with q₀ = (0, 0, z₀, φ₀, θ₀, 0): B = [J, −J S].
+        // A mount's deformation along its own axes Rᵀ J(q − q₀) with q₀ = (0, 0, z₀, φ₀, θ₀, 0):
+        // B = [Rᵀ J, −Rᵀ J S].
         for mount in mounts {
-            let jac = mount.jacobian();
+            let jac = mount.local_jacobian();
             for (axis, row) in jac.iter().enumerate() {
                 let mut b = DVector::zeros(N);
                 for col in 0..6 {

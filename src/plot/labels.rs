@@ -45,7 +45,7 @@ pub fn words(column: &str) -> String {
     if let Some((_, w)) = known.iter().find(|(c, _)| *c == column) {
         return (*w).to_string();
     }
-    let stem = ["_j", "_w", "_hz", "_m", "_n", "_k", "_s"]
+    let stem = ["_j", "_w", "_hz", "_m", "_n", "_k", "_s", "_pct", "_deg"]
         .iter()
         .find_map(|s| column.strip_suffix(s))
         .unwrap_or(column);

@@ -2,6 +2,7 @@
 //! "Results table").
 
 use crate::job::{JobResult, Status};
+use crate::physics::modal::Modes;
 
 /// One result column of the table (f64, null when absent): its name, unit and meaning, and how
 /// it is read from a job's result. [`COLUMNS`] is the one list of them, in table order, so a
@@ -18,7 +19,15 @@ pub struct ResultColumn {
     /// Whether it measures the design (what `rank`, its limits and the searches judge by);
     /// `t_fail_s`, when a job diverged, does not.
     pub metric: bool,
-    read: fn(&JobResult) -> Option<f64>,
+    read: Read,
+}
+
+/// Where a column's value comes from: the job's result, or the modal analysis alone (which a
+/// search can judge before it runs any job).
+#[derive(Debug, Clone, Copy)]
+enum Read {
+    Job(fn(&JobResult) -> Option<f64>),
+    Modes(fn(&Modes) -> Option<f64>),
 }
 
 impl ResultColumn {
@@ -28,7 +37,25 @@ impl ResultColumn {
         if !self.always && !r.is_ok() {
             return None;
         }
-        (self.read)(r).filter(|x| x.is_finite())
+        match self.read {
+            Read::Job(read) => read(r),
+            Read::Modes(read) => read(&r.modes),
+        }
+        .filter(|x| x.is_finite())
+    }
+
+    /// Whether the column is a function of the design's modal analysis alone.
+    pub fn is_modal(&self) -> bool {
+        matches!(self.read, Read::Modes(_))
+    }
+
+    /// The column's value from `modes`, for a column that [is modal](Self::is_modal) (None
+    /// for the others, and where the value is absent or not finite).
+    pub fn modal_value(&self, modes: &Modes) -> Option<f64> {
+        match self.read {
+            Read::Job(_) => None,
+            Read::Modes(read) => read(modes).filter(|x| x.is_finite()),
+        }
     }
 }
 
@@ -44,22 +71,32 @@ const fn column(
         doc,
         always: false,
         metric: true,
-        read,
+        read: Read::Job(read),
     }
 }
 
 const fn modal(
     name: &'static str,
     doc: &'static str,
-    read: fn(&JobResult) -> Option<f64>,
+    read: fn(&Modes) -> Option<f64>,
+) -> ResultColumn {
+    design(name, "Hz", doc, read)
+}
+
+/// A column of the design alone (the modal analysis), so it holds for a diverged job too.
+const fn design(
+    name: &'static str,
+    unit: &'static str,
+    doc: &'static str,
+    read: fn(&Modes) -> Option<f64>,
 ) -> ResultColumn {
     ResultColumn {
         name,
-        unit: "Hz",
+        unit,
         doc,
         always: true,
         metric: true,
-        read,
+        read: Read::Modes(read),
     }
 }
 
@@ -78,7 +115,8 @@ fn coherence(r: &JobResult, input: usize) -> Option<f64> {
 /// The result columns after the parameters, in table order: docs/schema.md's, then `f_z_hz`
 /// (the paper's 9–11 Hz vertical resonance) and `temp_rise_max_k` for the design limits of
 /// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end, then
-/// `t_fail_s`, when a diverged job stopped (so `rank` can say when).
+/// the layout's modal measures (each coordinate's mode and decoupling, the torque-roll axis,
+/// the elastic centre), then `t_fail_s`, when a diverged job stopped (so `rank` can say when).
 pub const COLUMNS: &[ResultColumn] = &[
     column(
         "work_total_j",
@@ -173,22 +211,22 @@ pub const COLUMNS: &[ResultColumn] = &[
     modal(
         "f1_hz",
         "lowest natural frequency of the linearised system",
-        |r| Some(r.modes.frequencies_hz[0]),
+        |m| Some(m.frequencies_hz[0]),
     ),
-    modal("f2_hz", "second natural frequency", |r| {
-        Some(r.modes.frequencies_hz[1])
+    modal("f2_hz", "second natural frequency", |m| {
+        Some(m.frequencies_hz[1])
     }),
-    modal("f3_hz", "third natural frequency", |r| {
-        Some(r.modes.frequencies_hz[2])
+    modal("f3_hz", "third natural frequency", |m| {
+        Some(m.frequencies_hz[2])
     }),
-    modal("f4_hz", "fourth natural frequency", |r| {
-        Some(r.modes.frequencies_hz[3])
+    modal("f4_hz", "fourth natural frequency", |m| {
+        Some(m.frequencies_hz[3])
     }),
-    modal("f5_hz", "fifth natural frequency", |r| {
-        Some(r.modes.frequencies_hz[4])
+    modal("f5_hz", "fifth natural frequency", |m| {
+        Some(m.frequencies_hz[4])
     }),
-    modal("f6_hz", "highest natural frequency", |r| {
-        Some(r.modes.frequencies_hz[5])
+    modal("f6_hz", "highest natural frequency", |m| {
+        Some(m.frequencies_hz[5])
     }),
     column(
         "deform_peak_x_m",
@@ -307,7 +345,7 @@ pub const COLUMNS: &[ResultColumn] = &[
     modal(
         "f_z_hz",
         "natural frequency of the mode with the most of its kinetic energy in z",
-        |r| Some(r.modes.vertical_hz()),
+        |m| Some(m.vertical_hz()),
     ),
     column(
         "temp_rise_max_k",
@@ -384,16 +422,82 @@ pub const COLUMNS: &[ResultColumn] = &[
         "smallest damping factor k(T)/k_ref over the mounts at the end ([thermal.coupling] only)",
         |r| Some(smallest(r.hot.as_ref()?.damping_factor)),
     ),
+    modal("f_x_hz", "natural frequency of the mode x dominates", |m| {
+        Some(m.frequency_of(0))
+    }),
+    modal("f_y_hz", "natural frequency of the mode y dominates", |m| {
+        Some(m.frequency_of(1))
+    }),
+    modal(
+        "f_roll_hz",
+        "natural frequency of the mode roll dominates",
+        |m| Some(m.frequency_of(3)),
+    ),
+    modal(
+        "f_pitch_hz",
+        "natural frequency of the mode pitch dominates",
+        |m| Some(m.frequency_of(4)),
+    ),
+    modal(
+        "f_yaw_hz",
+        "natural frequency of the mode yaw dominates",
+        |m| Some(m.frequency_of(5)),
+    ),
+    design(
+        "decoupling_x_pct",
+        "%",
+        "x's share of the kinetic energy of the mode it dominates (100: a pure mode)",
+        |m| Some(m.decoupling_pct(0)),
+    ),
+    design("decoupling_y_pct", "%", "likewise for y", |m| {
+        Some(m.decoupling_pct(1))
+    }),
+    design("decoupling_z_pct", "%", "likewise for z", |m| {
+        Some(m.decoupling_pct(2))
+    }),
+    design("decoupling_roll_pct", "%", "likewise for roll", |m| {
+        Some(m.decoupling_pct(3))
+    }),
+    design("decoupling_pitch_pct", "%", "likewise for pitch", |m| {
+        Some(m.decoupling_pct(4))
+    }),
+    design("decoupling_yaw_pct", "%", "likewise for yaw", |m| {
+        Some(m.decoupling_pct(5))
+    }),
+    design(
+        "decoupling_min_pct",
+        "%",
+        "the smallest of the six decouplings",
+        |m| Some(m.decoupling_min_pct()),
+    ),
+    design(
+        "tra_roll_angle_deg",
+        "°",
+        "angle between the torque-roll axis I⁻¹n/|I⁻¹n| and the roll mode's rotation axis",
+        |m| Some(m.tra_roll_angle_deg()),
+    ),
+    design(
+        "elastic_centre_x_m",
+        "m",
+        "x of the elastic centre, where a force translates without turning (null where none)",
+        |m| m.elastic_centre_m.map(|p| p[0]),
+    ),
+    design("elastic_centre_y_m", "m", "likewise y", |m| {
+        m.elastic_centre_m.map(|p| p[1])
+    }),
+    design("elastic_centre_z_m", "m", "likewise z", |m| {
+        m.elastic_centre_m.map(|p| p[2])
+    }),
     ResultColumn {
         name: "t_fail_s",
         unit: "s",
         doc: "the simulated time at which a diverged job stopped (null for ok and error rows)",
         always: true,
         metric: false,
-        read: |r| match r.status {
+        read: Read::Job(|r| match r.status {
             Status::Diverged { t_fail_s, .. } => Some(t_fail_s),
             Status::Ok => None,
-        },
+        }),
     },
 ];
 

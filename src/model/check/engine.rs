@@ -44,6 +44,24 @@ pub(super) fn check_engine(
     })
 }
 
+/// `engine.crank_axis` as a unit vector: three finite numbers, not all zero (default: x).
+pub(super) fn check_crank_axis(c: &mut Checker, e: &EngineFile) -> [f64; 3] {
+    let Some(given) = &e.crank_axis else {
+        return [1.0, 0.0, 0.0];
+    };
+    let key = "engine.crank_axis";
+    let v: [f64; 3] = c.vector(key, given, f64::is_finite, "a finite number");
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm > 0.0 && norm.is_finite() {
+        v.map(|x| x / norm)
+    } else {
+        if v.iter().all(|x| x.is_finite()) && given.len() == 3 {
+            c.fail(key, "expected a direction, got [0, 0, 0]");
+        }
+        [1.0, 0.0, 0.0]
+    }
+}
+
 /// The drive-torque reaction when `[torque]` is enabled.
 pub(super) fn check_torque(c: &mut Checker, t: &TorqueFile) -> Option<DriveTorque> {
     let me = c.non_negative("torque.engine_torque", t.engine_torque);
@@ -64,6 +82,27 @@ pub(super) fn check_torque(c: &mut Checker, t: &TorqueFile) -> Option<DriveTorqu
 #[cfg(test)]
 mod tests {
     use super::super::testing::{fails_only, passes};
+
+    #[test]
+    fn the_crank_axis_is_a_direction_normalised() {
+        assert_eq!(passes("").crank_axis, [1.0, 0.0, 0.0]);
+        assert_eq!(
+            passes("[engine]\ncrank_axis = [0, -2.0, 0]").crank_axis,
+            [0.0, -1.0, 0.0]
+        );
+        fails_only(
+            "[engine]\ncrank_axis = [0, 0, 0]",
+            "model.toml:2: `engine.crank_axis`: expected a direction, got [0, 0, 0]",
+        );
+        fails_only(
+            "[engine]\ncrank_axis = [1, 0]",
+            "model.toml:2: `engine.crank_axis`: expected 3 numbers, got 2",
+        );
+        fails_only(
+            "[engine]\ncrank_axis = [1, inf, 0]",
+            "model.toml:2: `engine.crank_axis`: item 2: expected a finite number, got inf",
+        );
+    }
 
     #[test]
     fn the_speed_is_non_negative_constant_or_a_run_up() {

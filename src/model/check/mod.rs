@@ -44,6 +44,7 @@ impl ModelFile {
         let given_duration_s = self.solver.dt * self.solver.steps as f64;
         let engine = engine::check_engine(&mut c, &self.engine, given_duration_s);
         let torque = engine::check_torque(&mut c, &self.torque);
+        let crank_axis = engine::check_crank_axis(&mut c, &self.engine);
         let solver::Solver {
             dt_s,
             steps,
@@ -102,6 +103,7 @@ impl ModelFile {
             mounts,
             engine,
             torque,
+            crank_axis,
             frame,
             dt_s,
             steps,

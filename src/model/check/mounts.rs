@@ -1,9 +1,10 @@
-//! `[mounts]`: four positions and, for every mount and axis, the Kelvin coefficients of the
-//! most specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`).
+//! `[mounts]`: four positions, each mount's orientation (`mounts.1.angles_deg`, else
+//! `mounts.angles_deg`) and, for every mount and axis, the Kelvin coefficients of the most
+//! specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`).
 
 use super::Checker;
 use crate::model::file::{Coefficients, MountOverride, MountsFile};
-use crate::physics::mounts::{KelvinLaw, Mount};
+use crate::physics::mounts::{KelvinLaw, Mount, rotation};
 
 /// The four mounts, each axis' law resolved and checked against the key that gave it.
 pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
@@ -17,10 +18,12 @@ pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
     let mut mounts = [Mount {
         position_m: [0.0; 3],
         axes: [law_default; 3],
+        rotation: None,
     }; 4];
     check_positions(c, &m.positions, &mut mounts);
     let per_axis = [&m.x, &m.y, &m.z];
     for (i, over) in m.per_mount().into_iter().enumerate() {
+        mounts[i].rotation = check_angles(c, m, over, i);
         for (j, axis) in ["x", "y", "z"].into_iter().enumerate() {
             // The most specific table that gives a coefficient wins.
             let pick = |name: &str, top: f64| -> (f64, String) {
@@ -92,6 +95,37 @@ fn check_positions(c: &mut Checker, positions: &[Vec<f64>], mounts: &mut [Mount;
     }
 }
 
+/// Mount `i`'s rotation from `mounts.<i+1>.angles_deg`, else `mounts.angles_deg`: three
+/// finite angles (°), `None` when they are all zero or not given.
+fn check_angles(
+    c: &mut Checker,
+    m: &MountsFile,
+    over: &Option<MountOverride>,
+    i: usize,
+) -> Option<[[f64; 3]; 3]> {
+    let own = over.as_ref().and_then(|o| o.angles_deg.as_ref());
+    let (angles, key) = match (own, &m.angles_deg) {
+        (Some(a), _) => (a, format!("mounts.{}.angles_deg", i + 1)),
+        (None, Some(a)) => (a, "mounts.angles_deg".to_string()),
+        (None, None) => return None,
+    };
+    let Ok(angles) = <[f64; 3]>::try_from(angles.as_slice()) else {
+        c.fail(
+            &key,
+            format!(
+                "expected [α, β, γ] (3 angles in degrees), got {} numbers",
+                angles.len()
+            ),
+        );
+        return None;
+    };
+    if let Some(bad) = angles.iter().find(|a| !a.is_finite()) {
+        c.fail(&key, format!("expected finite angles, got {bad}"));
+        return None;
+    }
+    rotation(angles)
+}
+
 fn field(c: &Coefficients, name: &str) -> Option<f64> {
     match name {
         "c1" => c.c1,
@@ -150,6 +184,29 @@ mod tests {
             "[mounts]\nc2 = nan",
             "model.toml:2: `mounts.c2`: expected a finite number, got NaN",
         );
+    }
+
+    #[test]
+    fn angles_are_three_finite_degrees_the_mounts_own_over_all() {
+        fails_only(
+            "[mounts]\nangles_deg = [0.0, 30.0]",
+            "model.toml:2: `mounts.angles_deg`: expected [α, β, γ] (3 angles in degrees), got 2 \
+             numbers",
+        );
+        fails_only(
+            "[mounts.3]\nangles_deg = [0.0, nan, 0.0]",
+            "model.toml:2: `mounts.3.angles_deg`: expected finite angles, got NaN",
+        );
+        // Zero angles are no rotation at all; a mount's own angles win over everyone's.
+        let m =
+            passes("[mounts]\nangles_deg = [0.0, 0.0, 90.0]\n[mounts.2]\nangles_deg = [0, 0, 0]");
+        assert_eq!(
+            m.mounts[0].rotation,
+            Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        assert_eq!(m.mounts[1].rotation, None);
+        assert_eq!(m.mounts[2].rotation, m.mounts[0].rotation);
+        assert_eq!(passes("").mounts.map(|m| m.rotation), [None; 4]);
     }
 
     #[test]
