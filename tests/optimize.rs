@@ -711,3 +711,54 @@ fn a_limit_on_any_column_in_rank_limits_holds_in_the_search() {
     assert_eq!(r["designs"][0]["feasible"], true);
     assert_eq!(r["designs"][0]["params"], j["best"]["params"]);
 }
+
+/// A `[rank.limits]` bound on a modal column (`f_roll_hz`, `decoupling_min_pct`, …) is the
+/// same for every replicate, so the search screens it by the modal analysis before running a
+/// job, as it screens the band; one the ranges cannot meet is refused before anything runs.
+#[test]
+fn a_limit_on_a_modal_column_is_screened_before_any_job() {
+    let dir = tempfile::tempdir().unwrap();
+    // f_roll ∝ √c₁: 15.8 Hz at 1.2e6 N/m, so c₁ above about 1.39e6 N/m breaks 17 Hz.
+    let file = search(
+        dir.path(),
+        "roll",
+        SHORT,
+        "budget = 16\ninitial = 8\nvalidate = 0\n",
+        "[rank.limits]\nf_roll_hz = { max = 17.0 }\n",
+    );
+    let (_, err) = run_ok(&["optimize", &file, "--quiet"], dir.path());
+    let table = read(&dir.path().join("results/roll.parquet"));
+    let roll = floats(&table, "f_roll_hz");
+    assert!(!roll.is_empty(), "{err}");
+    assert!(
+        roll.iter().all(|&f| f <= 17.0),
+        "a screened design ran: {roll:?}"
+    );
+    // The ranges reach past the bound, so the screen decided something.
+    assert!(floats(&table, "mounts.c1").iter().all(|&c| c < 1.4e6));
+
+    // Scaling every rate alike leaves the mode shapes, so no c₁ or k₁ decouples the paper's
+    // lateral–roll pair to 99 %.
+    let file = search(
+        dir.path(),
+        "coupled",
+        SHORT,
+        "budget = 16\ninitial = 8\n",
+        "[rank.limits]\ndecoupling_min_pct = { min = 99.0 }\n",
+    );
+    let out = mountsweep(
+        &["optimize", &file, "--out", "coupled/c.parquet"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for needle in [
+        "coupled.toml:",
+        "`rank.limits`",
+        "`decoupling_min_pct`",
+        "decoupling_min_pct = 96.7",
+    ] {
+        assert!(err.contains(needle), "expected {needle:?} in: {err}");
+    }
+    assert!(!dir.path().join("coupled").exists(), "nothing was written");
+}

@@ -47,6 +47,23 @@ pub enum OptimizeError {
         /// The largest f_z among them (Hz).
         max: f64,
     },
+    /// No design of the factors' ranges meets the `[rank.limits]` bounds on modal columns.
+    #[error(
+        "{place}: `rank.limits`: no design of the factors' ranges meets {limits} by the modal \
+         analysis alone: {probes} designs of the ranges (sampled, corners, centre) all break one \
+         (e.g. {example}); \
+         widen the factors' ranges or the limits"
+    )]
+    ModalLimitsUnreachable {
+        /// Where the limits are set (file:line:key).
+        place: String,
+        /// The modal bounds, as the sweep file names their columns.
+        limits: String,
+        /// Designs probed.
+        probes: usize,
+        /// How the first design probed breaks them.
+        example: String,
+    },
     /// The folder of the results table could not be made.
     #[error("cannot make folder {}: {source}", path.display())]
     Folder {
@@ -88,6 +105,7 @@ impl OptimizeError {
         match self {
             OptimizeError::NoOptimizeTable
             | OptimizeError::BandUnreachable { .. }
+            | OptimizeError::ModalLimitsUnreachable { .. }
             | OptimizeError::Lock(_) => true,
             OptimizeError::Study(e) => e.is_bad_input(),
             _ => false,
@@ -117,6 +135,7 @@ pub fn optimize<'a>(
     let limits = limits_of(plan);
     let mut study = Study::new(plan, search.clone(), limits.clone());
     screen_the_band(plan, &study, &limits)?;
+    screen_the_modal_limits(plan, &study, &limits)?;
     // A lock's name holding a planted file is refused before the search, not after it.
     for path in [&search.out, &validation.out] {
         store::check_lock(path).map_err(OptimizeError::Lock)?;
@@ -203,7 +222,8 @@ fn screen_the_band(plan: &Plan, study: &Study<'_>, limits: &Limits) -> Result<()
     }
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
     for x in &probes {
-        if let Ok((_, fz)) = study.model_at(x) {
+        if let Ok((_, modes)) = study.model_at(x) {
+            let fz = modes.vertical_hz();
             if (lo..=hi).contains(&fz) {
                 return Ok(());
             }
@@ -221,6 +241,58 @@ fn screen_the_band(plan: &Plan, study: &Study<'_>, limits: &Limits) -> Result<()
         probes: probes.len(),
         min,
         max,
+    })
+}
+
+/// Refuses a search whose `[rank.limits]` bounds on modal columns (`decoupling_min_pct`,
+/// `f_roll_hz`, …) no design of the factors' ranges meets, judged as [`screen_the_band`]
+/// judges the band, before any job runs.
+fn screen_the_modal_limits(
+    plan: &Plan,
+    study: &Study<'_>,
+    limits: &Limits,
+) -> Result<(), OptimizeError> {
+    let modal: Vec<&str> = limits
+        .columns
+        .iter()
+        .filter(|l| crate::sweep::result_column(&l.column).is_some_and(|c| c.is_modal()))
+        .map(|l| l.column.as_str())
+        .collect();
+    if modal.is_empty() {
+        return Ok(());
+    }
+    let dims = plan.file.factors.len();
+    let mut probes = initial_designs(dims, SCREEN_PROBES, plan.file.seed ^ 0x5eed);
+    if dims <= 10 {
+        probes.extend(
+            (0..1u32 << dims).map(|m| (0..dims).map(|j| f64::from((m >> j) & 1)).collect()),
+        );
+    }
+    probes.push(vec![0.5; dims]);
+    let mut example = None;
+    for x in &probes {
+        if let Ok((_, modes)) = study.model_at(x) {
+            match study.modal_limit_broken(&modes) {
+                None => return Ok(()),
+                Some(why) => {
+                    example.get_or_insert(why);
+                }
+            }
+        }
+    }
+    let Some(example) = example else {
+        // No probe made a valid model: the search reports that itself.
+        return Ok(());
+    };
+    Err(OptimizeError::ModalLimitsUnreachable {
+        place: plan.file.place("rank.limits").to_string(),
+        limits: modal
+            .iter()
+            .map(|c| format!("`{c}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        probes: probes.len(),
+        example,
     })
 }
 

@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use super::problem::{Evaluation, Problem, Screen};
 use crate::model::Model;
+use crate::physics::modal::Modes;
 use crate::rank::{Limits, Stat, t_975};
 use crate::sweep::executor::{RunError, RunOptions, RunSummary, run_specs};
 use crate::sweep::{JobRow, JobSpec, Plan, Sense, store};
@@ -134,14 +135,28 @@ impl<'a> Study<'a> {
         }
     }
 
-    /// The model and vertical natural frequency of design `x`.
-    pub fn model_at(&self, x: &[f64]) -> Result<(Model, f64), String> {
+    /// The model and the modes of design `x`.
+    pub fn model_at(&self, x: &[f64]) -> Result<(Model, Modes), String> {
         let model = self
             .plan
             .model_of(&self.plan.params_at(x))
             .map_err(|e| e.to_string())?;
-        let fz = crate::job::assemble::modes(&model).vertical_hz();
-        Ok((model, fz))
+        let modes = crate::job::assemble::modes(&model);
+        Ok((model, modes))
+    }
+
+    /// The first `[rank.limits]` bound on a modal column (one the modal analysis alone gives,
+    /// the same for every replicate, so its mean is its value) that `modes` break, in words.
+    pub fn modal_limit_broken(&self, modes: &Modes) -> Option<String> {
+        self.limits.columns.iter().find_map(|l| {
+            let column = crate::sweep::result_column(&l.column)?;
+            let v = column.modal_value(modes)?;
+            match (l.min, l.max) {
+                (Some(min), _) if v < min => Some(format!("{} = {v:.4} below {min}", l.column)),
+                (_, Some(max)) if v > max => Some(format!("{} = {v:.4} above {max}", l.column)),
+                _ => None,
+            }
+        })
     }
 
     /// The jobs of design `x` (its replicates, seeds from `master`), numbered as design `d`.
@@ -511,12 +526,18 @@ impl Problem for Study<'_> {
             Err(e) => Screen::Rejected {
                 reason: format!("invalid model: {e}"),
             },
-            Ok((_, fz)) => match self.limits.fz_band_hz {
-                Some((lo, hi)) if !(lo..=hi).contains(&fz) => Screen::Rejected {
-                    reason: format!("f_z = {fz:.3} Hz outside {lo}–{hi} Hz"),
-                },
-                _ => Screen::Feasible,
-            },
+            Ok((_, modes)) => {
+                let fz = modes.vertical_hz();
+                match self.limits.fz_band_hz {
+                    Some((lo, hi)) if !(lo..=hi).contains(&fz) => Screen::Rejected {
+                        reason: format!("f_z = {fz:.3} Hz outside {lo}–{hi} Hz"),
+                    },
+                    _ => match self.modal_limit_broken(&modes) {
+                        Some(reason) => Screen::Rejected { reason },
+                        None => Screen::Feasible,
+                    },
+                }
+            }
         }
     }
 
