@@ -411,3 +411,37 @@ fn inclined_layout_with_products_matches_an_independent_eigen_solve() {
     let wrong = independent_frequencies(1680.0, &tensor, &flipped);
     assert!((0..6).any(|k| (wrong[k] - expected[k]).abs() > 1e-4 * expected[k]));
 }
+
+/// A V-layout's pair swept by one zipped axis of the single-angle keys: each design's modes
+/// are those of the same model given the angles as vectors.
+#[test]
+fn single_angle_keys_sweep_a_v_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("v.toml"),
+        "name = \"v\"\nbase = \"paper-classic\"\nseed = 2\n\n[set]\n\"solver.steps\" = 4000\n\
+         \"spectral.enabled\" = false\n\"mounts.z.c1\" = 2e6\n\n[[axis]]\n\
+         zip = { \"mounts.1.alpha_deg\" = [0.0, 25.0], \"mounts.2.alpha_deg\" = [0.0, -25.0] }\n",
+    )
+    .unwrap();
+    let out = mountsweep(
+        &["run", "v.toml", "--out", "v.parquet", "--quiet"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = common::read(&dir.path().join("v.parquet"));
+    let f1 = table.column("f1_hz").unwrap().f64().unwrap().clone();
+    for (row, beta) in [0.0, 25.0].into_iter().enumerate() {
+        let m = model(
+            "paper-classic",
+            &[
+                "mounts.z.c1=2e6",
+                &format!("mounts.1.angles_deg=[{beta}, 0, 0]"),
+                &format!("mounts.2.angles_deg=[{}, 0, 0]", -beta),
+            ],
+        );
+        let expected = modal::modes(&assemble::powertrain(&m)).frequencies_hz[0];
+        assert_eq!(f1.get(row), Some(expected), "β = {beta}");
+    }
+    assert_ne!(f1.get(0), f1.get(1));
+}

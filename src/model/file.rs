@@ -69,6 +69,15 @@ pub struct MountsFile {
     /// (default: [0, 0, 0] °, the body axes; docs/physics.md §2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angles_deg: Option<Vec<f64>>,
+    /// α of every mount alone (°), over `angles_deg`: a key a sweep axis can move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_deg: Option<f64>,
+    /// β of every mount alone (°), over `angles_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta_deg: Option<f64>,
+    /// γ of every mount alone (°), over `angles_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gamma_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -100,6 +109,9 @@ impl Default for MountsFile {
             k1: 620.0,
             k2: 1.0,
             angles_deg: None,
+            alpha_deg: None,
+            beta_deg: None,
+            gamma_deg: None,
             x: None,
             y: None,
             z: None,
@@ -151,6 +163,15 @@ pub struct MountOverride {
     /// This mount's orientation [α, β, γ] (°), over `mounts.angles_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angles_deg: Option<Vec<f64>>,
+    /// This mount's α alone (°), over its `angles_deg`: a key a sweep axis can move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_deg: Option<f64>,
+    /// This mount's β alone (°), over its `angles_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta_deg: Option<f64>,
+    /// This mount's γ alone (°), over its `angles_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gamma_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]

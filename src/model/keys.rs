@@ -70,6 +70,9 @@ fn full_example() -> ModelFile {
         k1: Some(0.0),
         k2: Some(0.0),
         angles_deg: Some(vec![0.0; 3]),
+        alpha_deg: Some(0.0),
+        beta_deg: Some(0.0),
+        gamma_deg: Some(0.0),
         x: Some(all.clone()),
         y: Some(all.clone()),
         z: Some(all.clone()),
@@ -77,6 +80,9 @@ fn full_example() -> ModelFile {
     ModelFile {
         mounts: MountsFile {
             angles_deg: Some(vec![0.0; 3]),
+            alpha_deg: Some(0.0),
+            beta_deg: Some(0.0),
+            gamma_deg: Some(0.0),
             x: Some(all.clone()),
             y: Some(all.clone()),
             z: Some(all),
@@ -184,7 +190,7 @@ pub fn unit(key: &str) -> &'static str {
         "inertia" | "products" => "kg m²",
         "speed_rpm" => "rpm",
         "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
-        "mounting_angle_deg" | "angles_deg" => "°",
+        "mounting_angle_deg" | "angles_deg" | "alpha_deg" | "beta_deg" | "gamma_deg" => "°",
         "engine_torque" => "N m",
         "amplitude" | "amplitudes" => "m or rad",
         "sample_interval" | "dt" => "s",

@@ -95,23 +95,45 @@ fn check_positions(c: &mut Checker, positions: &[Vec<f64>], mounts: &mut [Mount;
     }
 }
 
-/// Mount `i`'s rotation from `mounts.<i+1>.angles_deg`, else `mounts.angles_deg`: three
-/// finite angles (°), `None` when they are all zero or not given.
+/// Mount `i`'s rotation: each angle from the most specific key that gives it
+/// (`mounts.<i+1>.beta_deg`, then `mounts.<i+1>.angles_deg`, then `mounts.beta_deg`, then
+/// `mounts.angles_deg`, else 0); `None` when all three are zero.
 fn check_angles(
     c: &mut Checker,
     m: &MountsFile,
     over: &Option<MountOverride>,
     i: usize,
 ) -> Option<[[f64; 3]; 3]> {
+    let own_key = format!("mounts.{}.angles_deg", i + 1);
     let own = over.as_ref().and_then(|o| o.angles_deg.as_ref());
-    let (angles, key) = match (own, &m.angles_deg) {
-        (Some(a), _) => (a, format!("mounts.{}.angles_deg", i + 1)),
-        (None, Some(a)) => (a, "mounts.angles_deg".to_string()),
-        (None, None) => return None,
-    };
-    let Ok(angles) = <[f64; 3]>::try_from(angles.as_slice()) else {
+    let own = own.and_then(|a| angle_vector(c, &own_key, a));
+    let all = m.angles_deg.as_ref();
+    let all = all.and_then(|a| angle_vector(c, "mounts.angles_deg", a));
+    let mut angles = [0.0; 3];
+    for (j, name) in ANGLES.into_iter().enumerate() {
+        let own_one = over
+            .as_ref()
+            .and_then(|o| [o.alpha_deg, o.beta_deg, o.gamma_deg][j]);
+        let all_one = [m.alpha_deg, m.beta_deg, m.gamma_deg][j];
+        angles[j] = match (own_one, own, all_one, all) {
+            (Some(v), ..) => c.finite(&format!("mounts.{}.{name}", i + 1), v),
+            (None, Some(v), ..) => v[j],
+            (None, None, Some(v), _) => c.finite(&format!("mounts.{name}"), v),
+            (None, None, None, Some(v)) => v[j],
+            (None, None, None, None) => 0.0,
+        };
+    }
+    rotation(angles.map(|a| if a.is_finite() { a } else { 0.0 }))
+}
+
+/// The single-angle keys, α about x, β about y, γ about z (degrees).
+const ANGLES: [&str; 3] = ["alpha_deg", "beta_deg", "gamma_deg"];
+
+/// `key`'s [α, β, γ]: three finite angles (degrees), else a problem and `None`.
+fn angle_vector(c: &mut Checker, key: &str, angles: &[f64]) -> Option<[f64; 3]> {
+    let Ok(angles) = <[f64; 3]>::try_from(angles) else {
         c.fail(
-            &key,
+            key,
             format!(
                 "expected [α, β, γ] (3 angles in degrees), got {} numbers",
                 angles.len()
@@ -120,10 +142,10 @@ fn check_angles(
         return None;
     };
     if let Some(bad) = angles.iter().find(|a| !a.is_finite()) {
-        c.fail(&key, format!("expected finite angles, got {bad}"));
+        c.fail(key, format!("expected finite angles, got {bad}"));
         return None;
     }
-    rotation(angles)
+    Some(angles)
 }
 
 fn field(c: &Coefficients, name: &str) -> Option<f64> {
@@ -207,6 +229,33 @@ mod tests {
         assert_eq!(m.mounts[1].rotation, None);
         assert_eq!(m.mounts[2].rotation, m.mounts[0].rotation);
         assert_eq!(passes("").mounts.map(|m| m.rotation), [None; 4]);
+    }
+
+    #[test]
+    fn a_single_angle_key_wins_over_the_vector_at_its_level() {
+        // Mount 1: its own β over its own vector; mount 2: its vector over everyone's γ;
+        // mount 3: everyone's γ over everyone's vector.
+        let m = passes(
+            "[mounts]\nangles_deg = [0, 0, 45]\ngamma_deg = 90.0\n\
+             [mounts.1]\nangles_deg = [0, 30, 0]\nbeta_deg = 90.0\n\
+             [mounts.2]\nangles_deg = [0, 0, 180]",
+        );
+        assert_eq!(
+            m.mounts[0].rotation,
+            Some([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+        );
+        assert_eq!(
+            m.mounts[1].rotation,
+            Some([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        assert_eq!(
+            m.mounts[2].rotation,
+            Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        fails_only(
+            "[mounts.4]\nalpha_deg = inf",
+            "model.toml:2: `mounts.4.alpha_deg`: expected a finite number, got inf",
+        );
     }
 
     #[test]
