@@ -130,11 +130,15 @@ impl<V: Real> Mount<V> {
     /// mount without a rotation.
     #[inline(always)]
     pub fn to_local(&self, d: [V; 3]) -> [V; 3] {
+        // Written out, no closure: the step's kernels inline everything they call, so that it
+        // is compiled with their instruction set.
         match &self.rotation {
             None => d,
-            Some(r) => std::array::from_fn(|j| {
-                r[2][j].mul_add(d[2], r[1][j].mul_add(d[1], r[0][j] * d[0]))
-            }),
+            Some(r) => [
+                r[2][0].mul_add(d[2], r[1][0].mul_add(d[1], r[0][0] * d[0])),
+                r[2][1].mul_add(d[2], r[1][1].mul_add(d[1], r[0][1] * d[0])),
+                r[2][2].mul_add(d[2], r[1][2].mul_add(d[1], r[0][2] * d[0])),
+            ],
         }
     }
 
@@ -144,9 +148,11 @@ impl<V: Real> Mount<V> {
     pub fn to_vehicle(&self, f: [V; 3]) -> [V; 3] {
         match &self.rotation {
             None => f,
-            Some(r) => std::array::from_fn(|k| {
-                r[k][2].mul_add(f[2], r[k][1].mul_add(f[1], r[k][0] * f[0]))
-            }),
+            Some(r) => [
+                r[0][2].mul_add(f[2], r[0][1].mul_add(f[1], r[0][0] * f[0])),
+                r[1][2].mul_add(f[2], r[1][1].mul_add(f[1], r[1][0] * f[0])),
+                r[2][2].mul_add(f[2], r[2][1].mul_add(f[1], r[2][0] * f[0])),
+            ],
         }
     }
 
