@@ -192,7 +192,7 @@ fn energy_audit(model: &Model, outcome: &Outcome) -> (EnergyAudit, HeatLedger) {
         .mounts
         .iter()
         .map(|m| {
-            let d = m.deformation(&dq);
+            let d = m.local_deformation(&dq);
             (0..3).map(|j| m.axes[j].elastic_energy(d[j])).sum::<f64>()
         })
         .sum();

@@ -1,9 +1,10 @@
-//! `[mounts]`: four positions and, for every mount and axis, the Kelvin coefficients of the
-//! most specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`).
+//! `[mounts]`: four positions, each mount's orientation (`mounts.1.angles_deg`, else
+//! `mounts.angles_deg`) and, for every mount and axis, the Kelvin coefficients of the most
+//! specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`).
 
 use super::Checker;
 use crate::model::file::{Coefficients, MountOverride, MountsFile};
-use crate::physics::mounts::{KelvinLaw, Mount};
+use crate::physics::mounts::{KelvinLaw, Mount, rotation};
 
 /// The four mounts, each axis' law resolved and checked against the key that gave it.
 pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
@@ -17,10 +18,12 @@ pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
     let mut mounts = [Mount {
         position_m: [0.0; 3],
         axes: [law_default; 3],
+        rotation: None,
     }; 4];
     check_positions(c, &m.positions, &mut mounts);
     let per_axis = [&m.x, &m.y, &m.z];
     for (i, over) in m.per_mount().into_iter().enumerate() {
+        mounts[i].rotation = check_angles(c, m, over, i);
         for (j, axis) in ["x", "y", "z"].into_iter().enumerate() {
             // The most specific table that gives a coefficient wins.
             let pick = |name: &str, top: f64| -> (f64, String) {
@@ -92,6 +95,59 @@ fn check_positions(c: &mut Checker, positions: &[Vec<f64>], mounts: &mut [Mount;
     }
 }
 
+/// Mount `i`'s rotation: each angle from the most specific key that gives it
+/// (`mounts.<i+1>.beta_deg`, then `mounts.<i+1>.angles_deg`, then `mounts.beta_deg`, then
+/// `mounts.angles_deg`, else 0); `None` when all three are zero.
+fn check_angles(
+    c: &mut Checker,
+    m: &MountsFile,
+    over: &Option<MountOverride>,
+    i: usize,
+) -> Option<[[f64; 3]; 3]> {
+    let own_key = format!("mounts.{}.angles_deg", i + 1);
+    let own = over.as_ref().and_then(|o| o.angles_deg.as_ref());
+    let own = own.and_then(|a| angle_vector(c, &own_key, a));
+    let all = m.angles_deg.as_ref();
+    let all = all.and_then(|a| angle_vector(c, "mounts.angles_deg", a));
+    let mut angles = [0.0; 3];
+    for (j, name) in ANGLES.into_iter().enumerate() {
+        let own_one = over
+            .as_ref()
+            .and_then(|o| [o.alpha_deg, o.beta_deg, o.gamma_deg][j]);
+        let all_one = [m.alpha_deg, m.beta_deg, m.gamma_deg][j];
+        angles[j] = match (own_one, own, all_one, all) {
+            (Some(v), ..) => c.finite(&format!("mounts.{}.{name}", i + 1), v),
+            (None, Some(v), ..) => v[j],
+            (None, None, Some(v), _) => c.finite(&format!("mounts.{name}"), v),
+            (None, None, None, Some(v)) => v[j],
+            (None, None, None, None) => 0.0,
+        };
+    }
+    rotation(angles.map(|a| if a.is_finite() { a } else { 0.0 }))
+}
+
+/// The single-angle keys, α about x, β about y, γ about z (degrees).
+const ANGLES: [&str; 3] = ["alpha_deg", "beta_deg", "gamma_deg"];
+
+/// `key`'s [α, β, γ]: three finite angles (degrees), else a problem and `None`.
+fn angle_vector(c: &mut Checker, key: &str, angles: &[f64]) -> Option<[f64; 3]> {
+    let Ok(angles) = <[f64; 3]>::try_from(angles) else {
+        c.fail(
+            key,
+            format!(
+                "expected [α, β, γ] (3 angles in degrees), got {} numbers",
+                angles.len()
+            ),
+        );
+        return None;
+    };
+    if let Some(bad) = angles.iter().find(|a| !a.is_finite()) {
+        c.fail(key, format!("expected finite angles, got {bad}"));
+        return None;
+    }
+    Some(angles)
+}
+
 fn field(c: &Coefficients, name: &str) -> Option<f64> {
     match name {
         "c1" => c.c1,
@@ -149,6 +205,56 @@ mod tests {
         fails_only(
             "[mounts]\nc2 = nan",
             "model.toml:2: `mounts.c2`: expected a finite number, got NaN",
+        );
+    }
+
+    #[test]
+    fn angles_are_three_finite_degrees_the_mounts_own_over_all() {
+        fails_only(
+            "[mounts]\nangles_deg = [0.0, 30.0]",
+            "model.toml:2: `mounts.angles_deg`: expected [α, β, γ] (3 angles in degrees), got 2 \
+             numbers",
+        );
+        fails_only(
+            "[mounts.3]\nangles_deg = [0.0, nan, 0.0]",
+            "model.toml:2: `mounts.3.angles_deg`: expected finite angles, got NaN",
+        );
+        // Zero angles are no rotation at all; a mount's own angles win over everyone's.
+        let m =
+            passes("[mounts]\nangles_deg = [0.0, 0.0, 90.0]\n[mounts.2]\nangles_deg = [0, 0, 0]");
+        assert_eq!(
+            m.mounts[0].rotation,
+            Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        assert_eq!(m.mounts[1].rotation, None);
+        assert_eq!(m.mounts[2].rotation, m.mounts[0].rotation);
+        assert_eq!(passes("").mounts.map(|m| m.rotation), [None; 4]);
+    }
+
+    #[test]
+    fn a_single_angle_key_wins_over_the_vector_at_its_level() {
+        // Mount 1: its own β over its own vector; mount 2: its vector over everyone's γ;
+        // mount 3: everyone's γ over everyone's vector.
+        let m = passes(
+            "[mounts]\nangles_deg = [0, 0, 45]\ngamma_deg = 90.0\n\
+             [mounts.1]\nangles_deg = [0, 30, 0]\nbeta_deg = 90.0\n\
+             [mounts.2]\nangles_deg = [0, 0, 180]",
+        );
+        assert_eq!(
+            m.mounts[0].rotation,
+            Some([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+        );
+        assert_eq!(
+            m.mounts[1].rotation,
+            Some([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        assert_eq!(
+            m.mounts[2].rotation,
+            Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        fails_only(
+            "[mounts.4]\nalpha_deg = inf",
+            "model.toml:2: `mounts.4.alpha_deg`: expected a finite number, got inf",
         );
     }
 

@@ -26,6 +26,9 @@ use crate::sweep::row::{COLUMNS, IDENTITY, JobRow};
 /// The key of the content hash in a file's key-value metadata.
 pub const HASH_KEY: &str = "content_hash";
 
+/// The metadata key that lists, comma-separated, the result columns a table's writer wrote.
+pub const COLUMNS_KEY: &str = "result_columns";
+
 /// The key polars and pyarrow keep the Arrow schema under.
 const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
 
@@ -66,10 +69,19 @@ pub(super) fn load(path: &Path) -> Result<Loaded, StoreError> {
         });
     }
     if meta.schema_version >= SCHEMA_VERSION {
+        // The result columns its writer wrote: a version may add columns within a schema
+        // (their values in older rows are empty), so a table without the list is judged by
+        // its identity columns alone.
+        let written = pairs
+            .iter()
+            .find(|(k, _)| k == COLUMNS_KEY)
+            .map(|(_, v)| v.split(',').collect::<Vec<_>>())
+            .unwrap_or_default();
         let lacks = IDENTITY
             .iter()
             .filter(|c| !OPTIONAL.contains(c))
-            .chain(COLUMNS.iter().map(|c| &c.name))
+            .copied()
+            .chain(written)
             .find(|c| df.column(c).is_err());
         if let Some(column) = lacks {
             return Err(StoreError::MissingColumn {

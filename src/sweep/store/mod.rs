@@ -64,13 +64,14 @@ pub struct TableMeta {
 }
 
 /// The key-value metadata keys of a results file, in the order they are written.
-pub const META_KEYS: [&str; 9] = [
+pub const META_KEYS: [&str; 10] = [
     "plan_hash",
     "model_fingerprint",
     "mountsweep_version",
     "shard",
     "jobs",
     "schema_version",
+    "result_columns",
     "model_toml",
     "sweep_toml",
     "sweep_path",
@@ -100,6 +101,10 @@ impl TableMeta {
             ("jobs".into(), self.jobs.to_string()),
             // A table is written in this version's columns, whatever the file it was read from.
             ("schema_version".into(), SCHEMA_VERSION.to_string()),
+            (
+                check::COLUMNS_KEY.into(),
+                COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>().join(","),
+            ),
         ];
         for (key, value) in [
             ("model_toml", &self.model_toml),
