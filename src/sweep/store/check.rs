@@ -21,7 +21,7 @@ use polars_parquet::write::KeyValue;
 
 use super::{META_KEYS, StoreError, TableMeta, io};
 use crate::sweep::plan::SCHEMA_VERSION;
-use crate::sweep::row::{COLUMNS, IDENTITY, JobRow};
+use crate::sweep::row::{IDENTITY, JobRow};
 
 /// The key of the content hash in a file's key-value metadata.
 pub const HASH_KEY: &str = "content_hash";
@@ -267,7 +267,7 @@ fn hash_values(h: &mut blake3::Hasher, buffer: &mut Vec<u8>, column: &Column) {
 /// Whether two rows of one job hold the same result: everything but the time they took and
 /// their place in the plan (a design at several places has a row at each), compared in the
 /// result columns both of their files have (`absent`: those either lacks, by index into
-/// [`COLUMNS`]; a table of an earlier version has fewer). The one rule by which resume, merge
+/// [`COLUMNS`](crate::sweep::row::COLUMNS); a table of an earlier version has fewer). The one rule by which resume, merge
 /// and every reader of a table tell a copy of a job from a conflict.
 pub fn same_result(a: &JobRow, b: &JobRow, absent: &[usize]) -> bool {
     let bits = |v: &[Option<f64>]| {
