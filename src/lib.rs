@@ -28,8 +28,7 @@
 //! A small sweep end to end: planned, run into a table, the table read and ranked.
 //!
 //! ```
-//! use mountsweep::{Limits, Plan, RunOptions, SweepFile, rank, run_sweep};
-//! use polars_io::SerReader as _;
+//! use mountsweep::{Limits, Plan, RunOptions, SweepFile, rank, read_frame, run_sweep};
 //!
 //! let dir = tempfile::tempdir()?;
 //! let text = "replicates = 2\n[set]\n\"solver.steps\" = 2000\n\"spectral.enabled\" = false\n\
@@ -38,8 +37,7 @@
 //! let out = dir.path().join("example.parquet");
 //! let summary = run_sweep(&plan, &RunOptions::new(out.clone()).threads(1))?;
 //! assert_eq!((summary.jobs, summary.ran, summary.failed), (4, 4, 0));
-//! let table = polars_io::parquet::read::ParquetReader::new(std::fs::File::open(&out)?).finish()?;
-//! let ranking = rank(table, "heat_j", &Limits::default())?;
+//! let ranking = rank(read_frame(&out)?.df, "heat_j", &Limits::default())?;
 //! assert_eq!(ranking.designs.len(), 2);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -106,7 +104,7 @@ pub use spectral::{CoherenceSummary, Conditioning};
 
 // Sweeps: a sweep file planned into jobs, run into a results table, and the table read back.
 pub use sweep::executor::{Ending, RunError};
-pub use sweep::store::{StoreError, Table, TableMeta, read_meta, read_table};
+pub use sweep::store::{Frame, StoreError, Table, TableMeta, read_frame, read_meta, read_table};
 pub use sweep::{
     COLUMNS, JobRow, JobSpec, Plan, Progress, ProgressFn, ResultColumn, RowStatus, RunOptions,
     RunSummary, SCHEMA_VERSION, SweepError, SweepFile, run as run_sweep,

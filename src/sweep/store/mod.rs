@@ -792,6 +792,7 @@ pub fn read_table(path: &Path, param_keys: &[String]) -> Result<Table, StoreErro
 
 /// A results table read whole for a command that looks at its columns (`rank`, `show`).
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct Frame {
     /// Its metadata; None for a Parquet file of another program, which `rank` still ranks.
     pub meta: Option<TableMeta>,
