@@ -218,3 +218,35 @@ fn layout_columns_are_in_the_table_and_rank_limits_them() {
     let out = mountsweep(&["rank", "s.parquet", "--sweep", "s.toml"], dir.path());
     assert!(out.status.success(), "{}", text(&out.stderr));
 }
+
+/// The shipped V-layout (`sweeps/inclined.toml`): every design's elastic centre is the closed
+/// form of its inclination β, z = h + t (k_a − k_s) sin β cos β / (k_a sin² β + k_s cos² β),
+/// with the mounts at h = 0.1 m and t = 0.4 m from the centre line, k_a = 1.2e6 N/m along w
+/// and k_s = 3e5 N/m across; at β = −4.9° it is on the crank axis through the centre of
+/// gravity, as the sweep file says.
+#[test]
+fn the_shipped_inclined_sweep_moves_the_elastic_centre_as_the_closed_form_says() {
+    let file = mountsweep::SweepFile::load(std::path::Path::new("sweeps/inclined.toml")).unwrap();
+    let plan = mountsweep::Plan::expand(file).unwrap();
+    let (h, t, ka, ks) = (0.1f64, 0.4f64, 1.2e6f64, 3.0e5f64);
+    assert_eq!(plan.designs(), 8);
+    for d in 0..plan.designs() {
+        let params = plan.design_params(d);
+        let beta_deg = params
+            .iter()
+            .find(|(k, _)| k == "mounts.1.alpha_deg")
+            .unwrap()
+            .1;
+        let (s, c) = (beta_deg.to_radians().sin(), beta_deg.to_radians().cos());
+        let want = h + t * (ka - ks) * s * c / (ka * s * s + ks * c * c);
+        let m = modal::modes(&assemble::powertrain(&plan.design_model(d).unwrap()));
+        let centre = m.elastic_centre_m.unwrap();
+        assert!(
+            (centre[2] - want).abs() < 1e-9 && centre[1].abs() < 1e-9,
+            "β = {beta_deg}°: {centre:?} against z = {want}"
+        );
+        if beta_deg == -4.9 {
+            assert!(centre[2].abs() < 1e-4, "{centre:?}");
+        }
+    }
+}
