@@ -445,6 +445,21 @@ fn the_slurm_script_has_the_array_the_options_and_the_merge() {
         missing.contains("#SBATCH --array=1,2,3,4,6,7\n"),
         "{missing}"
     );
+    // A shard's table cut short is not taken for done by its row count: refused, named, kept.
+    let shard = dir.path().join("results/g.shards/g-shard-5-of-8.parquet");
+    let whole = std::fs::read(&shard).unwrap();
+    std::fs::write(&shard, &whole[..whole.len() / 2]).unwrap();
+    let cut = mountsweep(
+        &["slurm", "g.toml", "--shards", "8", "--missing"],
+        dir.path(),
+    );
+    let err = text(&cut.stderr);
+    assert_eq!(cut.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("g-shard-5-of-8.parquet") && err.contains("shard 5 of 8"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&shard).unwrap().len(), whole.len() / 2);
     let bad = mountsweep(&["run", "g.toml", "--shard", "8/8"], dir.path());
     assert_eq!(bad.status.code(), Some(2));
 }

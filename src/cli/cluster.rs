@@ -6,7 +6,6 @@ use anyhow::anyhow;
 use mountsweep::sweep::merge::{self, MergeError};
 use mountsweep::sweep::slurm::{self, SlurmOptions};
 use mountsweep::sweep::{Plan, SweepFile};
-use polars_io::SerReader;
 
 use super::Failure;
 use super::sweep::{shard_path, shards_dir};
@@ -92,25 +91,23 @@ pub fn merge(args: MergeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Whether shard `k` of `n` has its whole table.
-fn complete(plan: &Plan, k: u64, n: u64) -> bool {
-    let share = plan.jobs().saturating_sub(k).div_ceil(n);
-    let path = shard_path(&plan.file().name, k, n);
-    let Ok(file) = std::fs::File::open(&path) else {
-        return false;
-    };
-    polars_io::parquet::read::ParquetReader::new(file)
-        .num_rows()
-        .is_ok_and(|rows| rows as u64 == share)
-}
-
 pub fn slurm(args: SlurmArgs) -> Result<(), Failure> {
     let file = SweepFile::load(&args.sweep).map_err(|e| Failure::BadInput(e.into()))?;
     let plan = Plan::expand(file).map_err(|e| Failure::BadInput(e.into()))?;
     let n = args.shards;
-    let shards: Vec<u64> = (0..n)
-        .filter(|&k| !args.missing || !complete(&plan, k, n))
-        .collect();
+    let mut shards = Vec::new();
+    for k in 0..n {
+        let path = shard_path(&plan.file().name, k, n);
+        let done = args.missing
+            && slurm::shard_complete(&plan, k, n, &path).map_err(|e| {
+                Failure::BadInput(anyhow!(
+                    "{e}; delete it to run its jobs again (it is shard {k} of {n})"
+                ))
+            })?;
+        if !done {
+            shards.push(k);
+        }
+    }
     if shards.is_empty() {
         note!(
             "every one of the {n} shards in {} is complete: nothing to submit \

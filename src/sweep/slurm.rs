@@ -9,6 +9,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::plan::Plan;
+use super::store::{self, StoreError};
+
 /// sbatch options of the array tasks.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SlurmOptions {
@@ -263,4 +266,21 @@ fn merge_job(exe: &str, name: &str, options: &[(&str, String)]) -> String {
         q(&format!("results/{name}.parquet"))
     );
     job
+}
+
+/// Whether the table at `path` is shard `k` of `n` of `plan` whole: it passes the checks every
+/// reader makes (a damaged or conflicting table is the error, its jobs could not be run onto
+/// it), is of this plan, and holds a result for each of the shard's jobs. No file is not
+/// complete.
+pub fn shard_complete(plan: &Plan, k: u64, n: u64, path: &Path) -> Result<bool, StoreError> {
+    let share = plan.jobs().saturating_sub(k).div_ceil(n);
+    match store::read_table(path, &plan.param_keys()) {
+        Ok(table) => {
+            Ok(table.meta.plan_hash == plan.plan_hash() && table.rows.len() as u64 == share)
+        }
+        Err(StoreError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
+            Ok(false)
+        }
+        Err(e) => Err(e),
+    }
 }
