@@ -30,6 +30,8 @@ use mountsweep::model::signals::Signals;
 use mountsweep::sweep::{Plan, SweepFile};
 use polars::prelude::DataFrame;
 
+mod common;
+
 /// Cases per kind of input in a `cargo test --release` run (a few seconds in all).
 const CASES: usize = 1500;
 
@@ -468,22 +470,6 @@ enum Damage {
     Rewritten { rehashed: bool },
 }
 
-/// The key-value metadata of a results file, the Arrow schema left out.
-fn pairs_of(path: &Path) -> Vec<(String, String)> {
-    use polars_io::SerReader as _;
-    let file = std::fs::File::open(path).unwrap();
-    polars_io::parquet::read::ParquetReader::new(file)
-        .get_metadata()
-        .unwrap()
-        .key_value_metadata()
-        .clone()
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|kv| !kv.key.starts_with("ARROW:"))
-        .map(|kv| (kv.key, kv.value.unwrap_or_default()))
-        .collect()
-}
-
 /// One mutation of the table at `original` (its frame `df`) written to `to`.
 fn mutate_table(rng: &mut Rng, original: &Path, df: &DataFrame, to: &Path) -> Damage {
     use polars::prelude::*;
@@ -549,7 +535,7 @@ fn mutate_table(rng: &mut Rng, original: &Path, df: &DataFrame, to: &Path) -> Da
         }
     }
     let rehashed = rng.below(2) == 0;
-    let mut pairs = pairs_of(original);
+    let mut pairs = common::metadata(original);
     if rehashed {
         pairs.retain(|(k, _)| k != "content_hash");
         let hash = mountsweep::sweep::store::digest(&df, &pairs);

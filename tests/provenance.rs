@@ -37,29 +37,13 @@ fn ok(out: &std::process::Output) {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
 }
 
-/// mountsweep's key-value metadata of a Parquet file (not the Arrow schema the writer adds,
-/// which a copy must not carry over to a frame of other columns).
-fn metadata(path: &Path) -> Vec<(String, String)> {
-    let mut reader = polars_io::parquet::read::ParquetReader::new(File::open(path).unwrap());
-    reader
-        .get_metadata()
-        .unwrap()
-        .key_value_metadata()
-        .clone()
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|kv| !kv.key.starts_with("ARROW:"))
-        .map(|kv| (kv.key, kv.value.unwrap_or_default()))
-        .collect()
-}
-
 /// `from` as a table of the version before: without the added columns and metadata, and only
 /// the rows `keep` says.
 fn as_older(from: &Path, to: &Path, keep: impl Fn(usize) -> bool) {
     let df = read(from);
     let mask: BooleanChunked = (0..df.height()).map(|i| Some(keep(i))).collect();
     let mut df = without(&df.filter(&mask).unwrap(), &ADDED);
-    let pairs: Vec<(String, String)> = metadata(from)
+    let pairs: Vec<(String, String)> = common::metadata(from)
         .into_iter()
         .filter(|(k, _)| !NEWER_KEYS.contains(&k.as_str()))
         .map(|(k, v)| match k.as_str() {
@@ -157,7 +141,7 @@ fn a_table_written_before_the_new_columns_resumes_and_merges() {
     changed
         .with_column(heat.into_series().with_name("heat_j".into()).into())
         .unwrap();
-    let pairs = metadata(&d.join("older.parquet"));
+    let pairs = common::metadata(&d.join("older.parquet"));
     ParquetWriter::new(File::create(d.join("changed.parquet")).unwrap())
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(pairs)))
         .finish(&mut changed)
@@ -275,7 +259,7 @@ fn the_table_holds_its_model_and_sweep_file_and_show_prints_them_back() {
     ));
     let table = "results/kept.parquet";
     let meta: std::collections::HashMap<String, String> =
-        metadata(&d.join(table)).into_iter().collect();
+        common::metadata(&d.join(table)).into_iter().collect();
     let plan = plan_of(d, "kept.toml", &text_of_sweep);
     assert_eq!(meta["model_toml"], plan.model_toml());
     assert_eq!(meta["sweep_toml"], text_of_sweep);

@@ -55,21 +55,6 @@ fn run(dir: &Path, file: &str, body: &str, table: &str) {
     ));
 }
 
-/// A file's key-value metadata but the Arrow schema.
-fn pairs(path: &Path) -> Vec<(String, String)> {
-    let mut reader = polars_io::parquet::read::ParquetReader::new(File::open(path).unwrap());
-    reader
-        .get_metadata()
-        .unwrap()
-        .key_value_metadata()
-        .clone()
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|kv| !kv.key.starts_with("ARROW:"))
-        .map(|kv| (kv.key, kv.value.unwrap_or_default()))
-        .collect()
-}
-
 /// `pairs` with `key` set to `value` (added when absent), or removed with `None`.
 fn with(mut pairs: Vec<(String, String)>, key: &str, value: Option<&str>) -> Vec<(String, String)> {
     pairs.retain(|(k, _)| k != key);
@@ -136,10 +121,14 @@ fn dictionary_copy(from: &Path, to: &Path, columns: &[&str]) {
         }
     }
     let mut metadata = vec![schema_to_metadata_key(&declared)];
-    metadata.extend(pairs(from).into_iter().map(|(key, value)| KeyValue {
-        key,
-        value: Some(value),
-    }));
+    metadata.extend(
+        common::metadata(from)
+            .into_iter()
+            .map(|(key, value)| KeyValue {
+                key,
+                value: Some(value),
+            }),
+    );
     writer.end(Some(metadata)).unwrap();
 }
 
@@ -249,7 +238,11 @@ fn a_dictionary_of_another_type_is_refused_naming_the_file_and_column() {
         .cast(&DataType::String)
         .unwrap();
     df.with_column(as_text).unwrap();
-    write(&d.join("t.parquet"), &df, pairs(&d.join("g.parquet")));
+    write(
+        &d.join("t.parquet"),
+        &df,
+        common::metadata(&d.join("g.parquet")),
+    );
     dictionary_copy(&d.join("t.parquet"), &d.join("bad.parquet"), &["replicate"]);
     for args in [
         &["rank", "bad.parquet"][..],
@@ -277,7 +270,11 @@ fn with_a_second_row(d: &Path, name: &str, factor: f64) {
         .with_column(Column::new("heat_j".into(), [heat * factor]))
         .unwrap();
     let doubled = df.vstack(&first).unwrap();
-    write(&d.join(name), &doubled, pairs(&d.join("g.parquet")));
+    write(
+        &d.join(name),
+        &doubled,
+        common::metadata(&d.join("g.parquet")),
+    );
 }
 
 #[test]
@@ -321,7 +318,7 @@ fn two_results_of_one_job_are_refused_by_every_reader() {
     write(
         &parts.join("part-x.parquet"),
         &first,
-        pairs(&d.join("g.parquet")),
+        common::metadata(&d.join("g.parquet")),
     );
     refused(
         &mountsweep(&["run", "g.toml", "--out", "p.parquet"], d),
@@ -344,7 +341,7 @@ fn two_results_of_one_job_are_refused_by_every_reader() {
     write(
         &d.join("s2.parquet"),
         &df.vstack(&last).unwrap(),
-        pairs(&d.join("s.parquet")),
+        common::metadata(&d.join("s.parquet")),
     );
     refused(
         &mountsweep(&["sensitivity", "s2.parquet", "--sweep", "s.toml"], d),
@@ -391,7 +388,11 @@ fn a_table_of_the_current_schema_without_a_column_is_refused_an_older_one_read()
     let d = dir.path();
     run(d, "g.toml", GRID, "g.parquet");
     let df = read(&d.join("g.parquet")).drop("heat_mount3_j").unwrap();
-    write(&d.join("cut.parquet"), &df, pairs(&d.join("g.parquet")));
+    write(
+        &d.join("cut.parquet"),
+        &df,
+        common::metadata(&d.join("g.parquet")),
+    );
     for args in [
         &["rank", "cut.parquet"][..],
         &["show", "cut.parquet"],
@@ -406,7 +407,11 @@ fn a_table_of_the_current_schema_without_a_column_is_refused_an_older_one_read()
     }
     // The same columns in a table that says it is of an earlier schema: read, the column
     // empty (as a table written before the column existed).
-    let older = with(pairs(&d.join("g.parquet")), "schema_version", Some("6"));
+    let older = with(
+        common::metadata(&d.join("g.parquet")),
+        "schema_version",
+        Some("6"),
+    );
     write(&d.join("old.parquet"), &df, older);
     let show = mountsweep(&["show", "old.parquet", "--json"], d);
     ok(&show);
@@ -468,7 +473,7 @@ fn a_flipped_bit_in_the_footer_or_a_page_is_an_error_never_a_changed_number() {
         .map(|v| v.map(|x| f64::from_bits(x.to_bits() ^ 1)))
         .collect();
     df.with_column(Column::new("heat_j".into(), heat)).unwrap();
-    let kept = pairs(&d.join("g.parquet"));
+    let kept = common::metadata(&d.join("g.parquet"));
     let mut changed = df.clone();
     ParquetWriter::new(File::create(d.join("changed.parquet")).unwrap())
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(kept.clone())))
@@ -515,7 +520,7 @@ fn the_kept_model_is_checked_against_the_fingerprint() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     run(d, "g.toml", GRID, "g.parquet");
-    let kept = pairs(&d.join("g.parquet"));
+    let kept = common::metadata(&d.join("g.parquet"));
     let model = kept
         .iter()
         .find(|(k, _)| k == "model_toml")
@@ -546,7 +551,7 @@ fn swapped(d: &Path, column: &str, i: usize, j: usize, to: &str) {
     let mut values: Vec<Option<u64>> = df.column(column).unwrap().u64().unwrap().iter().collect();
     values.swap(i, j);
     df.with_column(Column::new(column.into(), values)).unwrap();
-    write(&d.join(to), &df, pairs(&d.join("s.parquet")));
+    write(&d.join(to), &df, common::metadata(&d.join("s.parquet")));
 }
 
 #[test]

@@ -84,16 +84,26 @@ pub enum Failure {
     Closed,
 }
 
-/// A results table read whole and checked for a command that looks at it (`rank`, `show`);
-/// a missing, unreadable or damaged file is bad input.
+/// A results table read whole and checked for a command that looks at it (`rank`, `show`),
+/// its rows that repeat another at the same place told on stderr; a missing, unreadable or
+/// damaged file is bad input.
 pub fn read_table(path: &std::path::Path) -> Result<mountsweep::sweep::store::Frame, Failure> {
     use mountsweep::sweep::store::{self, StoreError};
-    store::read_frame(path).map_err(|e| match e {
+    let frame = store::read_frame(path).map_err(|e| match e {
         StoreError::Io { path, source } => {
             Failure::BadInput(anyhow::anyhow!("cannot read {}: {source}", path.display()))
         }
         other => Failure::BadInput(other.into()),
-    })
+    })?;
+    if frame.duplicates > 0 {
+        note!(
+            "note: {}: {} rows repeat another row of the same job at the same place, and are \
+             counted once",
+            path.display(),
+            frame.duplicates
+        );
+    }
+    Ok(frame)
 }
 
 /// Writes to stdout and flushes, so a closed pipe is seen here and ends the command quietly.

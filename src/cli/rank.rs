@@ -124,14 +124,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map_err(bad)?;
     let path = &args.results;
     let frame = super::read_table(path)?;
-    if frame.duplicates > 0 {
-        note!(
-            "note: {}: {} rows repeat another row of the same job at the same place, and are \
-             counted once",
-            path.display(),
-            frame.duplicates
-        );
-    }
     let table = frame.df;
     let jobs = table.height();
     let sweep = match &args.sweep {

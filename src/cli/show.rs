@@ -61,14 +61,6 @@ pub fn run(args: Args) -> Result<(), Failure> {
         out!("{text}");
         return Ok(());
     }
-    if frame.duplicates > 0 {
-        note!(
-            "note: {}: {} rows repeat another row of the same job at the same place, and are \
-             counted once",
-            path.display(),
-            frame.duplicates
-        );
-    }
     let contents = Contents::of(&frame.df, frame.hashed);
     if args.json {
         outln!("{}", json_of(path, &meta, &contents));

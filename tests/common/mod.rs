@@ -66,3 +66,19 @@ pub fn split(command: &str) -> Vec<String> {
     }
     out
 }
+
+/// mountsweep's key-value metadata of a Parquet file, without the Arrow schema the writer adds
+/// (which a copy must not carry over to a frame of other columns).
+pub fn metadata(path: &Path) -> Vec<(String, String)> {
+    let file = std::fs::File::open(path).unwrap();
+    polars_io::parquet::read::ParquetReader::new(file)
+        .get_metadata()
+        .unwrap()
+        .key_value_metadata()
+        .clone()
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|kv| !kv.key.starts_with("ARROW:"))
+        .map(|kv| (kv.key, kv.value.unwrap_or_default()))
+        .collect()
+}
