@@ -6,7 +6,6 @@ use std::fs::File;
 use std::path::Path;
 
 use polars::prelude::*;
-use polars_io::SerReader;
 use polars_io::parquet::write::{KeyValueMetadata, ParquetWriter};
 
 mod common;

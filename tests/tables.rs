@@ -11,7 +11,6 @@ use std::path::Path;
 use std::process::Output;
 
 use polars::prelude::*;
-use polars_io::SerReader;
 use polars_io::parquet::write::{
     KeyValueMetadata, ParquetWriter, StatisticsOptions, get_encodings,
 };
