@@ -64,6 +64,7 @@
 
 // The modules are public for the binary, the tests and the benches, which reach into the
 // layers; they are not the library's API, which is the re-exports below.
+mod decode;
 #[doc(hidden)]
 pub mod explore;
 #[doc(hidden)]

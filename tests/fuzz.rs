@@ -568,6 +568,10 @@ fn judge(
         Some(0) if damage == (Damage::Rewritten { rehashed: true }) => None,
         Some(0) if got() == expected => None,
         Some(0) => Some("exit 0 with other numbers".into()),
+        _ if String::from_utf8_lossy(&out.stderr).contains("panicked") => Some(format!(
+            "a panic report: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )),
         Some(2) if !out.stderr.is_empty() => None,
         Some(2) => Some("exit 2 without a message".into()),
         code => Some(format!(
@@ -702,6 +706,89 @@ fn mutated_results_tables_are_read_unchanged_or_refused_never_a_crash() {
     assert!(
         failures.is_empty(),
         "{} outcomes were neither the original's numbers nor a refusal:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Damaged measured signals per kind of damage (a flipped bit, a cut) in a test run, each read
+/// by `analyze` and as a model's frame record by `simulate`.
+const SIGNAL_CASES: usize = 24;
+
+#[test]
+fn damaged_measured_signal_tables_are_read_or_refused_never_a_crash() {
+    use polars::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let n = 8192;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / 500.0).collect();
+    let z: Vec<f64> = t
+        .iter()
+        .map(|t| 1e-3 * (2.0 * std::f64::consts::PI * 6.0 * t).sin())
+        .collect();
+    let roll: Vec<f64> = t
+        .iter()
+        .map(|t| 1e-4 * (2.0 * std::f64::consts::PI * 9.0 * t).cos())
+        .collect();
+    let mut df = df!("t_s" => &t, "z0" => &z, "roll0" => &roll).unwrap();
+    polars_io::parquet::write::ParquetWriter::new(
+        std::fs::File::create(d.join("signal.parquet")).unwrap(),
+    )
+    .finish(&mut df)
+    .unwrap();
+    let model = "[solver]\nsteps = 400\n[spectral]\nenabled = false\n\
+        [excitation.frame]\nkind = \"file\"\n[excitation.frame.file]\npath = \"m.parquet\"\n";
+    std::fs::write(d.join("model.toml"), model).unwrap();
+    let analyze = [
+        "analyze",
+        "m.parquet",
+        "--fs",
+        "500",
+        "--nperseg",
+        "256",
+        "--json",
+    ];
+    let simulate = ["simulate", "--model", "model.toml", "--json"];
+    std::fs::copy(d.join("signal.parquet"), d.join("m.parquet")).unwrap();
+    for args in [&analyze[..], &simulate[..]] {
+        let out = binary(args, d);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?} on the undamaged signal: {out:?}"
+        );
+    }
+    let original = std::fs::read(d.join("signal.parquet")).unwrap();
+    let mut rng = Rng(0x7369_676e_616c | 1);
+    let mut failures = Vec::new();
+    for case in 0..SIGNAL_CASES * 2 {
+        let mut bytes = original.clone();
+        if case % 2 == 0 {
+            for _ in 0..1 + rng.below(3) {
+                let at = rng.below(bytes.len());
+                bytes[at] ^= 1 << rng.below(8);
+            }
+        } else {
+            bytes.truncate(rng.below(bytes.len()));
+        }
+        std::fs::write(d.join("m.parquet"), &bytes).unwrap();
+        for args in [&analyze[..], &simulate[..]] {
+            let out = binary(args, d);
+            let err = String::from_utf8_lossy(&out.stderr);
+            let placed = err.contains("m.parquet");
+            match out.status.code() {
+                Some(0 | 2) if err.contains("panicked") => {
+                    failures.push(format!("case {case}, {}: a panic report: {err}", args[0]))
+                }
+                Some(0) => {}
+                Some(2) if placed => {}
+                code => failures.push(format!("case {case}, {}: exit {code:?}: {err}", args[0])),
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} damaged signals ended otherwise than read or refused naming the file:\n{}",
         failures.len(),
         failures.join("\n")
     );

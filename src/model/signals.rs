@@ -157,8 +157,8 @@ fn read_parquet(path: &Path) -> Result<Signals, SignalError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let df = ParquetReader::new(file)
-        .finish()
+    let df = crate::decode::guarded(|| ParquetReader::new(file).finish())
+        .ok_or_else(|| format("the file could not be decoded (damaged?)".into()))?
         .map_err(|e| format(format!("not a readable Parquet file: {e}")))?;
     let mut names = Vec::new();
     let mut columns = Vec::new();

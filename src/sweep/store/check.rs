@@ -10,7 +10,6 @@
 //! checksums would do part of this, but polars neither writes nor verifies them.
 
 use std::fs::File;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -129,7 +128,7 @@ pub(super) fn guarded<T>(
     path: &Path,
     read: impl FnOnce() -> Result<T, StoreError>,
 ) -> Result<T, StoreError> {
-    catch_unwind(AssertUnwindSafe(read)).unwrap_or_else(|_| {
+    crate::decode::guarded(read).unwrap_or_else(|| {
         Err(super::unreadable(
             path,
             "the file could not be decoded (damaged?)".into(),
