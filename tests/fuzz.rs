@@ -19,7 +19,8 @@
 //! `merge`, a resuming `run` and `sensitivity`, and each must exit 0 with the original's
 //! numbers or 2 with a message — never a panic (101), an abort (134) or a signal. A table that
 //! failed is kept as `tests/fixtures/fuzz/*.table.parquet`; `MOUNTSWEEP_FUZZ_TABLES` runs
-//! more cases.
+//! more cases. Measured signals in Parquet are damaged the same way (bits, cuts) and read by
+//! `analyze` and as a model's frame record; `*.signal.parquet` keeps those that panicked.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -758,9 +759,29 @@ fn damaged_measured_signal_tables_are_read_or_refused_never_a_crash() {
             "{args:?} on the undamaged signal: {out:?}"
         );
     }
+    let mut failures = Vec::new();
+    // A damaged trace that made polars' reader panic (a page longer than its bytes).
+    for e in std::fs::read_dir(fixtures()).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.ends_with(".signal.parquet") {
+            std::fs::copy(e.path(), d.join("k.parquet")).unwrap();
+            let args = ["analyze", "k.parquet", "--fs", "10000", "--nperseg", "256"];
+            let out = binary(&args, d);
+            let err = String::from_utf8_lossy(&out.stderr);
+            if out.status.code() != Some(2)
+                || err.contains("panicked")
+                || !err.contains("k.parquet")
+            {
+                failures.push(format!(
+                    "kept case {name}: exit {:?}: {err}",
+                    out.status.code()
+                ));
+            }
+        }
+    }
     let original = std::fs::read(d.join("signal.parquet")).unwrap();
     let mut rng = Rng(0x7369_676e_616c | 1);
-    let mut failures = Vec::new();
     for case in 0..SIGNAL_CASES * 2 {
         let mut bytes = original.clone();
         if case % 2 == 0 {
