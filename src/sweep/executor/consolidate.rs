@@ -14,23 +14,24 @@ use crate::sweep::store::{self, TableMeta};
 pub(super) fn consolidate(
     source: &Source<'_>,
     rows: &mut Vec<JobRow>,
-    copies: &[(u64, String)],
+    copies: &[(u64, u64)],
     out: &Path,
     param_keys: &[String],
     meta: &TableMeta,
     written_parts: &[PathBuf],
 ) -> Result<f64, RunError> {
-    let by_key: HashMap<&str, usize> = rows
+    // A key's rows stand at the place of its first job, where the run or the resume put it.
+    let by_place: HashMap<u64, usize> = rows
         .iter()
         .enumerate()
-        .map(|(i, r)| (r.job_key.as_str(), i))
+        .map(|(i, r)| (r.plan_index, i))
         .collect();
     let extra: Vec<JobRow> = copies
         .iter()
-        .map(|(id, key)| {
-            let mut row = rows[by_key[key.as_str()]].clone();
-            row.plan_index = index_of(source, *id);
-            row.sample_index = source.spec(*id).sample_index;
+        .map(|&(id, first)| {
+            let mut row = rows[by_place[&index_of(source, first)]].clone();
+            row.plan_index = index_of(source, id);
+            row.sample_index = source.spec(id).sample_index;
             row
         })
         .collect();

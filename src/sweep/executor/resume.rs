@@ -3,7 +3,9 @@
 //! written), and so the jobs left to run; and whether the table is
 //! already what the run would write.
 
-use super::keys::Keys;
+use std::collections::HashSet;
+
+use super::keys::{Keys, packed};
 use super::{RunError, RunOptions, Source};
 use crate::sweep::store::{self, Existing, OutputLock, StoreError, TableMeta};
 
@@ -40,12 +42,13 @@ pub(super) fn resume(
         store::remove_parts_for_fresh(out)?;
         store::Existing::default()
     } else {
-        store::existing(out, source.plan, &keys.wanted)?
+        store::existing(out, source.plan, &|key| keys.wanted(source, key))?
     };
+    let held: HashSet<u128> = existing.rows.keys().filter_map(|k| packed(k)).collect();
     let mut pending: Vec<u64> = keys
         .ids
         .iter()
-        .filter(|(key, _)| !existing.rows.contains_key(*key))
+        .filter(|(key, _)| !held.contains(*key))
         .map(|(_, &id)| id)
         .collect();
     pending.sort_unstable();

@@ -1055,12 +1055,12 @@ pub fn remove_parts_for_fresh(out: &Path) -> Result<(), StoreError> {
 /// Reads the output table and its parts for resume. Files of another model fingerprint, or
 /// of another program, are an error; rows of the same model from another plan are reused when
 /// their key is in this plan. Rows the run would not keep (of another plan, or of another
-/// shard: `wanted` is this run's share) are an error too, since rewriting the table would lose
-/// them.
+/// shard: `wanted` gives the place in the table of each job key of this run's share) are an
+/// error too, since rewriting the table would lose them.
 pub fn existing(
     out: &Path,
     plan: &Plan,
-    wanted: &HashMap<String, u64>,
+    wanted: &dyn Fn(&str) -> Option<u64>,
 ) -> Result<Existing, StoreError> {
     let keys = plan.param_keys();
     let mut found = Existing::default();
@@ -1086,8 +1086,8 @@ pub fn existing(
         }
         other_plan_rows += table.unread;
         for mut row in table.rows {
-            match wanted.get(&row.job_key) {
-                Some(&index) => {
+            match wanted(&row.job_key) {
+                Some(index) => {
                     if table.absent.is_empty() {
                         older.remove(&row.job_key);
                     } else {
