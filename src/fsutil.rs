@@ -85,6 +85,15 @@ pub fn open_lock(path: &Path) -> Result<File, LockFileError> {
     ))
 }
 
+/// Whether the name `path` still stands for the open `file`: a lock taken on a file that its
+/// last holder removed in the meantime is a lock on nothing.
+pub fn still_named(path: &Path, file: &File) -> bool {
+    match (std::fs::symlink_metadata(path), file.metadata()) {
+        (Ok(named), Ok(opened)) => same_file(&named, &opened),
+        _ => false,
+    }
+}
+
 /// Creates the temporary file `path` (a name of this process's own, `.NAME.tmp-PID`) to
 /// write: whatever already stands under that name — a killed run's leftover under a reused
 /// process id, or a planted symlink — is removed (the name, never what a link points to)

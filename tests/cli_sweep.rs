@@ -826,7 +826,10 @@ fn a_rerun_with_nothing_to_do_reads_a_read_only_folder() {
     std::fs::create_dir_all(d.join("ro")).unwrap();
     let out = mountsweep(&["run", &file, "--out", "ro/t.parquet"], d);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    std::fs::remove_file(d.join("ro/.t.parquet.lock")).unwrap();
+    assert!(
+        !d.join("ro/.t.parquet.lock").exists(),
+        "a finished run's lock is gone"
+    );
     let ro = d.join("ro");
     let mut perms = std::fs::metadata(&ro).unwrap().permissions();
     std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);

@@ -71,8 +71,19 @@ fn run_refuses_a_lock_that_is_a_symlink_and_leaves_its_target_alone() {
         d,
     ));
     assert_eq!(read(&d.join("lk.parquet")).height(), 4);
-    let lock = std::fs::symlink_metadata(d.join(".lk.parquet.lock")).unwrap();
-    assert!(lock.file_type().is_file());
+    // A finished run lets its lock go and leaves no file beside its table; so does a merge.
+    assert!(std::fs::symlink_metadata(d.join(".lk.parquet.lock")).is_err());
+    ok(&mountsweep(
+        &["merge", "lk.parquet", "--out", "merged.parquet"],
+        d,
+    ));
+    assert!(std::fs::symlink_metadata(d.join(".merged.parquet.lock")).is_err());
+    let left: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "left beside the tables: {left:?}");
 }
 
 #[test]

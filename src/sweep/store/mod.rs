@@ -331,12 +331,28 @@ pub fn remove_stale_temporaries_of(out: &Path) {
     remove_stale_temporaries(&parts_dir(out), "");
 }
 
-/// The advisory lock of an output, held while a process writes it.
+/// The advisory lock of an output, held while a process writes it; its file is removed when
+/// the lock is let go.
 #[derive(Debug)]
 pub struct OutputLock {
-    _file: Option<File>,
+    /// The lock file and its name (None: the folder cannot be written, so nothing is held).
+    held: Option<(File, PathBuf)>,
     /// Whether the output's folder can be written (a read-only folder can still be read).
     pub writable: bool,
+}
+
+impl Drop for OutputLock {
+    /// Removes the lock's file while it is still held, so that a finished run leaves nothing
+    /// beside its table. A process that opened the file before it went and locks it after
+    /// finds its name gone and takes the lock anew ([`lock_output`]), so two processes never
+    /// hold two files of one name.
+    fn drop(&mut self) {
+        if let Some((file, path)) = &self.held
+            && fsutil::still_named(path, file)
+        {
+            let _ = std::fs::remove_file(path);
+        }
+    }
 }
 
 /// `dir/.name.lock` beside `out`.
@@ -348,10 +364,15 @@ pub fn lock_path(out: &Path) -> PathBuf {
     out.with_file_name(format!(".{name}.lock"))
 }
 
-/// Takes the output's lock, or says which process holds it. The lock file stays (removing it
-/// would let two processes lock two files of one name); the OS releases the lock when the
-/// holder exits or dies. A folder that cannot be written yields an unwritable lock: reading
-/// is still possible, writing is refused by the caller.
+/// How often a lock is taken anew when its file was removed by the holder that let it go
+/// between this process's open and its lock.
+const LOCK_RETRIES: usize = 8;
+
+/// Takes the output's lock, or says which process holds it. The OS releases the lock when the
+/// holder exits or dies; a holder that lets it go removes the file first ([`OutputLock`]), so
+/// a lock taken on a file whose name no longer stands for it is taken again. A folder that
+/// cannot be written yields an unwritable lock: reading is still possible, writing is refused
+/// by the caller.
 pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
     if out.is_dir() {
         return Err(StoreError::NotAFile {
@@ -360,6 +381,21 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
     }
     check_names(out)?;
     let path = lock_path(out);
+    for _ in 0..LOCK_RETRIES {
+        if let Some(lock) = try_lock_once(out, &path)? {
+            return Ok(lock);
+        }
+    }
+    Err(StoreError::LockNotPlain {
+        path: out.to_path_buf(),
+        lock: path,
+        what: "a lock file removed again each time it was locked".into(),
+    })
+}
+
+/// One attempt at [`lock_output`]: None when the file locked had been removed meanwhile.
+fn try_lock_once(out: &Path, path: &Path) -> Result<Option<OutputLock>, StoreError> {
+    let path = path.to_path_buf();
     // Never through a symlink, never truncated before it is held: a name planted there must
     // not make this process cut or write another file.
     let mut file = match fsutil::open_lock(&path) {
@@ -377,10 +413,10 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
                 std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::ReadOnlyFilesystem
             ) =>
         {
-            return Ok(OutputLock {
-                _file: None,
+            return Ok(Some(OutputLock {
+                held: None,
                 writable: false,
-            });
+            }));
         }
         Err(LockFileError::Io(source)) => return Err(StoreError::Unwritable { path, source }),
     };
@@ -405,6 +441,9 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
             return Err(StoreError::Unwritable { path, source });
         }
     }
+    if !fsutil::still_named(&path, &file) {
+        return Ok(None);
+    }
     // The file is a plain lock file this process holds: the PID replaces the last holder's.
     let written = file
         .set_len(0)
@@ -413,10 +452,10 @@ pub fn lock_output(out: &Path) -> Result<OutputLock, StoreError> {
     if let Err(source) = written {
         return Err(StoreError::Unwritable { path, source });
     }
-    Ok(OutputLock {
-        _file: Some(file),
+    Ok(Some(OutputLock {
+        held: Some((file, path)),
         writable: true,
-    })
+    }))
 }
 
 /// Refuses an output whose lock's name holds something other than a plain lock file
