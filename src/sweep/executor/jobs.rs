@@ -5,6 +5,8 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
+use super::clock::OwnTime;
+
 use crate::job::{self, JobOptions, Workspace};
 use crate::model::Model;
 use crate::sweep::plan::{JobSpec, Plan};
@@ -24,11 +26,21 @@ impl Worker {
     const MODELS: usize = 16;
 }
 
+/// The rows of a batch of jobs, and the CPU time of their physics.
+#[derive(Debug)]
+pub struct Batch {
+    /// A row per job, in the order the jobs were given.
+    pub rows: Vec<JobRow>,
+    /// The batch's thread's CPU time in the jobs' integration, observers and results (s;
+    /// None where the thread's clock cannot be read).
+    pub physics_cpu_s: Option<f64>,
+}
+
 /// Runs jobs of the plan together ([`job::run_jobs`]: jobs of one shape side by side in SIMD
 /// lanes), each design's model checked once while the worker keeps it; an invalid model
 /// becomes an `error` row, and a panic makes every job of the batch that panicked an `error`
 /// row. Rows in the order of `specs`.
-pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobRow> {
+pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Batch {
     let started = Instant::now();
     // Least recently used first: a design of this batch is moved to the end, or added there.
     for spec in specs {
@@ -58,9 +70,11 @@ pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobR
         .iter()
         .filter_map(|spec| model_of(spec).as_ref().ok().map(|m| (m, spec.seed)))
         .collect();
+    let physics = OwnTime::start();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         job::run_jobs(&runnable, JobOptions::default(), workspace)
     }));
+    let physics_cpu_s = physics.cpu_s();
     let elapsed = started.elapsed().as_secs_f64() / specs.len().max(1) as f64;
     let mut results = match outcome {
         Ok(results) => results.into_iter().map(Ok).collect::<Vec<_>>(),
@@ -76,7 +90,7 @@ pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobR
         }
     }
     .into_iter();
-    specs
+    let rows = specs
         .iter()
         .map(|spec| match model_of(spec) {
             Err(e) => JobRow::from_error(spec, e.clone(), 0.0),
@@ -85,5 +99,9 @@ pub fn run_jobs(plan: &Plan, specs: &[JobSpec], worker: &mut Worker) -> Vec<JobR
                 Err(e) => JobRow::from_error(spec, e, elapsed),
             },
         })
-        .collect()
+        .collect();
+    Batch {
+        rows,
+        physics_cpu_s,
+    }
 }

@@ -23,13 +23,14 @@ use super::row::JobRow;
 use super::store::{self, StoreError, TableMeta};
 use crate::simd::Simd;
 
+mod clock;
 mod consolidate;
 mod jobs;
 mod keys;
 mod resume;
 mod writer;
 
-pub use jobs::{Worker, run_jobs};
+pub use jobs::{Batch, Worker, run_jobs};
 
 /// The longest a finished job waits for others to share its part file.
 pub const PART_INTERVAL: Duration = Duration::from_millis(250);
@@ -179,14 +180,15 @@ pub struct RunSummary {
     /// Failed jobs in the whole table.
     pub failed_total: u64,
     pub wall_s: f64,
-    /// Sum of the jobs' own times (s).
+    /// The CPU time of the jobs' physics (s): each batch's integration, observers and results
+    /// by its thread's CPU clock (where the platform gives none, other than Linux with glibc:
+    /// the sum of the jobs' own wall times).
     pub compute_s: f64,
-    /// Time the engine spent on its own work (s): the wall time of making the job keys,
-    /// reading what the output holds, and writing the table (and removing the parts), and
-    /// the writing thread's CPU time for the parts, which are written while the jobs run on
-    /// every core, so that their wall time counts time the jobs held the writer's core (the
-    /// wall time there too where the platform gives no thread CPU clock: other than Linux
-    /// with glibc).
+    /// The CPU time of everything else the run did (s): the process's CPU time over the run
+    /// less [`compute_s`](Self::compute_s) — the job keys, the models, the rows, the parts,
+    /// reading what the output holds, the table, the threads' waits — so that the two add up
+    /// to the process's CPU time. Without the CPU clocks: the wall time of the keys, the
+    /// resume and the table, and the parts' writing.
     pub engine_s: f64,
     /// Rows reused from results of an earlier plan of the same model.
     pub reused_from_other_plans: usize,
@@ -341,6 +343,7 @@ pub fn run_specs(
 fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunError> {
     let plan = source.plan;
     let started = Instant::now();
+    let cpu_at_start = clock::process_cpu_s();
     let out = &options.out;
     let mut meta = TableMeta::of(plan, &format!("{}/{}", source.k, source.n));
     if source.listed.is_some() {
@@ -397,6 +400,10 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         )?;
     }
     drop(lock);
+    let (compute_s, engine_s) = match (cpu_at_start, clock::process_cpu_s(), ran.physics_cpu_s) {
+        (Some(start), Some(end), Some(physics)) => (physics, (end - start - physics).max(0.0)),
+        _ => (ran.compute_s, engine_s),
+    };
     Ok(RunSummary {
         out: out.clone(),
         jobs: share,
@@ -405,7 +412,7 @@ fn execute(source: &Source<'_>, options: &RunOptions) -> Result<RunSummary, RunE
         failed: ran.failed,
         failed_total: rows.iter().filter(|r| r.failed()).count() as u64,
         wall_s: started.elapsed().as_secs_f64(),
-        compute_s: ran.compute_s,
+        compute_s,
         engine_s,
         reused_from_other_plans: existing.reused_from_other_plans,
         older_rows: existing.older_rows,

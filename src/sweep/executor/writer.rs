@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::jobs::{Worker, run_jobs};
+use super::clock::OwnTime;
+use super::jobs::{Batch, Worker, run_jobs};
 use super::{MAX_THREADS, PART_INTERVAL, Progress, RunError, RunOptions, Source, index_of};
 use super::{batch_size, thread_pool};
 use crate::sweep::file::SeedScope;
@@ -19,16 +20,31 @@ use crate::sweep::row::JobRow;
 use crate::sweep::store::{self, StoreError, TableMeta};
 
 /// What the jobs of a run did.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(super) struct Ran {
     /// Jobs run and written.
     pub(super) ran: u64,
     /// Of them, those that failed.
     pub(super) failed: u64,
-    /// Sum of their own times (s).
+    /// Sum of their own wall times (s).
     pub(super) compute_s: f64,
+    /// The CPU time of their physics, every batch's by its thread's clock (s; None where
+    /// a thread's clock cannot be read).
+    pub(super) physics_cpu_s: Option<f64>,
     /// The writing thread's own time for the parts (s).
     pub(super) engine_s: f64,
+}
+
+impl Default for Ran {
+    fn default() -> Self {
+        Ran {
+            ran: 0,
+            failed: 0,
+            compute_s: 0.0,
+            physics_cpu_s: Some(0.0),
+            engine_s: 0.0,
+        }
+    }
 }
 
 impl Ran {
@@ -78,7 +94,7 @@ pub(super) fn run_pending(
     if source.plan.file.seed_scope == SeedScope::Common {
         batch_by_replicate(source, &mut pending, batch);
     }
-    let (tx, rx) = mpsc::channel::<Vec<JobRow>>();
+    let (tx, rx) = mpsc::channel::<Batch>();
     let stop = AtomicBool::new(false);
     let mut writer = PartWriter {
         dir: parts,
@@ -95,7 +111,7 @@ pub(super) fn run_pending(
         let mut last_part = Instant::now() - PART_INTERVAL;
         loop {
             let first = match rx.recv_timeout(Duration::from_secs(1)) {
-                Ok(rows) => rows,
+                Ok(batch) => batch,
                 Err(mpsc::RecvTimeoutError::Timeout) => {
                     if options.interrupted() {
                         stop.store(true, Ordering::Relaxed);
@@ -105,7 +121,8 @@ pub(super) fn run_pending(
                 }
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             };
-            let batch = gather(&rx, first, last_part + PART_INTERVAL);
+            let (batch, physics_cpu_s) = gather(&rx, first, last_part + PART_INTERVAL);
+            ran.physics_cpu_s = ran.physics_cpu_s.zip(physics_cpu_s).map(|(a, b)| a + b);
             let t = OwnTime::start();
             match writer.write(&batch) {
                 Ok(part) => written_parts.push(part),
@@ -153,7 +170,7 @@ fn fan_out(
     pending: &[u64],
     batch: usize,
     threads: usize,
-    tx: mpsc::Sender<Vec<JobRow>>,
+    tx: mpsc::Sender<Batch>,
     stop: &AtomicBool,
 ) {
     // One worker per pool thread, kept for the whole run: each thread's estimators serve all
@@ -169,8 +186,8 @@ fn fan_out(
         let specs: Vec<JobSpec> = indices.iter().map(|&i| source.spec(i)).collect();
         let thread = rayon::current_thread_index().expect("on the pool");
         let mut worker = workers[thread].lock().unwrap_or_else(|e| e.into_inner());
-        let rows = run_jobs(source.plan, &specs, &mut worker);
-        let failed = rows.iter().filter(|r| r.failed()).count() as u64;
+        let batch = run_jobs(source.plan, &specs, &mut worker);
+        let failed = batch.rows.iter().filter(|r| r.failed()).count() as u64;
         if failed > 0 {
             let n = failures.fetch_add(failed, Ordering::Relaxed) + failed;
             if options.max_fails.is_some_and(|m| n >= m) {
@@ -178,27 +195,35 @@ fn fan_out(
             }
         }
         // The receiver only goes away on a write error, which ends the run.
-        let _ = tx.send(rows);
+        let _ = tx.send(batch);
     });
 }
 
-/// `first` and the rows that arrive until `wait_until`, and those already waiting: rows that
-/// arrive within [`PART_INTERVAL`] of the previous part join this one, so short jobs on many
-/// threads do not cost one file each.
+/// The rows of `first` and of the batches that arrive until `wait_until`, and of those already
+/// waiting, with their physics' CPU time (None if a batch's was not read): rows that arrive
+/// within [`PART_INTERVAL`] of the previous part join this one, so short jobs on many threads
+/// do not cost one file each.
 fn gather(
-    rx: &mpsc::Receiver<Vec<JobRow>>,
-    first: Vec<JobRow>,
+    rx: &mpsc::Receiver<Batch>,
+    first: Batch,
     wait_until: Instant,
-) -> Vec<JobRow> {
-    let mut batch = first;
+) -> (Vec<JobRow>, Option<f64>) {
+    let mut physics_cpu_s = first.physics_cpu_s;
+    let mut rows = first.rows;
+    let mut add = |batch: Batch| {
+        physics_cpu_s = physics_cpu_s.zip(batch.physics_cpu_s).map(|(a, b)| a + b);
+        rows.extend(batch.rows);
+    };
     while let Some(left) = wait_until.checked_duration_since(Instant::now()) {
         match rx.recv_timeout(left) {
-            Ok(rows) => batch.extend(rows),
+            Ok(batch) => add(batch),
             Err(_) => break,
         }
     }
-    batch.extend(rx.try_iter().flatten());
-    batch
+    for batch in rx.try_iter() {
+        add(batch);
+    }
+    (rows, physics_cpu_s)
 }
 
 /// The name of a run's parts: the time and the process, so that runs never share one.
@@ -230,72 +255,5 @@ impl PartWriter<'_> {
         self.seq += 1;
         store::write_table(&part, rows, self.param_keys, self.meta, store::Kind::Part)?;
         Ok(part)
-    }
-}
-
-/// A stopwatch of the calling thread's own work: its CPU time where the platform gives it,
-/// else the wall time.
-struct OwnTime {
-    wall: Instant,
-    cpu_s: Option<f64>,
-}
-
-impl OwnTime {
-    /// Starts the stopwatch on the calling thread.
-    fn start() -> Self {
-        Self {
-            wall: Instant::now(),
-            cpu_s: thread_cpu_s(),
-        }
-    }
-
-    /// The calling thread's work since [`OwnTime::start`] (s); called on the thread that
-    /// started it.
-    fn elapsed_s(&self) -> f64 {
-        match (self.cpu_s, thread_cpu_s()) {
-            (Some(start), Some(now)) => now - start,
-            _ => self.wall.elapsed().as_secs_f64(),
-        }
-    }
-}
-
-/// The calling thread's CPU time (s).
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn thread_cpu_s() -> Option<f64> {
-    let mut t = std::mem::MaybeUninit::<libc::timespec>::uninit();
-    // SAFETY: clock_gettime writes the timespec it is handed, and only that.
-    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, t.as_mut_ptr()) } != 0 {
-        return None;
-    }
-    // SAFETY: the call succeeded, so it wrote the whole timespec.
-    let t = unsafe { t.assume_init() };
-    Some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
-}
-
-/// None: no thread CPU clock is read here, and [`OwnTime`] falls back to the wall time.
-#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn thread_cpu_s() -> Option<f64> {
-    None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A part's time is the writing thread's work: time the thread does not run (here asleep;
-    /// the writer, when the jobs hold the cores, is runnable but not running) adds to the
-    /// wall time, not to its own. A check of the clock read, not of a preemption, which a
-    /// test cannot bring about reliably.
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    #[test]
-    fn own_time_leaves_out_the_time_a_thread_waits() {
-        let t = OwnTime::start();
-        std::thread::sleep(Duration::from_millis(200));
-        assert!(t.wall.elapsed() >= Duration::from_millis(200));
-        let own = t.elapsed_s();
-        assert!(
-            (0.0..0.05).contains(&own),
-            "{own} s of its own while asleep"
-        );
     }
 }
