@@ -8,6 +8,7 @@
 //!   ─▶ job: RK4 with the heat integrals as states, one observer set (flux statistics,
 //!      deformation, transmitted force, spectra), batches of jobs side by side in SIMD lanes
 //!   ─▶ job::JobResult ─▶ JSON / table / Parquet trace
+//! model ─▶ frequency (linearised: K*(ω), Z(ω), the response order by order) ─▶ orders report
 //!
 //! sweep file ─▶ sweep::Plan (a grid of axes, or sampled designs; seeds and keys from content)
 //!   ─▶ sweep::executor (rayon, one progress display) ─▶ sweep::store (Parquet parts, resume)
@@ -68,6 +69,8 @@
 pub mod explore;
 #[doc(hidden)]
 pub mod format;
+#[doc(hidden)]
+pub mod frequency;
 mod fsutil;
 #[doc(hidden)]
 pub mod job;
@@ -100,6 +103,12 @@ pub use job::{
     MotionStats, Status, Trace, TruckAudit, TruckModes, Workspace, run_batch, run_jobs, simulate,
 };
 pub use physics::modal::Modes;
+
+// Engine orders in the frequency domain: the linearised powertrain swept over speed.
+pub use frequency::orders::{
+    OrderCurve, OrderPoint, OrderReport, OrderRequest, OrdersError, Resonance, RpmGrid, Source,
+};
+pub use job::orders;
 pub use spectral::{CoherenceSummary, Conditioning};
 
 // Sweeps: a sweep file planned into jobs, run into a results table, and the table read back.

@@ -28,6 +28,7 @@ macro_rules! note {
 mod analyze;
 mod cluster;
 mod optimize;
+mod orders;
 mod rank;
 mod sensitivity;
 mod show;
@@ -48,6 +49,9 @@ enum Command {
     Simulate(simulate::Args),
     /// Partial coherence of measured signals: which input drives the output.
     Analyze(analyze::Args),
+    /// Engine orders against speed: the linearised powertrain's transmitted force, motion,
+    /// heat and isolation per order (peak amplitudes).
+    Orders(orders::Args),
     /// Count a sweep's jobs and estimate its CPU time.
     Plan(sweep::PlanArgs),
     /// Run a sweep on all cores into one Parquet table; resumes by default.
@@ -168,6 +172,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Analyze(args) => analyze::run(args),
+        Command::Orders(args) => orders::run(args),
         Command::Plan(args) => sweep::plan(args),
         Command::Run(args) => sweep::run(args),
         Command::Rank(args) => rank::run(args),

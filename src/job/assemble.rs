@@ -15,6 +15,7 @@ pub fn powertrain(model: &Model) -> Powertrain {
         mounts: model.mounts,
         engine: model.engine,
         torque: model.torque,
+        firing: model.firing.clone(),
         crank_axis: model.crank_axis,
     }
 }

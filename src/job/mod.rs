@@ -15,6 +15,7 @@
 
 pub mod assemble;
 mod observers;
+mod orders;
 mod result;
 pub(crate) mod stats;
 pub mod trace;
@@ -22,6 +23,7 @@ pub mod trace;
 use std::time::Instant;
 
 use observers::Observers;
+pub use orders::orders;
 pub use result::{EnergyAudit, HotMounts, JobResult, TruckAudit, TruckModes};
 
 pub use crate::job::stats::{Curves, FluxStats, MotionStats};
@@ -87,7 +89,8 @@ impl Workspace {
 
 /// What jobs must share to be advanced side by side: the step, the number of steps, the
 /// frame's shape, and whether the engine, the torque, the heat capacities, the temperature
-/// coupling and each mount's rotation are there — the branches of the step loop.
+/// coupling and each mount's rotation are there (and the firing torque's harmonics) — the
+/// branches of the step loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shape {
     dt_bits: u64,
@@ -95,6 +98,8 @@ pub struct Shape {
     frame: FrameShape,
     engine: bool,
     torque: bool,
+    /// The firing torque's number of harmonics, when it acts.
+    firing: Option<usize>,
     heating: bool,
     coupling: bool,
     /// Which mounts are inclined: an unrotated mount runs without any rotation arithmetic.
@@ -109,6 +114,7 @@ impl Shape {
             frame: model.frame.shape(),
             engine: model.engine.is_some(),
             torque: model.torque.is_some(),
+            firing: model.firing.as_ref().map(|f| f.harmonics.len()),
             heating: assemble::heating(model).is_some(),
             coupling: assemble::coupling(model).is_some(),
             oriented: model.mounts.map(|m| m.rotation.is_some()),

@@ -203,6 +203,15 @@ pub struct EngineFile {
     /// x; any length, normalised).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crank_axis: Option<Vec<f64>>,
+    /// Number of cylinders N of the inline engine, 4 or 6 (default: 4, the paper's): it sets
+    /// the firing order and the free inertial force (4: the second-order force; 6: none,
+    /// docs/physics.md §12).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cylinders: Option<u32>,
+    /// Strokes of the working cycle, 4 or 2 (default: 4): the engine fires at order 2N/strokes
+    /// of the crank, N·n/120 Hz for a four-stroke.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strokes: Option<u32>,
 }
 
 impl Default for EngineFile {
@@ -216,6 +225,8 @@ impl Default for EngineFile {
             force_point: vec![0.3, 0.0, 0.1],
             mounting_angle_deg: 0.0,
             crank_axis: None,
+            cylinders: None,
+            strokes: None,
         }
     }
 }
@@ -242,6 +253,18 @@ pub struct TorqueFile {
     pub gear_ratio: f64,
     /// Random modulation: the factor is 1 − modulation/2 + modulation·U (default: 0.1).
     pub modulation: f64,
+    /// Peak amplitude of the torque pulsation at the firing order about the crank axis (on the
+    /// roll coordinate, like the drive torque), T cos(k φ + φ_k) (default: 0 N m, none;
+    /// docs/physics.md §12).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firing_amplitude_nm: Option<f64>,
+    /// Phase φ_k of the firing pulsation against the crank's phase (default: 0 rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firing_phase_rad: Option<f64>,
+    /// Torque harmonics of any orders, rows [order, amplitude N m] or [order, amplitude N m,
+    /// phase rad] (default: none), beside the firing one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub harmonics: Option<Vec<Vec<f64>>>,
 }
 
 impl Default for TorqueFile {
@@ -252,6 +275,9 @@ impl Default for TorqueFile {
             final_drive: 3.83,
             gear_ratio: 1.0,
             modulation: 0.1,
+            firing_amplitude_nm: None,
+            firing_phase_rad: None,
+            harmonics: None,
         }
     }
 }

@@ -125,7 +125,15 @@ fn full_example() -> ModelFile {
         },
         engine: super::file::EngineFile {
             crank_axis: Some(vec![0.0; 3]),
+            cylinders: Some(4),
+            strokes: Some(4),
             ..super::file::EngineFile::default()
+        },
+        torque: super::file::TorqueFile {
+            firing_amplitude_nm: Some(0.0),
+            firing_phase_rad: Some(0.0),
+            harmonics: Some(vec![]),
+            ..super::file::TorqueFile::default()
         },
         thermal: Some(ThermalFile {
             alpha: PerMount::All(0.0),
@@ -191,7 +199,9 @@ pub fn unit(key: &str) -> &'static str {
         "speed_rpm" => "rpm",
         "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
         "mounting_angle_deg" | "angles_deg" | "alpha_deg" | "beta_deg" | "gamma_deg" => "°",
-        "engine_torque" => "N m",
+        "engine_torque" | "firing_amplitude_nm" => "N m",
+        "firing_phase_rad" => "rad",
+        "harmonics" => "[[order, N m, rad]]",
         "amplitude" | "amplitudes" => "m or rad",
         "sample_interval" | "dt" => "s",
         "frequencies_hz" => "Hz",

@@ -21,7 +21,7 @@ pub use check::SignalCache;
 pub use file::ModelFile;
 pub use presets::{PRESETS, preset};
 
-use crate::physics::engine::{DriveTorque, InertialForce};
+use crate::physics::engine::{DriveTorque, FiringTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
 use crate::physics::mounts::Mount;
 use crate::physics::thermal::Coupling;
@@ -102,6 +102,8 @@ pub struct Model {
     pub(crate) engine: Option<InertialForce>,
     /// The drive-torque reaction, when enabled.
     pub(crate) torque: Option<DriveTorque>,
+    /// The firing-torque pulsation, when the torque is enabled and a harmonic has an amplitude.
+    pub(crate) firing: Option<FiringTorque>,
     /// Direction of the crankshaft, a unit vector: the torque-roll axis is computed for it.
     pub(crate) crank_axis: [f64; 3],
     pub(crate) frame: FrameMotion,
@@ -148,6 +150,11 @@ impl Model {
     /// The drive-torque reaction, when enabled.
     pub fn torque(&self) -> Option<&DriveTorque> {
         self.torque.as_ref()
+    }
+
+    /// The firing-torque pulsation, when the torque is enabled and a harmonic has an amplitude.
+    pub fn firing(&self) -> Option<&FiringTorque> {
+        self.firing.as_ref()
     }
 
     /// How the frame moves.

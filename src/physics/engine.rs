@@ -1,5 +1,6 @@
 //! The engine's loads on the powertrain: the second-order inertial force of the reciprocating
-//! masses (paper eqs 28–29) and the drive-torque reaction (paper eq 30).
+//! masses (paper eqs 28–29), the drive-torque reaction (paper eq 30) and the firing-torque
+//! pulsation about the crank axis (docs/physics.md §12), and the orders they excite.
 
 use super::mounts::generalised_force;
 use crate::simd::{Real, cos, gather};
@@ -171,6 +172,106 @@ impl<V: Real> ForcesAhead<V> {
         }
         let (crank, accel) = (V::splat(self.crank_rad_s), V::splat(self.accel_rad_s2));
         (self.speed_rad_s, self.cos_2phase) = crank_at(crank, accel, t_s);
+    }
+}
+
+/// The order of the crank at which an engine of `cylinders` cylinders and `strokes` strokes
+/// fires: N/2 for a four-stroke (each cylinder fires every second turn, N·n/120 Hz), N for a
+/// two-stroke.
+pub fn firing_order(cylinders: u32, strokes: u32) -> f64 {
+    2.0 * f64::from(cylinders) / f64::from(strokes)
+}
+
+/// The order of the crank at which the second-order inertial force turns (it goes as cos 2φ).
+pub const INERTIAL_ORDER: f64 = 2.0;
+
+/// One harmonic of the torque pulsation, T cos(k φ(t) + φ_k) with φ the crank's phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueHarmonic<V = f64> {
+    /// The order k: multiples of the crank's turning frequency n/60 (1).
+    pub order: V,
+    /// The amplitude T (N m, peak).
+    pub amplitude_nm: V,
+    /// The phase φ_k against the crank's phase (rad).
+    pub phase_rad: V,
+}
+
+/// The torque pulsation of the firing (docs/physics.md §12), Σ_k T_k cos(k φ(t) + φ_k), on the
+/// roll coordinate where the drive torque acts, of one job or of several side by side. The
+/// crank turns as in [`InertialForce`]: φ(t) = ω₀t + αt²/2 in a run-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FiringTorque<V = f64> {
+    /// Crank speed ω₀ = 2π n / 60 (rad/s) at the start.
+    pub crank_rad_s: V,
+    /// The crank's acceleration (ω₁ − ω₀)/T (rad/s²), 0 at constant speed.
+    pub accel_rad_s2: V,
+    /// The harmonics, at least one; lanes side by side have as many each.
+    pub harmonics: Vec<TorqueHarmonic<V>>,
+}
+
+impl FiringTorque {
+    /// The pulsation of an engine at `speed_rpm` with `harmonics`.
+    pub fn new(speed_rpm: f64, harmonics: Vec<TorqueHarmonic>) -> Self {
+        Self {
+            crank_rad_s: 2.0 * std::f64::consts::PI * speed_rpm / 60.0,
+            accel_rad_s2: 0.0,
+            harmonics,
+        }
+    }
+
+    /// The same engine running up linearly to `to_rpm` over `duration_s`.
+    pub fn ramp_to(self, to_rpm: f64, duration_s: f64) -> Self {
+        let to = 2.0 * std::f64::consts::PI * to_rpm / 60.0;
+        Self {
+            accel_rad_s2: (to - self.crank_rad_s) / duration_s,
+            ..self
+        }
+    }
+}
+
+impl<V: Real> FiringTorque<V> {
+    /// The pulsations of several jobs, lane i from `jobs[i]` (padded with the last).
+    ///
+    /// # Panics
+    /// If the jobs' pulsations have different numbers of harmonics.
+    pub fn side_by_side(jobs: &[FiringTorque]) -> Self {
+        let count = jobs[0].harmonics.len();
+        assert!(
+            jobs.iter().all(|f| f.harmonics.len() == count),
+            "a batch's firing torques have as many harmonics"
+        );
+        let [crank_rad_s, accel_rad_s2] =
+            gather(jobs, |f: &FiringTorque| [f.crank_rad_s, f.accel_rad_s2]);
+        let harmonics = (0..count)
+            .map(|h| {
+                let [order, amplitude_nm, phase_rad] = gather(jobs, |f: &FiringTorque| {
+                    let t = &f.harmonics[h];
+                    [t.order, t.amplitude_nm, t.phase_rad]
+                });
+                TorqueHarmonic {
+                    order,
+                    amplitude_nm,
+                    phase_rad,
+                }
+            })
+            .collect();
+        Self {
+            crank_rad_s,
+            accel_rad_s2,
+            harmonics,
+        }
+    }
+
+    /// Σ_k T_k cos(k φ(t) + φ_k) at time `t_s` (N m).
+    #[inline(always)]
+    pub fn torque(&self, t_s: f64) -> V {
+        let t = V::splat(t_s);
+        let phase = self.crank_rad_s * t + self.accel_rad_s2 * (t * 0.5) * t;
+        let mut sum = V::splat(0.0);
+        for h in &self.harmonics {
+            sum = h.amplitude_nm.mul_add(cos(phase.mul_add(h.order, h.phase_rad)), sum);
+        }
+        sum
     }
 }
 

@@ -8,14 +8,14 @@
 //!
 //! Generic over [`Real`]: one job, or several of the same shape side by side.
 
-use super::engine::{DriveTorque, InertialForce};
+use super::engine::{DriveTorque, FiringTorque, InertialForce};
 use super::frame::FrameState;
 use super::mounts::{Mount, generalised_force};
 use crate::simd::{Real, gather};
 
 /// The powertrain as the equations of motion and the modal analysis take it: a rigid body on
 /// four mounts, with the loads that act on it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Powertrain {
     /// Mass M (kg).
     pub mass_kg: f64,
@@ -27,6 +27,8 @@ pub struct Powertrain {
     pub engine: Option<InertialForce>,
     /// The drive-torque reaction, when it acts.
     pub torque: Option<DriveTorque>,
+    /// The firing-torque pulsation on top of the drive torque, when it has an amplitude.
+    pub firing: Option<FiringTorque>,
     /// Direction of the crankshaft, a unit vector (default: x): the torque-roll axis is
     /// computed for it.
     pub crank_axis: [f64; 3],
@@ -44,6 +46,8 @@ pub struct Dynamics<V = f64> {
     pub engine: Option<InertialForce<V>>,
     /// The drive torque, when it acts.
     pub torque: Option<DriveTorque<V>>,
+    /// The firing-torque pulsation, added to the drive torque at every stage time.
+    pub firing: Option<FiringTorque<V>>,
 }
 
 /// The external loads at one stage: the engine's inertial force and the drive torque.
@@ -91,6 +95,7 @@ impl Dynamics {
             inv_inertia: [0, 1, 2].map(|r| [inv[(r, 0)], inv[(r, 1)], inv[(r, 2)]]),
             engine: powertrain.engine,
             torque: powertrain.torque,
+            firing: powertrain.firing.clone(),
         }
     }
 }
@@ -102,7 +107,8 @@ impl<V: Real> Dynamics<V> {
         assert!(
             jobs.iter()
                 .all(|d| d.engine.is_some() == jobs[0].engine.is_some()
-                    && d.torque.is_some() == jobs[0].torque.is_some()),
+                    && d.torque.is_some() == jobs[0].torque.is_some()
+                    && d.firing.is_some() == jobs[0].firing.is_some()),
             "a batch's jobs share their shape"
         );
         let [inv_mass] = gather(jobs, |d: &Dynamics| [d.inv_mass]);
@@ -128,6 +134,11 @@ impl<V: Real> Dynamics<V> {
             torque: jobs[0].torque.map(|_| {
                 let torques: Vec<DriveTorque> = jobs.iter().filter_map(|d| d.torque).collect();
                 DriveTorque::side_by_side(&torques)
+            }),
+            firing: jobs[0].firing.as_ref().map(|_| {
+                let firings: Vec<FiringTorque> =
+                    jobs.iter().filter_map(|d| d.firing.clone()).collect();
+                FiringTorque::side_by_side(&firings)
             }),
         }
     }

@@ -6,7 +6,7 @@
 //! (`heatmap`), and bars by category (`bars`). Each is written as `NAME.png` and `NAME.svg`,
 //! under a title and a subtitle line, on the one frame set-up of `chart`; the axes' ticks are
 //! chosen in `axis`, the legends placed in `legend`. The pictures of each command are drawn
-//! from those: `job` (simulate), `rank`, `sensitivity`.
+//! from those: `job` (simulate), `orders`, `rank`, `sensitivity`.
 
 mod axis;
 mod bars;
@@ -18,6 +18,7 @@ mod job;
 mod labels;
 mod legend;
 mod marks;
+mod orders;
 mod rank;
 mod sensitivity;
 
@@ -34,6 +35,7 @@ pub use heatmap::{Cell, HeatMap};
 pub use job::job_pictures;
 pub use labels::{key_label, quantity, setting, words};
 pub use marks::{Chart, Guide, Series};
+pub use orders::order_pictures;
 pub use rank::rank_pictures;
 pub use sensitivity::sensitivity_pictures;
 

@@ -390,6 +390,11 @@ impl<V: Real> Run<V> {
                             None => engine_force(dyn_, t_s),
                         };
                     }
+                    // The firing pulsation follows the crank through the step; the drive
+                    // torque's draw is held over it.
+                    if let Some(firing) = &dyn_.firing {
+                        loads.torque_nm = torque + firing.torque(t_s);
+                    }
                 }
                 if TRUCK {
                     stage_body[s] = if s == 0 {

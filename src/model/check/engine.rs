@@ -1,26 +1,24 @@
 //! `[engine]` and `[torque]`: the engine's second-order inertial force (a constant speed or a
-//! run-up) and the drive-torque reaction.
+//! run-up), the drive-torque reaction and the firing-torque pulsation.
 
 use super::Checker;
 use crate::model::file::{EngineFile, Speed, TorqueFile};
-use crate::physics::engine::{DriveTorque, InertialForce};
+use crate::physics::engine::{
+    DriveTorque, FiringTorque, InertialForce, TorqueHarmonic, firing_order,
+};
 
-/// The inertial force when `[engine]` is enabled; a run-up spans `duration_s` (s).
+/// The inline engines whose free inertial forces are written down (docs/physics.md §12).
+const CYLINDERS: [u32; 2] = [4, 6];
+
+/// The inertial force when `[engine]` is enabled and the engine has a free one (an inline
+/// four; an inline six has none); a run-up spans `duration_s` (s).
 pub(super) fn check_engine(
     c: &mut Checker,
     e: &EngineFile,
     duration_s: f64,
 ) -> Option<InertialForce> {
-    let (from, to) = match &e.speed_rpm {
-        Speed::Constant(n) => {
-            let n = c.non_negative("engine.speed_rpm", *n);
-            (n, n)
-        }
-        Speed::Ramp(v) => {
-            let [a, b] = c.vector("engine.speed_rpm", v, |x| x >= 0.0, "a speed ≥ 0 rpm");
-            (a, b)
-        }
-    };
+    let (cylinders, _) = check_layout(c, e);
+    let (from, to) = speeds(c, e);
     if e.enabled {
         for n in [from, to].into_iter().filter(|n| *n > 0.0) {
             c.plausible("engine.speed_rpm", "engine.speed_rpm", n);
@@ -34,7 +32,8 @@ pub(super) fn check_engine(
     let ratio = c.non_negative("engine.rod_ratio", e.rod_ratio);
     let point = c.vector("engine.force_point", &e.force_point, |_| true, "a number");
     let angle = c.finite("engine.mounting_angle_deg", e.mounting_angle_deg);
-    e.enabled.then(|| {
+    // An inline six's first and second orders balance: it has no free force.
+    (e.enabled && cylinders == 4).then(|| {
         let f = InertialForce::new(from, mass, radius, ratio, point, angle.to_radians());
         if to == from {
             f
@@ -42,6 +41,42 @@ pub(super) fn check_engine(
             f.ramp_to(to, duration_s)
         }
     })
+}
+
+/// `engine.cylinders` and `engine.strokes` (default: 4 and 4, the paper's engine).
+fn check_layout(c: &mut Checker, e: &EngineFile) -> (u32, u32) {
+    let cylinders = e.cylinders.unwrap_or(4);
+    if !CYLINDERS.contains(&cylinders) {
+        c.fail(
+            "engine.cylinders",
+            format!(
+                "expected 4 or 6 (an inline four or six; other layouts' free forces are not \
+                 modelled), got {cylinders}"
+            ),
+        );
+    }
+    let strokes = e.strokes.unwrap_or(4);
+    if strokes != 2 && strokes != 4 {
+        c.fail(
+            "engine.strokes",
+            format!("expected 2 or 4, got {strokes}"),
+        );
+    }
+    (cylinders, strokes)
+}
+
+/// The engine's speed at the start and at the end of the run (rpm).
+fn speeds(c: &mut Checker, e: &EngineFile) -> (f64, f64) {
+    match &e.speed_rpm {
+        Speed::Constant(n) => {
+            let n = c.non_negative("engine.speed_rpm", *n);
+            (n, n)
+        }
+        Speed::Ramp(v) => {
+            let [a, b] = c.vector("engine.speed_rpm", v, |x| x >= 0.0, "a speed ≥ 0 rpm");
+            (a, b)
+        }
+    }
 }
 
 /// `engine.crank_axis` as a unit vector: three finite numbers, not all zero (default: x).
@@ -60,6 +95,85 @@ pub(super) fn check_crank_axis(c: &mut Checker, e: &EngineFile) -> [f64; 3] {
         }
         [1.0, 0.0, 0.0]
     }
+}
+
+/// The firing-torque pulsation when `[torque]` is enabled and a harmonic has an amplitude:
+/// `torque.firing_amplitude_nm` at the firing order of the engine's layout, and the rows of
+/// `torque.harmonics`; it turns with the engine's speed (a run-up over `duration_s`, s).
+pub(super) fn check_firing(
+    c: &mut Checker,
+    e: &EngineFile,
+    t: &TorqueFile,
+    duration_s: f64,
+) -> Option<FiringTorque> {
+    let mut harmonics = Vec::new();
+    if let Some(amplitude) = t.firing_amplitude_nm {
+        let amplitude = c.non_negative("torque.firing_amplitude_nm", amplitude);
+        let phase = c.finite("torque.firing_phase_rad", t.firing_phase_rad.unwrap_or(0.0));
+        let (cylinders, strokes) = (e.cylinders.unwrap_or(4), e.strokes.unwrap_or(4));
+        harmonics.push(TorqueHarmonic {
+            order: firing_order(cylinders, strokes),
+            amplitude_nm: amplitude,
+            phase_rad: phase,
+        });
+    } else if t.firing_phase_rad.is_some() {
+        c.fail(
+            "torque.firing_phase_rad",
+            "a phase without `torque.firing_amplitude_nm`; give the amplitude too",
+        );
+    }
+    for (i, row) in t.harmonics.iter().flatten().enumerate() {
+        let key = "torque.harmonics";
+        let at = format!("row {}", i + 1);
+        if !(row.len() == 2 || row.len() == 3) || row.iter().any(|x| !x.is_finite()) {
+            c.fail(
+                key,
+                format!(
+                    "{at}: expected [order, amplitude N m] or [order, amplitude N m, phase \
+                     rad] of finite numbers, got {row:?}"
+                ),
+            );
+            continue;
+        }
+        if row[0] <= 0.0 || row[1] < 0.0 {
+            c.fail(
+                key,
+                format!("{at}: expected an order > 0 and an amplitude ≥ 0 N m, got {row:?}"),
+            );
+            continue;
+        }
+        if harmonics.iter().any(|h: &TorqueHarmonic| h.order == row[0]) {
+            c.fail(
+                key,
+                format!(
+                    "{at}: order {} is given twice (a row, or the firing order of \
+                     `torque.firing_amplitude_nm`); give each order once",
+                    row[0]
+                ),
+            );
+            continue;
+        }
+        harmonics.push(TorqueHarmonic {
+            order: row[0],
+            amplitude_nm: row[1],
+            phase_rad: row.get(2).copied().unwrap_or(0.0),
+        });
+    }
+    harmonics.retain(|h| h.amplitude_nm > 0.0);
+    if !t.enabled || harmonics.is_empty() {
+        return None;
+    }
+    let (from, to) = match &e.speed_rpm {
+        Speed::Constant(n) => (*n, *n),
+        Speed::Ramp(v) if v.len() == 2 => (v[0], v[1]),
+        Speed::Ramp(_) => return None,
+    };
+    let f = FiringTorque::new(from, harmonics);
+    Some(if to == from {
+        f
+    } else {
+        f.ramp_to(to, duration_s)
+    })
 }
 
 /// The drive-torque reaction when `[torque]` is enabled.

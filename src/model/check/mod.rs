@@ -44,6 +44,7 @@ impl ModelFile {
         let given_duration_s = self.solver.dt * self.solver.steps as f64;
         let engine = engine::check_engine(&mut c, &self.engine, given_duration_s);
         let torque = engine::check_torque(&mut c, &self.torque);
+        let firing = engine::check_firing(&mut c, &self.engine, &self.torque, given_duration_s);
         let crank_axis = engine::check_crank_axis(&mut c, &self.engine);
         let solver::Solver {
             dt_s,
@@ -103,6 +104,7 @@ impl ModelFile {
             mounts,
             engine,
             torque,
+            firing,
             crank_axis,
             frame,
             dt_s,
