@@ -530,3 +530,21 @@ fn jobs_sharing_inputs_but_not_a_band_are_summarised_each_over_its_own() {
     let scalar = scalar_fingerprints(&jobs);
     assert_every_path_equals(&jobs, &scalar, "band edges");
 }
+
+/// The firing torque (docs/physics.md §12) in lanes: harmonics at several orders on an inline
+/// four (with its free force), a run-up among the jobs, and an inline six without one.
+#[test]
+fn firing_torque_in_lanes_equals_the_scalar_job_bit_for_bit() {
+    check_every_path(
+        "paper-classic",
+        &[
+            "torque.firing_amplitude_nm=300",
+            "torque.firing_phase_rad=0.4",
+            "torque.harmonics=[[1, 50, 0.3], [4, 80]]",
+        ],
+    );
+    check_every_path(
+        "paper-hydraulic",
+        &["engine.cylinders=6", "torque.firing_amplitude_nm=500"],
+    );
+}

@@ -93,9 +93,18 @@ fn summary(name: &str, r: &OrderReport) -> String {
         let sources: Vec<String> = curve
             .sources
             .iter()
-            .map(|s| serde_json::to_value(s).map(|v| v.as_str().unwrap_or("").replace('_', " ")).unwrap_or_default())
+            .map(|s| {
+                serde_json::to_value(s)
+                    .map(|v| v.as_str().unwrap_or("").replace('_', " "))
+                    .unwrap_or_default()
+            })
             .collect();
-        let _ = writeln!(out, "\norder {} ({})", mountsweep::format::short(curve.order, 6), sources.join(", "));
+        let _ = writeln!(
+            out,
+            "\norder {} ({})",
+            mountsweep::format::short(curve.order, 6),
+            sources.join(", ")
+        );
         for res in &curve.resonances {
             let _ = writeln!(
                 out,
@@ -107,7 +116,8 @@ fn summary(name: &str, r: &OrderReport) -> String {
             out,
             "     rpm      f Hz   frame F N      Fx N       Fy N       Fz N     heat W  F isol.  M isol."
         );
-        let ratio = |x: Option<f64>| x.map_or_else(|| "       -".to_string(), |x| format!("{x:>8.3}"));
+        let ratio =
+            |x: Option<f64>| x.map_or_else(|| "       -".to_string(), |x| format!("{x:>8.3}"));
         for p in &curve.points {
             let _ = writeln!(
                 out,

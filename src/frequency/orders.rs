@@ -67,7 +67,12 @@ impl RpmGrid {
         let [lo, hi, n] = parts[..] else {
             return Err(bad("expected three parts separated by `:`"));
         };
-        let speed = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0);
+        let speed = |s: &str| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x > 0.0)
+        };
         let (Some(lo), Some(hi)) = (speed(lo), speed(hi)) else {
             return Err(bad("LO and HI must be speeds > 0 rpm"));
         };
@@ -92,7 +97,13 @@ impl RpmGrid {
         }
         let step = (self.hi - self.lo) / (self.n - 1) as f64;
         (0..self.n)
-            .map(|i| if i + 1 == self.n { self.hi } else { self.lo + step * i as f64 })
+            .map(|i| {
+                if i + 1 == self.n {
+                    self.hi
+                } else {
+                    self.lo + step * i as f64
+                }
+            })
             .collect()
     }
 
@@ -160,7 +171,10 @@ fn order_loads(powertrain: &Powertrain) -> Vec<OrderLoad> {
 
 /// The index of `order`'s load in `loads`, a new empty one when it has none yet.
 fn slot(loads: &mut Vec<OrderLoad>, order: f64) -> usize {
-    if let Some(i) = loads.iter().position(|l| (l.order - order).abs() < SAME_ORDER) {
+    if let Some(i) = loads
+        .iter()
+        .position(|l| (l.order - order).abs() < SAME_ORDER)
+    {
         return i;
     }
     loads.push(OrderLoad {
@@ -299,7 +313,12 @@ pub fn sweep(powertrain: &Powertrain, request: &OrderRequest) -> Result<OrderRep
                     rpm,
                     source,
                 })?;
-            points.push(OrderPoint::of(rpm, omega / (2.0 * std::f64::consts::PI), &f, &r));
+            points.push(OrderPoint::of(
+                rpm,
+                omega / (2.0 * std::f64::consts::PI),
+                &f,
+                &r,
+            ));
         }
         let resonances = natural_frequencies_hz
             .iter()
@@ -416,7 +435,14 @@ mod tests {
         let g = RpmGrid::parse("500:2500:5").unwrap();
         assert_eq!(g.speeds(), vec![500.0, 1000.0, 1500.0, 2000.0, 2500.0]);
         assert_eq!(RpmGrid::parse("800:800:1").unwrap().speeds(), vec![800.0]);
-        for bad in ["500:2500", "0:100:3", "900:800:3", "500:900:1", "500:900:x", "a:900:3"] {
+        for bad in [
+            "500:2500",
+            "0:100:3",
+            "900:800:3",
+            "500:900:1",
+            "500:900:x",
+            "a:900:3",
+        ] {
             let e = RpmGrid::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with(&format!("--rpm {bad}: ")), "{e}");
         }

@@ -69,8 +69,9 @@ impl Linearised {
     /// Z(ω) (N/m, N, N m/rad) at `omega_rad_s` (rad/s).
     pub fn dynamic_stiffness(&self, omega_rad_s: f64) -> [[Complex; 6]; 6] {
         let w2 = omega_rad_s * omega_rad_s;
-        let mut z: [[Complex; 6]; 6] =
-            std::array::from_fn(|r| std::array::from_fn(|c| Complex::new(-w2 * self.mass[r][c], 0.0)));
+        let mut z: [[Complex; 6]; 6] = std::array::from_fn(|r| {
+            std::array::from_fn(|c| Complex::new(-w2 * self.mass[r][c], 0.0))
+        });
         for m in &self.mounts {
             for (row, law) in m.local_jacobian.iter().zip(&m.axes) {
                 let k = law.at(omega_rad_s);
@@ -177,7 +178,11 @@ mod tests {
         let x = Complex::new(f, 0.0) / k;
         assert!((r.displacement[2] - x).norm() < 1e-12 * x.norm());
         for k in [0, 1, 3, 4, 5] {
-            assert!(r.displacement[k].norm() < 1e-15, "{k}: {}", r.displacement[k]);
+            assert!(
+                r.displacement[k].norm() < 1e-15,
+                "{k}: {}",
+                r.displacement[k]
+            );
         }
         let transmitted = Complex::new(4.0 * 1.2e6, w * 4.0 * 620.0) * x;
         assert!((r.frame_wrench[2] - transmitted).norm() < 1e-9 * transmitted.norm());
@@ -198,9 +203,14 @@ mod tests {
         let r = lin.respond(w, &load).unwrap();
         let m = modal::mass_matrix(&p);
         for row in 0..6 {
-            let inertial: Complex = (0..6).map(|c| r.displacement[c] * (-w * w * m[(row, c)])).sum();
+            let inertial: Complex = (0..6)
+                .map(|c| r.displacement[c] * (-w * w * m[(row, c)]))
+                .sum();
             let residual = load[row] - r.frame_wrench[row] - inertial;
-            assert!(residual.norm() < 1e-9 * load[row].norm().max(1.0), "{row}: {residual}");
+            assert!(
+                residual.norm() < 1e-9 * load[row].norm().max(1.0),
+                "{row}: {residual}"
+            );
         }
     }
 }

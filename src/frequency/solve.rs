@@ -79,7 +79,10 @@ mod tests {
         for r in 0..6 {
             for col in 0..6 {
                 let (i, j) = (r as f64, col as f64);
-                a[r][col] = c((1.3 * i - 0.7 * j).sin() + if r == col { 3.0 } else { 0.0 }, 0.2 * (i * j).cos());
+                a[r][col] = c(
+                    (1.3 * i - 0.7 * j).sin() + if r == col { 3.0 } else { 0.0 },
+                    0.2 * (i * j).cos(),
+                );
             }
         }
         a[0][0] = c(0.0, 0.0);
@@ -87,7 +90,12 @@ mod tests {
         let b: [Complex; 6] = std::array::from_fn(|r| (0..6).map(|k| a[r][k] * x[k]).sum());
         let got = solve6(a, b).expect("regular");
         for k in 0..6 {
-            assert!((got[k] - x[k]).norm() < 1e-12, "{k}: {} vs {}", got[k], x[k]);
+            assert!(
+                (got[k] - x[k]).norm() < 1e-12,
+                "{k}: {} vs {}",
+                got[k],
+                x[k]
+            );
         }
     }
 

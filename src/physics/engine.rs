@@ -269,7 +269,9 @@ impl<V: Real> FiringTorque<V> {
         let phase = self.crank_rad_s * t + self.accel_rad_s2 * (t * 0.5) * t;
         let mut sum = V::splat(0.0);
         for h in &self.harmonics {
-            sum = h.amplitude_nm.mul_add(cos(phase.mul_add(h.order, h.phase_rad)), sum);
+            sum = h
+                .amplitude_nm
+                .mul_add(cos(phase.mul_add(h.order, h.phase_rad)), sum);
         }
         sum
     }

@@ -27,7 +27,11 @@ pub fn order_pictures(
             .map(|p| (p.rpm, p.frame_force_total_n))
             .filter(|p| p.1 > 0.0)
             .collect();
-        series.push(Series::line(format!("order {}", crate::format::short(curve.order, 4)), i, points));
+        series.push(Series::line(
+            format!("order {}", crate::format::short(curve.order, 4)),
+            i,
+            points,
+        ));
         let dots = resonance_dots(curve);
         if !dots.is_empty() {
             series.push(Series::marks("", Mark::BigDots, Colour::Cycle(i), dots));
@@ -69,9 +73,16 @@ fn resonance_dots(curve: &OrderCurve) -> Vec<(f64, f64)> {
         .resonances
         .iter()
         .filter_map(|r| {
-            let w = curve.points.windows(2).find(|w| w[0].rpm <= r.rpm && r.rpm <= w[1].rpm)?;
+            let w = curve
+                .points
+                .windows(2)
+                .find(|w| w[0].rpm <= r.rpm && r.rpm <= w[1].rpm)?;
             let (a, b) = (&w[0], &w[1]);
-            let t = if b.rpm > a.rpm { (r.rpm - a.rpm) / (b.rpm - a.rpm) } else { 0.0 };
+            let t = if b.rpm > a.rpm {
+                (r.rpm - a.rpm) / (b.rpm - a.rpm)
+            } else {
+                0.0
+            };
             let f = a.frame_force_total_n + t * (b.frame_force_total_n - a.frame_force_total_n);
             (f > 0.0).then_some((r.rpm, f))
         })

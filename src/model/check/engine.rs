@@ -57,10 +57,7 @@ fn check_layout(c: &mut Checker, e: &EngineFile) -> (u32, u32) {
     }
     let strokes = e.strokes.unwrap_or(4);
     if strokes != 2 && strokes != 4 {
-        c.fail(
-            "engine.strokes",
-            format!("expected 2 or 4, got {strokes}"),
-        );
+        c.fail("engine.strokes", format!("expected 2 or 4, got {strokes}"));
     }
     (cylinders, strokes)
 }
