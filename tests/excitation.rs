@@ -421,3 +421,39 @@ fn a_measured_sine_gives_the_heat_of_the_sine_kind() {
         assert!(change.abs() < 1e-3, "{quantity}: {heat} vs {sine}");
     }
 }
+
+/// The firing torque in the time domain (docs/physics.md §12.1): the traced torque of an inline
+/// six in a run-up is Σ T_k cos(k φ(t) + φ_k) with φ = ω₀t + (ω₁ − ω₀)t²/(2T), on top of the
+/// drive torque (here without modulation), and the six has no free force.
+#[test]
+fn the_firing_torque_follows_the_crank_through_a_run_up() {
+    let model = model(&[
+        "engine.cylinders=6",
+        "engine.speed_rpm=[800, 2000]",
+        "torque.modulation=0",
+        "torque.firing_amplitude_nm=600",
+        "torque.firing_phase_rad=0.3",
+        "torque.harmonics=[[1.5, 100.0]]",
+        "solver.steps=20000",
+        "spectral.enabled=false",
+    ]);
+    let options = JobOptions {
+        trace_every: Some(7),
+        curves: false,
+    };
+    let r = job::simulate(&model, 3, options);
+    let cols = &r.trace.as_ref().unwrap().columns;
+    let duration = 20000.0 * 1e-4;
+    let (w0, w1) = (2.0 * PI * 800.0 / 60.0, 2.0 * PI * 2000.0 / 60.0);
+    let mean = -428.0 * 3.83;
+    for (s, &t) in cols[0].iter().enumerate() {
+        let phase = w0 * t + (w1 - w0) * t * t / (2.0 * duration);
+        let want = mean + 600.0 * (3.0 * phase + 0.3).cos() + 100.0 * (1.5 * phase).cos();
+        let got = cols[14][s];
+        assert!(
+            (got - want).abs() < 1e-9 * 2000.0,
+            "t = {t}: {got} vs {want}"
+        );
+        assert_eq!(cols[13][s], 0.0, "an inline six has no free force");
+    }
+}

@@ -77,6 +77,7 @@ fn full_example() -> ModelFile {
         y: Some(all.clone()),
         z: Some(all.clone()),
     };
+    let (engine, torque) = full_engine();
     ModelFile {
         mounts: MountsFile {
             angles_deg: Some(vec![0.0; 3]),
@@ -123,18 +124,8 @@ fn full_example() -> ModelFile {
                 ..FrameFile::default()
             },
         },
-        engine: super::file::EngineFile {
-            crank_axis: Some(vec![0.0; 3]),
-            cylinders: Some(4),
-            strokes: Some(4),
-            ..super::file::EngineFile::default()
-        },
-        torque: super::file::TorqueFile {
-            firing_amplitude_nm: Some(0.0),
-            firing_phase_rad: Some(0.0),
-            harmonics: Some(vec![]),
-            ..super::file::TorqueFile::default()
-        },
+        engine,
+        torque,
         thermal: Some(ThermalFile {
             alpha: PerMount::All(0.0),
             area: PerMount::All(0.0),
@@ -158,6 +149,23 @@ fn full_example() -> ModelFile {
         },
         ..ModelFile::default()
     }
+}
+
+/// The `[engine]` and `[torque]` tables with every optional key present.
+fn full_engine() -> (super::file::EngineFile, super::file::TorqueFile) {
+    let engine = super::file::EngineFile {
+        crank_axis: Some(vec![0.0; 3]),
+        cylinders: Some(4),
+        strokes: Some(4),
+        ..super::file::EngineFile::default()
+    };
+    let torque = super::file::TorqueFile {
+        firing_amplitude_nm: Some(0.0),
+        firing_phase_rad: Some(0.0),
+        harmonics: Some(vec![]),
+        ..super::file::TorqueFile::default()
+    };
+    (engine, torque)
 }
 
 fn leaves(prefix: &str, value: &Value, out: &mut Vec<String>) {

@@ -195,6 +195,65 @@ mod tests {
     use super::super::testing::{fails_only, passes};
 
     #[test]
+    fn the_layout_sets_the_free_force_and_the_firing_order() {
+        let four = passes("[torque]\nfiring_amplitude_nm = 300.0");
+        assert!(four.engine.is_some());
+        let f = four.firing.expect("an amplitude gives a pulsation");
+        assert_eq!(
+            (f.harmonics[0].order, f.harmonics[0].amplitude_nm),
+            (2.0, 300.0)
+        );
+        let six = passes("[engine]\ncylinders = 6\n[torque]\nfiring_amplitude_nm = 300.0");
+        assert!(six.engine.is_none(), "an inline six has no free force");
+        assert_eq!(six.firing.unwrap().harmonics[0].order, 3.0);
+        let two =
+            passes("[engine]\ncylinders = 6\nstrokes = 2\n[torque]\nfiring_amplitude_nm = 1.0");
+        assert_eq!(two.firing.unwrap().harmonics[0].order, 6.0);
+        // No amplitude, or the torque off: no pulsation, today's model.
+        assert!(passes("").firing.is_none());
+        assert!(
+            passes("[torque]\nfiring_amplitude_nm = 0.0")
+                .firing
+                .is_none()
+        );
+        assert!(
+            passes("[torque]\nenabled = false\nfiring_amplitude_nm = 5.0")
+                .firing
+                .is_none()
+        );
+        let table = passes("[torque]\nharmonics = [[1.5, 20.0], [3, 40.0, 0.5]]");
+        let h = table.firing.unwrap().harmonics;
+        assert_eq!((h.len(), h[1].order, h[1].phase_rad), (2, 3.0, 0.5));
+    }
+
+    #[test]
+    fn bad_layouts_and_harmonics_name_their_key() {
+        fails_only(
+            "[engine]\ncylinders = 5",
+            "model.toml:2: `engine.cylinders`: expected 4 or 6 (an inline four or six; other \
+             layouts' free forces are not modelled), got 5",
+        );
+        fails_only(
+            "[engine]\nstrokes = 3",
+            "model.toml:2: `engine.strokes`: expected 2 or 4, got 3",
+        );
+        fails_only(
+            "[torque]\nfiring_amplitude_nm = -1.0",
+            "model.toml:2: `torque.firing_amplitude_nm`: expected a finite number ≥ 0, got -1",
+        );
+        fails_only(
+            "[torque]\nharmonics = [[2.0]]",
+            "model.toml:2: `torque.harmonics`: row 1: expected [order, amplitude N m] or \
+             [order, amplitude N m, phase rad] of finite numbers, got [2.0]",
+        );
+        fails_only(
+            "[torque]\nfiring_amplitude_nm = 3.0\nharmonics = [[2.0, 1.0]]",
+            "model.toml:3: `torque.harmonics`: row 1: order 2 is given twice (a row, or the \
+             firing order of `torque.firing_amplitude_nm`); give each order once",
+        );
+    }
+
+    #[test]
     fn the_crank_axis_is_a_direction_normalised() {
         assert_eq!(passes("").crank_axis, [1.0, 0.0, 0.0]);
         assert_eq!(
