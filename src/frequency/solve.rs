@@ -31,7 +31,8 @@ pub fn solve6(mut a: [[Complex; 6]; 6], mut b: [Complex; 6]) -> Result<[Complex;
             .map(|r| (r, a[r][col].norm()))
             .max_by(|x, y| x.1.total_cmp(&y.1))
             .expect("rows remain below the diagonal");
-        if !(pivot > PIVOT_FLOOR * scale) {
+        // A NaN pivot (a non-finite matrix) is as unusable as a vanishing one.
+        if pivot.is_nan() || pivot <= PIVOT_FLOOR * scale {
             return Err(Singular {
                 column: col,
                 pivot,
