@@ -90,15 +90,7 @@ fn summary(name: &str, r: &OrderReport) -> String {
         modes.join(", ")
     );
     for curve in &r.orders {
-        let sources: Vec<String> = curve
-            .sources
-            .iter()
-            .map(|s| {
-                serde_json::to_value(s)
-                    .map(|v| v.as_str().unwrap_or("").replace('_', " "))
-                    .unwrap_or_default()
-            })
-            .collect();
+        let sources: Vec<&str> = curve.sources.iter().map(|s| s.name()).collect();
         let _ = writeln!(
             out,
             "\norder {} ({})",

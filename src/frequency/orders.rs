@@ -123,6 +123,16 @@ pub enum Source {
     TorqueHarmonic,
 }
 
+impl Source {
+    /// The source in words.
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::InertialForce => "inertial force",
+            Source::TorqueHarmonic => "torque harmonic",
+        }
+    }
+}
+
 /// One order's loads: their generalised forces at a crank speed.
 #[derive(Debug, Clone, PartialEq)]
 struct OrderLoad {
