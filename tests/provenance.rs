@@ -213,7 +213,16 @@ fn round_trip(dir: &Path, base: &str, set: &str) {
 #[test]
 fn the_kept_model_reads_back_to_the_same_fingerprint_for_every_preset_and_set() {
     let dir = tempfile::tempdir().unwrap();
-    for preset in mountsweep::model::PRESETS {
+    // The presets whose mounts the time integration carries (the others are refused by a
+    // sweep until it does).
+    let kelvin = mountsweep::model::PRESETS.into_iter().filter(|p| {
+        let model = mountsweep::model::ModelSource::preset(p)
+            .unwrap()
+            .build()
+            .unwrap();
+        model.time_domain_problem().is_none()
+    });
+    for preset in kelvin {
         round_trip(dir.path(), preset, "");
         round_trip(dir.path(), preset, SET);
     }

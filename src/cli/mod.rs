@@ -26,6 +26,7 @@ macro_rules! note {
 }
 
 mod analyze;
+mod characterize;
 mod cluster;
 mod optimize;
 mod rank;
@@ -71,6 +72,9 @@ enum Command {
     Slurm(cluster::SlurmArgs),
     /// What a results table holds: its plan, rows, model and sweep file
     Show(show::Args),
+    /// One mount alone on a dynamic-stiffness rig: |K*| and loss angle over frequency and
+    /// amplitude.
+    Characterize(characterize::Args),
 }
 
 /// Why a command failed, and so its exit status.
@@ -176,5 +180,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Merge(args) => cluster::merge(args),
         Command::Slurm(args) => cluster::slurm(args),
         Command::Show(args) => show::run(args),
+        Command::Characterize(args) => characterize::run(args),
     }
 }

@@ -67,9 +67,26 @@ pub fn load(
     Ok((source, name))
 }
 
+/// Bad input when a mount of `model` is of a kind the time integration does not carry yet,
+/// named at the key that gave it: never a Kelvin job in its place.
+pub fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Result<(), Failure> {
+    match model.time_domain_problem() {
+        None => Ok(()),
+        Some((key, message)) => Err(Failure::BadInput(
+            mountsweep::model::ModelError::Invalid(vec![mountsweep::model::Problem {
+                place: source.place_of(&key),
+                key,
+                message,
+            }])
+            .into(),
+        )),
+    }
+}
+
 pub fn run(args: Args) -> Result<(), Failure> {
     let (source, name) = load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
     let model = source.build()?;
+    refuse_other_kinds(&source, &model)?;
     if args.print_model {
         let file = source.model_file()?;
         let text = toml::to_string(&file).map_err(|e| Failure::Failed(e.into()))?;

@@ -78,6 +78,22 @@ pub struct MountsFile {
     /// γ of every mount alone (°), over `angles_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gamma_deg: Option<f64>,
+    /// Every mount's kind (default: `kelvin`; docs/physics.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kind: Option<KindName>,
+    /// Every hydraulic mount's fluid (docs/physics.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hydraulic: Option<HydraulicFile>,
+    /// Maxwell branches along the axis [[kⱼ (N/m), τⱼ (s)], …], at most 8 (docs/physics.md
+    /// §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub branches: Option<Vec<Vec<f64>>>,
+    /// Maxwell: a loss factor η = Im K*/Re K* to fit branches to, one a decade.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loss_factor: Option<f64>,
+    /// Maxwell: the band [f_lo, f_hi] of `loss_factor` (default: [2, 100] Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -112,6 +128,11 @@ impl Default for MountsFile {
             alpha_deg: None,
             beta_deg: None,
             gamma_deg: None,
+            kind: None,
+            hydraulic: None,
+            branches: None,
+            loss_factor: None,
+            band_hz: None,
             x: None,
             y: None,
             z: None,
@@ -144,6 +165,93 @@ pub struct Coefficients {
     pub k1: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k2: Option<f64>,
+    /// Maxwell branches along the axis [[kⱼ (N/m), τⱼ (s)], …], at most 8 (docs/physics.md
+    /// §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub branches: Option<Vec<Vec<f64>>>,
+    /// Maxwell: a loss factor η = Im K*/Re K* to fit branches to, one a decade.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loss_factor: Option<f64>,
+    /// Maxwell: the band [f_lo, f_hi] of `loss_factor` (default: [2, 100] Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<Vec<f64>>,
+}
+
+/// A table's Maxwell keys (`branches`, `loss_factor`, `band_hz`), borrowed: the most specific
+/// table that gives `branches` or `loss_factor` wins (docs/physics.md §11).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prony<'a> {
+    pub branches: Option<&'a Vec<Vec<f64>>>,
+    pub loss_factor: Option<f64>,
+    pub band_hz: Option<&'a Vec<f64>>,
+}
+
+macro_rules! prony_of {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// This table's Maxwell keys.
+            pub fn prony(&self) -> Prony<'_> {
+                Prony {
+                    branches: self.branches.as_ref(),
+                    loss_factor: self.loss_factor,
+                    band_hz: self.band_hz.as_ref(),
+                }
+            }
+        }
+    )*};
+}
+
+prony_of!(MountsFile, MountOverride, Coefficients);
+
+/// A mount's kind, as the model file names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KindName {
+    Kelvin,
+    Maxwell,
+    Hydraulic,
+}
+
+/// `mounts.hydraulic`, `mounts.<n>.hydraulic`: a hydraulic mount's fluid, along its w axis
+/// (docs/physics.md §11); a mount's own key wins over everyone's, a key given by neither has
+/// the default written beside it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct HydraulicFile {
+    /// Effective piston area A_p (default: 5e-3 m²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub piston_area_m2: Option<f64>,
+    /// Upper chamber's compliance C₁ (default: A_p²/c₁ of the w axis, so that K(∞) = 2c₁;
+    /// m⁵/N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub upper_compliance_m5_n: Option<f64>,
+    /// Lower chamber's compliance C₂ (default: 2e-9 m⁵/N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_compliance_m5_n: Option<f64>,
+    /// Inertia of the fluid in the track I_t (default: 7.96e6 kg/m⁴).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track_inertia_kg_m4: Option<f64>,
+    /// Track resistance R_t, > 0 (default: 4.2e8 N s/m⁵).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track_resistance_n_s_m5: Option<f64>,
+    /// Quadratic track resistance R_q (default: 0 N s²/m⁸).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track_resistance_quadratic_n_s2_m8: Option<f64>,
+    /// Decoupler gap g_d from the plate's middle to a stop; 0: no decoupler (default: 0 m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoupler_gap_m: Option<f64>,
+    /// Decoupler plate area A_d (default: 1e-3 m²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoupler_area_m2: Option<f64>,
+    /// Inertia of the plate and the fluid it moves I_d (default: 1e4 kg/m⁴).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoupler_inertia_kg_m4: Option<f64>,
+    /// Decoupler resistance R_d (default: 8.8e6 N s/m⁵).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoupler_resistance_n_s_m5: Option<f64>,
+    /// Stiffness of the decoupler's stops k_s (default: 100/C₁ N/m⁵).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoupler_stop_stiffness_n_m5: Option<f64>,
 }
 
 /// One mount's overrides: for all its axes, or for one.
@@ -172,6 +280,22 @@ pub struct MountOverride {
     /// This mount's γ alone (°), over its `angles_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gamma_deg: Option<f64>,
+    /// This mount's kind, over `mounts.kind`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kind: Option<KindName>,
+    /// This mount's fluid, key by key over `mounts.hydraulic`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hydraulic: Option<HydraulicFile>,
+    /// Maxwell branches along the axis [[kⱼ (N/m), τⱼ (s)], …], at most 8 (docs/physics.md
+    /// §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub branches: Option<Vec<Vec<f64>>>,
+    /// Maxwell: a loss factor η = Im K*/Re K* to fit branches to, one a decade.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loss_factor: Option<f64>,
+    /// Maxwell: the band [f_lo, f_hi] of `loss_factor` (default: [2, 100] Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]

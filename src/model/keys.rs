@@ -10,7 +10,8 @@ use std::sync::OnceLock;
 use toml::{Table, Value};
 
 use super::file::{
-    Coefficients, FrameFile, ModelFile, MountOverride, MountsFile, PerMount, ThermalFile,
+    Coefficients, FrameFile, HydraulicFile, KindName, ModelFile, MountOverride, MountsFile,
+    PerMount, ThermalFile,
 };
 
 /// Every valid leaf key of a model file, sorted.
@@ -62,6 +63,22 @@ fn full_example() -> ModelFile {
         c3: Some(0.0),
         k1: Some(0.0),
         k2: Some(0.0),
+        branches: Some(vec![]),
+        loss_factor: Some(0.0),
+        band_hz: Some(vec![]),
+    };
+    let fluid = HydraulicFile {
+        piston_area_m2: Some(0.0),
+        upper_compliance_m5_n: Some(0.0),
+        lower_compliance_m5_n: Some(0.0),
+        track_inertia_kg_m4: Some(0.0),
+        track_resistance_n_s_m5: Some(0.0),
+        track_resistance_quadratic_n_s2_m8: Some(0.0),
+        decoupler_gap_m: Some(0.0),
+        decoupler_area_m2: Some(0.0),
+        decoupler_inertia_kg_m4: Some(0.0),
+        decoupler_resistance_n_s_m5: Some(0.0),
+        decoupler_stop_stiffness_n_m5: Some(0.0),
     };
     let mount = MountOverride {
         c1: Some(0.0),
@@ -73,6 +90,11 @@ fn full_example() -> ModelFile {
         alpha_deg: Some(0.0),
         beta_deg: Some(0.0),
         gamma_deg: Some(0.0),
+        kind: Some(KindName::Kelvin),
+        hydraulic: Some(fluid.clone()),
+        branches: Some(vec![]),
+        loss_factor: Some(0.0),
+        band_hz: Some(vec![]),
         x: Some(all.clone()),
         y: Some(all.clone()),
         z: Some(all.clone()),
@@ -83,6 +105,11 @@ fn full_example() -> ModelFile {
             alpha_deg: Some(0.0),
             beta_deg: Some(0.0),
             gamma_deg: Some(0.0),
+            kind: Some(KindName::Kelvin),
+            hydraulic: Some(fluid),
+            branches: Some(vec![]),
+            loss_factor: Some(0.0),
+            band_hz: Some(vec![]),
             x: Some(all.clone()),
             y: Some(all.clone()),
             z: Some(all),
@@ -212,6 +239,14 @@ pub fn unit(key: &str) -> &'static str {
         "gd_n0" => "m³",
         "highpass_hz" => "Hz",
         "x0" | "y0" | "z0" | "roll0" | "pitch0" | "yaw0" => "[[Hz, (m/s²)²/Hz or (rad/s²)²/Hz]]",
+        "branches" => "[[N/m, s]]",
+        "piston_area_m2" | "decoupler_area_m2" => "m²",
+        "upper_compliance_m5_n" | "lower_compliance_m5_n" => "m⁵/N",
+        "track_inertia_kg_m4" | "decoupler_inertia_kg_m4" => "kg/m⁴",
+        "track_resistance_n_s_m5" | "decoupler_resistance_n_s_m5" => "N s/m⁵",
+        "track_resistance_quadratic_n_s2_m8" => "N s²/m⁸",
+        "decoupler_gap_m" => "m",
+        "decoupler_stop_stiffness_n_m5" => "N/m⁵",
         _ => "",
     }
 }

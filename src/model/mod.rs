@@ -23,6 +23,7 @@ pub use presets::{PRESETS, preset};
 
 use crate::physics::engine::{DriveTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
+use crate::physics::kinds::{AxisElement, MountKind};
 use crate::physics::mounts::Mount;
 use crate::physics::thermal::Coupling;
 
@@ -98,6 +99,8 @@ pub struct Model {
     /// Inertia tensor about the centre of gravity (kg m²), products entered with a minus sign.
     pub(crate) inertia_kg_m2: [[f64; 3]; 3],
     pub(crate) mounts: [Mount; 4],
+    /// Each mount's kind and its elements along its axes (docs/physics.md §11).
+    pub(crate) elements: [MountElements; 4],
     /// The engine's inertial force, when enabled.
     pub(crate) engine: Option<InertialForce>,
     /// The drive-torque reaction, when enabled.
@@ -138,6 +141,24 @@ impl Model {
     /// The four mounts: positions from the centre of gravity (m) and each axis' Kelvin law.
     pub fn mounts(&self) -> &[Mount; 4] {
         &self.mounts
+    }
+
+    /// Mount `i`'s kind and its elements along u, v, w (docs/physics.md §11), `i` in 0 … 3.
+    pub fn elements(&self, i: usize) -> &MountElements {
+        &self.elements[i]
+    }
+
+    /// Why a time-domain job cannot run this model, as (key, message): a mount of a kind the
+    /// step does not integrate yet. `None` for Kelvin mounts, today's model.
+    pub fn time_domain_problem(&self) -> Option<(String, String)> {
+        let e = self.elements.iter().find(|e| e.kind != MountKind::Kelvin)?;
+        Some((
+            e.kind_key.clone(),
+            format!(
+                "kind {} is supported by characterize; time-domain jobs on it are not yet",
+                e.kind.name()
+            ),
+        ))
     }
 
     /// The engine's inertial force, when enabled.
@@ -206,6 +227,16 @@ impl Model {
             ..self.clone()
         }
     }
+}
+
+/// One mount's kind and its elements along its axes u, v, w (docs/physics.md §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MountElements {
+    pub kind: MountKind,
+    /// The key that gave the kind (`mounts.2.kind`, or `mounts.kind` for the default too).
+    pub kind_key: String,
+    /// The elements along u, v, w: a Kelvin mount's are its [`Mount`] laws.
+    pub axes: [AxisElement; 3],
 }
 
 /// Convection of each mount (docs/physics.md §5).

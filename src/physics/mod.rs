@@ -5,6 +5,7 @@ pub mod engine;
 pub mod eom;
 pub mod excitation;
 pub mod frame;
+pub mod kinds;
 pub mod measured;
 pub mod modal;
 pub mod mounts;

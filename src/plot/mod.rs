@@ -6,10 +6,11 @@
 //! (`heatmap`), and bars by category (`bars`). Each is written as `NAME.png` and `NAME.svg`,
 //! under a title and a subtitle line, on the one frame set-up of `chart`; the axes' ticks are
 //! chosen in `axis`, the legends placed in `legend`. The pictures of each command are drawn
-//! from those: `job` (simulate), `rank`, `sensitivity`.
+//! from those: `job` (simulate), `rank`, `sensitivity`, `characterize`.
 
 mod axis;
 mod bars;
+mod characterize;
 mod chart;
 mod colours;
 mod glyphs;
@@ -28,6 +29,7 @@ use plotters::prelude::*;
 
 pub use axis::{linear_ticks, log_ticks, spans_decades};
 pub use bars::{Bar, BarChart};
+pub use characterize::characterize_pictures;
 pub use colours::Colour;
 pub use glyphs::Mark;
 pub use heatmap::{Cell, HeatMap};

@@ -7,6 +7,7 @@ mod body;
 mod coupling;
 mod engine;
 mod frame;
+mod kinds;
 mod mounts;
 mod plausible;
 mod psd;
@@ -40,6 +41,7 @@ impl ModelFile {
 
         let (mass_kg, inertia_kg_m2) = body::check_body(&mut c, &self.body);
         let mounts = mounts::check_mounts(&mut c, &self.mounts);
+        let elements = kinds::check_kinds(&mut c, &self.mounts, &mounts);
         // The run-up spans the run as given, before the solver's numbers are checked.
         let given_duration_s = self.solver.dt * self.solver.steps as f64;
         let engine = engine::check_engine(&mut c, &self.engine, given_duration_s);
@@ -101,6 +103,7 @@ impl ModelFile {
             mass_kg,
             inertia_kg_m2,
             mounts,
+            elements,
             engine,
             torque,
             crank_axis,

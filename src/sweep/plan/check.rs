@@ -59,7 +59,17 @@ pub(super) fn base_model(
     }
     if problems.is_empty() {
         match base.build_with(signals) {
-            Ok(model) => warnings.add(&base, &model),
+            Ok(model) => {
+                warnings.add(&base, &model);
+                // A mount kind the step does not integrate yet: refused, never run as Kelvin.
+                if let Some((key, message)) = model.time_domain_problem() {
+                    problems.push(Problem {
+                        place: base.place_of(&key),
+                        key,
+                        message,
+                    });
+                }
+            }
             Err(e) => {
                 for mut p in model_problem(e, file.place("set")) {
                     explain_swept(file, &mut p);
