@@ -201,7 +201,10 @@ fn the_decoupler_softens_small_amplitudes_and_locks_at_large_ones() {
             locked.norm()
         );
         // Nonlinear, yet settled: the work per cycle is the heat per cycle.
-        assert!((large.energy_per_cycle_j / large.heat_per_cycle_j - 1.0).abs() < 1e-3);
+        assert!(
+            (large.energy_per_cycle_j / large.heat_per_cycle_j - 1.0).abs() < 1e-3,
+            "{f} Hz: {large:?}"
+        );
     }
 }
 

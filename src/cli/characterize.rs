@@ -31,11 +31,11 @@ pub struct Args {
     /// Frequencies (Hz): a list `5,10,20`, or `LO:HI:N`, N frequencies evenly spaced on a log
     /// axis from LO to HI.
     #[arg(long = "freq-hz", value_name = "LIST|LO:HI:N", default_value = "1:200:50",
-          value_parser = frequencies)]
+          value_parser = frequencies, allow_hyphen_values = true)]
     freq_hz: List,
     /// Amplitudes X of the drive X sin 2πft (m), a list.
     #[arg(long = "amplitude-m", value_name = "LIST", default_value = "5e-5,5e-4,2e-3",
-          value_parser = amplitudes)]
+          value_parser = amplitudes, allow_hyphen_values = true)]
     amplitude_m: List,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long, conflicts_with = "csv")]

@@ -5,8 +5,9 @@
 //!
 //! The rule, one (X, f) at a time:
 //! - the step: a whole number N of steps per cycle, N ≥ [`MIN_STEPS_PER_CYCLE`], and h · r ≤
-//!   [`MAX_STEP_RATE`] for the element's fastest rate r (RK4 is stable to h r ≈ 2.8; a mode
-//!   that fast is one the drive moves quasi-statically);
+//!   [`MAX_STEP_RATE`] for the element's fastest rate r (RK4 is stable to h r ≈ 2.8, but at
+//!   h r = 1 it takes 1 % of a fast oscillation's energy a step, at 0.5 a fortieth of that:
+//!   the decoupler's stops ring at that rate when the plate strikes them);
 //! - settling: whole cycles lasting at least [`SETTLE_TIMES`] times the slowest decay time of
 //!   the element's states (a transient then has e⁻¹⁰ of its start left), at least
 //!   [`MIN_SETTLE_CYCLES`], at most [`MAX_SETTLE_CYCLES`];
@@ -24,7 +25,7 @@ use super::{AxisElement, Element, MAX_STATES, States};
 /// Fewest steps per cycle.
 pub const MIN_STEPS_PER_CYCLE: usize = 256;
 /// Largest step times the element's fastest rate.
-pub const MAX_STEP_RATE: f64 = 1.0;
+pub const MAX_STEP_RATE: f64 = 0.5;
 /// Settling lasts this many slowest decay times…
 pub const SETTLE_TIMES: f64 = 10.0;
 /// …and at least this many cycles…
