@@ -258,7 +258,7 @@ fn hydraulic(c: &mut Checker, m: &MountsFile, i: usize, rubber: KelvinLaw) -> Hy
         100.0 / upper,
         Positive,
     );
-    let decoupler = (gap > 0.0).then(|| Decoupler {
+    let decoupler = (gap > 0.0).then_some(Decoupler {
         gap_volume: gap * area,
         inertia,
         resistance,
