@@ -474,3 +474,41 @@ fn time_domain_jobs_refuse_other_kinds_rather_than_run_them_as_kelvin() {
     );
     assert!(!dir.path().join("t.parquet").exists());
 }
+
+#[test]
+fn a_printed_truck_preset_reads_back_to_the_same_mount() {
+    let dir = tempfile::tempdir().unwrap();
+    for preset in ["truck-hydraulic", "truck-rubber"] {
+        let printed = mountsweep(
+            &["simulate", "--preset", preset, "--print-model"],
+            dir.path(),
+        );
+        assert!(printed.status.success(), "{}", text(&printed.stderr));
+        let file = dir.path().join(format!("{preset}.toml"));
+        std::fs::write(&file, &printed.stdout).unwrap();
+        let test = [
+            "characterize",
+            "--mount",
+            "4",
+            "--freq-hz",
+            "9",
+            "--amplitude-m",
+            "1e-3",
+        ];
+        let from_file = mountsweep(
+            &[&test[..], &["--model", file.to_str().unwrap()]].concat(),
+            dir.path(),
+        );
+        let from_preset = mountsweep(&[&test[..], &["--preset", preset]].concat(), dir.path());
+        assert!(from_file.status.success(), "{}", text(&from_file.stderr));
+        // The table's first line names the model; the numbers are the same.
+        let numbers = |o: &std::process::Output| {
+            text(&o.stdout)
+                .lines()
+                .skip(1)
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(numbers(&from_file), numbers(&from_preset), "{preset}");
+    }
+}

@@ -69,7 +69,7 @@ pub fn load(
 
 /// Bad input when a mount of `model` is of a kind the time integration does not carry yet,
 /// named at the key that gave it: never a Kelvin job in its place.
-pub fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Result<(), Failure> {
+fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Result<(), Failure> {
     match model.time_domain_problem() {
         None => Ok(()),
         Some((key, message)) => Err(Failure::BadInput(
@@ -86,7 +86,6 @@ pub fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Re
 pub fn run(args: Args) -> Result<(), Failure> {
     let (source, name) = load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
     let model = source.build()?;
-    refuse_other_kinds(&source, &model)?;
     if args.print_model {
         let file = source.model_file()?;
         let text = toml::to_string(&file).map_err(|e| Failure::Failed(e.into()))?;
@@ -94,6 +93,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         outln!("{}", text.trim_end());
         return Ok(());
     }
+    refuse_other_kinds(&source, &model)?;
     if let Some(path) = &args.trace {
         check_writable(path)?;
     }

@@ -5,9 +5,11 @@
 //! flow Q_d beside the track until its swept volume V_d reaches the gap ± g_d A_d, where a stiff
 //! stop closes it.
 //!
-//!     C₁ ṗ₁ = A_p v − Q − Q_d,   C₂ ṗ₂ = Q + Q_d,   I_t Q̇ + R_t Q + R_q Q|Q| = p₁ − p₂,
-//!     I_d Q̇_d + R_d Q_d + k_s [ρ(V_d − V_g) − ρ(−V_d − V_g)] = p₁ − p₂,   V̇_d = Q_d,
-//!     f = f_Kelvin(d, v) + A_p p₁,
+//! ```text
+//! C₁ ṗ₁ = A_p v − Q − Q_d,   C₂ ṗ₂ = Q + Q_d,   I_t Q̇ + R_t Q + R_q Q|Q| = p₁ − p₂,
+//! I_d Q̇_d + R_d Q_d + k_s [ρ(V_d − V_g) − ρ(−V_d − V_g)] = p₁ − p₂,   V̇_d = Q_d,
+//! f = f_Kelvin(d, v) + A_p p₁,
+//! ```
 //!
 //! V_g = g_d A_d and ρ the [smoothed ramp](super::smooth_ramp) over a tenth of V_g. Pressures
 //! are relative to the static ones (cavitation is not modelled). States: [p₁, p₂, Q, Q_d, V_d].

@@ -310,6 +310,51 @@ mod tests {
     }
 
     #[test]
+    fn a_batch_of_axes_is_each_axis_bit_for_bit_fewer_branches_padded_with_none() {
+        use crate::simd::Lanes;
+        let three = Maxwell::new(
+            rubber(1.2e6, 0.0),
+            &fit_loss_factor(&rubber(1.2e6, 0.0), 0.1, [2.0, 100.0]).unwrap(),
+        );
+        let one = Maxwell::new(
+            rubber(4.0e5, 50.0),
+            &[Branch {
+                stiffness_n_m: 1e5,
+                tau_s: 0.02,
+            }],
+        );
+        let jobs = [three, one];
+        let batch = Maxwell::<Lanes<2>>::side_by_side(&jobs);
+        assert_eq!(batch.branches, 3);
+        let s: States<f64> = [120.0, -40.0, 7.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        // The one-branch lane carries its unused states at 0, as the step would.
+        let lanes: [Lanes<2>; MAX_STATES] =
+            std::array::from_fn(|k| Lanes::new([s[k], if k == 0 { s[k] } else { 0.0 }]));
+        let (d, v) = (Lanes::new([1e-3, 1e-3]), Lanes::new([0.04, 0.04]));
+        let rates = batch.rates(d, v, &lanes);
+        for (i, job) in jobs.iter().enumerate() {
+            let s = lanes.map(|x| x.0[i]);
+            let alone = job.rates(1e-3, 0.04, &s);
+            for k in 0..MAX_STATES {
+                assert_eq!(
+                    rates[k].0[i].to_bits(),
+                    alone[k].to_bits(),
+                    "lane {i} state {k}"
+                );
+            }
+            let f = batch.force(d, v, &lanes).0[i];
+            assert_eq!(f.to_bits(), job.force(1e-3, 0.04, &s).to_bits());
+            let p = batch.dissipation(d, v, &lanes).total().0[i];
+            assert_eq!(
+                p.to_bits(),
+                job.dissipation(1e-3, 0.04, &s).total().to_bits()
+            );
+            let e = batch.stored_energy(d, &lanes).0[i];
+            assert_eq!(e.to_bits(), job.stored_energy(1e-3, &s).to_bits());
+        }
+    }
+
+    #[test]
     fn the_work_in_is_the_heat_plus_the_stored_energy() {
         let m = Maxwell::new(
             rubber(1.0e6, 300.0),
