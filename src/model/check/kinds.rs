@@ -22,7 +22,7 @@ pub(super) fn check_kinds(
     m: &MountsFile,
     mounts: &[Mount; 4],
 ) -> [MountElements; 4] {
-    std::array::from_fn(|i| {
+    let elements = std::array::from_fn(|i| {
         let over = m.per_mount()[i].as_ref();
         let (name, kind_key) = match (over.and_then(|o| o.kind), m.kind) {
             (Some(k), _) => (k, format!("mounts.{}.kind", i + 1)),
@@ -47,7 +47,37 @@ pub(super) fn check_kinds(
             kind_key,
             axes,
         }
-    })
+    });
+    unused_tables(c, m, &elements);
+    elements
+}
+
+/// Warns of a hydraulic table on a mount of another kind: its keys change nothing (a sweep
+/// axis over one would sweep nothing).
+fn unused_tables(c: &mut Checker, m: &MountsFile, elements: &[MountElements; 4]) {
+    let is_hydraulic = |i: usize| elements[i].kind == MountKind::Hydraulic;
+    let mut unused = Vec::new();
+    if m.hydraulic.is_some() && !(0..4).any(is_hydraulic) {
+        unused.push(("mounts.hydraulic".to_string(), "no mount is".to_string()));
+    }
+    for (i, over) in m.per_mount().into_iter().enumerate() {
+        if over.as_ref().is_some_and(|o| o.hydraulic.is_some()) && !is_hydraulic(i) {
+            let kind = elements[i].kind.name();
+            unused.push((
+                format!("mounts.{}.hydraulic", i + 1),
+                format!("mount {} is {kind}, not", i + 1),
+            ));
+        }
+    }
+    for (key, why) in unused {
+        let w = (
+            key,
+            format!("{why} of kind hydraulic: these keys are not used (a warning)"),
+        );
+        if !c.implausible.contains(&w) {
+            c.implausible.push(w);
+        }
+    }
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -335,6 +365,28 @@ mod tests {
         assert!(fluid(0).decoupler.is_some() && fluid(1).decoupler.is_none());
         // C₁ by default gives the fluid the rubber's rate.
         assert!((fluid(1).piston_area.powi(2) / fluid(1).upper_compliance - 1.2e6).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_hydraulic_table_no_mount_uses_is_warned_of() {
+        assert_eq!(
+            super::super::testing::implausible(
+                "[mounts.hydraulic]\ntrack_inertia_kg_m4 = 1e7\n[mounts.2.hydraulic]\n\
+                 decoupler_gap_m = 1e-3"
+            ),
+            [
+                "model.toml:1: `mounts.hydraulic`: no mount is of kind hydraulic: these keys are \
+                 not used (a warning)",
+                "model.toml:3: `mounts.2.hydraulic`: mount 2 is kelvin, not of kind hydraulic: \
+                 these keys are not used (a warning)"
+            ]
+        );
+        assert!(
+            super::super::testing::implausible(
+                "[mounts.1]\nkind = \"hydraulic\"\n[mounts.hydraulic]\ntrack_inertia_kg_m4 = 1e7"
+            )
+            .is_empty()
+        );
     }
 
     #[test]
