@@ -67,6 +67,22 @@ pub fn load(
     Ok((source, name))
 }
 
+/// Bad input when a mount of `model` is of a kind the time integration does not carry yet,
+/// named at the key that gave it: never a Kelvin job in its place.
+fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Result<(), Failure> {
+    match model.time_domain_problem() {
+        None => Ok(()),
+        Some((key, message)) => Err(Failure::BadInput(
+            mountsweep::model::ModelError::Invalid(vec![mountsweep::model::Problem {
+                place: source.place_of(&key),
+                key,
+                message,
+            }])
+            .into(),
+        )),
+    }
+}
+
 pub fn run(args: Args) -> Result<(), Failure> {
     let (source, name) = load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
     let model = source.build()?;
@@ -77,6 +93,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         outln!("{}", text.trim_end());
         return Ok(());
     }
+    refuse_other_kinds(&source, &model)?;
     if let Some(path) = &args.trace {
         check_writable(path)?;
     }
