@@ -323,3 +323,102 @@ fn the_command_prints_json_csv_and_refuses_bad_input() {
         assert!(out.stdout.is_empty());
     }
 }
+
+/// K*(ω) of the hydraulic mount written out (docs/physics.md §11, decoupler locked):
+/// k_r + iωb_r + A_p² iωZ/(1 + iωC₁Z), Z = iωI_t + R_t + 1/(iωC₂), as (re, im).
+#[allow(clippy::too_many_arguments)]
+fn hydraulic_k(
+    w: f64,
+    kr: f64,
+    br: f64,
+    ap: f64,
+    c1: f64,
+    c2: f64,
+    it: f64,
+    rt: f64,
+) -> (f64, f64) {
+    let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
+    let div = |(a, b): (f64, f64), (c, d): (f64, f64)| {
+        let n = c * c + d * d;
+        ((a * c + b * d) / n, (b * c - a * d) / n)
+    };
+    // 1/(iωC₂) = −i/(ωC₂).
+    let z = (rt, w * it - 1.0 / (w * c2));
+    let iwz = mul((0.0, w), z);
+    let ratio = div(iwz, (1.0 - w * c1 * z.1, w * c1 * z.0));
+    (kr + ap * ap * ratio.0, w * br + ap * ap * ratio.1)
+}
+
+/// A hydraulic mount enters `orders` by its exact K*: at one speed, the response of
+/// `truck-hydraulic` equals that of Kelvin mounts whose vertical c₁ and k₁ are Re K* and
+/// Im K*/ω of the closed form there.
+#[test]
+fn a_hydraulic_mount_answers_an_order_with_its_closed_form_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let rpm = 1290.0;
+    let w = 2.0 * std::f64::consts::PI * 2.0 * rpm / 60.0;
+    // The preset's values (docs/physics.md §11): the paper's rubber, A_p = 5e-3 m²,
+    // C₁ = A_p²/c₁, C₂ = 2e-9 m⁵/N, I_t = 7.96e6 kg/m⁴, R_t = 4.2e8 N s/m⁵.
+    let ap = 5e-3;
+    let (re, im) = hydraulic_k(w, 1.2e6, 620.0, ap, ap * ap / 1.2e6, 2e-9, 7.96e6, 4.2e8);
+    let speed = format!("{rpm}:{rpm}:1");
+    let args = |extra: &[String]| {
+        let mut a: Vec<String> = ["orders", "--rpm", &speed, "--orders", "2", "--json"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        a.extend_from_slice(extra);
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let out = common::mountsweep(&a, dir.path());
+        assert!(out.status.success(), "{}", common::text(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (
+            j["orders"][0]["points"][0].clone(),
+            common::text(&out.stderr).to_string(),
+        )
+    };
+    let (hydraulic, notes) = run(args(&["--preset".into(), "truck-hydraulic".into()]));
+    assert!(
+        notes.contains("mount 1 hydraulic"),
+        "the kind is said: {notes}"
+    );
+    let (kelvin, _) = run(args(&[
+        "--set".into(),
+        format!("mounts.z.c1={re}"),
+        "--set".into(),
+        format!("mounts.z.k1={}", im / w),
+    ]));
+    let close = |a: &serde_json::Value, b: &serde_json::Value, what: &str| {
+        let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs().max(1e-30),
+            "{what}: {a} vs {b}"
+        );
+    };
+    for m in 0..4 {
+        for axis in 0..3 {
+            close(
+                &hydraulic["mount_force_n"][m][axis],
+                &kelvin["mount_force_n"][m][axis],
+                &format!("mount {} axis {axis}", m + 1),
+            );
+        }
+    }
+    close(&hydraulic["power_w"], &kelvin["power_w"], "power");
+    close(
+        &hydraulic["translation_m"][2],
+        &kelvin["translation_m"][2],
+        "bounce",
+    );
+    // And it differs from the rubber alone: at 43 Hz the fluid about doubles the stiffness,
+    // and so the force the mount passes on.
+    let (rubber, _) = run(args(&[]));
+    let (h, r) = (
+        hydraulic["mount_force_n"][0][2].as_f64().unwrap(),
+        rubber["mount_force_n"][0][2].as_f64().unwrap(),
+    );
+    assert!(h > 1.5 * r, "{h} N vs the rubber's {r} N");
+}

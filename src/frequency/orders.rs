@@ -302,10 +302,18 @@ impl OrderPoint {
     }
 }
 
-/// The order sweep of `powertrain` (linearised about q = 0) over `request`.
+/// The order sweep of `powertrain` (linearised about q = 0) on Kelvin mounts over `request`.
 pub fn sweep(powertrain: &Powertrain, request: &OrderRequest) -> Result<OrderReport, OrdersError> {
+    sweep_linearised(powertrain, &Linearised::of(powertrain), request)
+}
+
+/// The order sweep of `powertrain` over `request`, its mounts as `linear` has them.
+pub fn sweep_linearised(
+    powertrain: &Powertrain,
+    linear: &Linearised,
+    request: &OrderRequest,
+) -> Result<OrderReport, OrdersError> {
     let loads = chosen(order_loads(powertrain), request.orders.as_deref())?;
-    let linear = Linearised::of(powertrain);
     let natural_frequencies_hz = modal::modes(powertrain).frequencies_hz;
     let speeds = request.rpm.speeds();
     let (lo, hi) = request.rpm.range();

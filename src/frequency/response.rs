@@ -49,7 +49,17 @@ pub struct Response {
 }
 
 impl Linearised {
-    /// `powertrain` linearised about its rest position q = 0.
+    /// `powertrain` linearised about its rest position q = 0, its mounts of the kinds
+    /// `axes` gives (each mount's K* along u, v, w), in the powertrain's order.
+    pub fn with_axes(powertrain: &Powertrain, axes: &[[AxisStiffness; 3]]) -> Self {
+        let mut linear = Self::of(powertrain);
+        for (mount, axes) in linear.mounts.iter_mut().zip(axes) {
+            mount.axes = axes.clone();
+        }
+        linear
+    }
+
+    /// `powertrain` linearised about its rest position q = 0, on Kelvin mounts.
     pub fn of(powertrain: &Powertrain) -> Self {
         let m = modal::mass_matrix(powertrain);
         Self {

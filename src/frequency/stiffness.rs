@@ -8,10 +8,11 @@
 //! (Maxwell branches, a hydraulic chamber) enters as its own variant and nothing else changes.
 
 use super::Complex;
+use crate::physics::kinds::AxisElement;
 use crate::physics::mounts::{KelvinLaw, Mount};
 
 /// K*(ω) of one mount along one of its local axes, linearised about zero deformation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum AxisStiffness {
     /// The Kelvin law of docs/physics.md §2, linear part: K*(ω) = c₁ + iωk₁.
@@ -21,6 +22,10 @@ pub enum AxisStiffness {
         /// Linear damping k₁ (N s/m).
         k1_n_s_m: f64,
     },
+    /// A mount element with internal states (docs/physics.md §11), by its exact linear K*:
+    /// a Maxwell rubber's branches, a hydraulic mount's chambers and track with the decoupler
+    /// locked; c₂, c₃, k₂ and a quadratic track loss have no first-order term.
+    Element(Box<AxisElement>),
 }
 
 impl AxisStiffness {
@@ -39,13 +44,23 @@ impl AxisStiffness {
             AxisStiffness::Kelvin { c1_n_m, k1_n_s_m } => {
                 Complex::new(c1_n_m, omega_rad_s * k1_n_s_m)
             }
+            AxisStiffness::Element(ref element) => element.complex_stiffness(omega_rad_s),
         }
     }
 }
 
-/// K*(ω) of `mount` along its local axes u, v, w.
+/// K*(ω) of `mount` along its local axes u, v, w, a Kelvin mount's.
 pub fn of_mount(mount: &Mount) -> [AxisStiffness; 3] {
     mount.axes.each_ref().map(AxisStiffness::kelvin)
+}
+
+/// K*(ω) of an axis element of any kind: a Kelvin element as [`AxisStiffness::Kelvin`], so
+/// that a Kelvin model's response is the one [`of_mount`] gives.
+pub fn of_element(element: &AxisElement) -> AxisStiffness {
+    match element {
+        AxisElement::Kelvin(law) => AxisStiffness::kelvin(law),
+        other => AxisStiffness::Element(Box::new(other.clone())),
+    }
 }
 
 #[cfg(test)]

@@ -3,13 +3,21 @@
 //! that model said in the report's notes.
 
 use crate::frequency::orders::{self, OrderReport, OrderRequest, OrdersError};
+use crate::frequency::response::Linearised;
+use crate::frequency::stiffness::{self, AxisStiffness};
 use crate::job::assemble;
 use crate::model::Model;
 use crate::physics::excitation::FrameMotion;
+use crate::physics::kinds::MountKind;
 
 /// The order sweep of `model` over `request` (docs/physics.md §12).
 pub fn orders(model: &Model, request: &OrderRequest) -> Result<OrderReport, OrdersError> {
-    let mut report = orders::sweep(&assemble::powertrain(model), request)?;
+    let powertrain = assemble::powertrain(model);
+    let axes: Vec<[AxisStiffness; 3]> = (0..powertrain.mounts.len())
+        .map(|i| model.elements(i).axes.each_ref().map(stiffness::of_element))
+        .collect();
+    let linear = Linearised::with_axes(&powertrain, &axes);
+    let mut report = orders::sweep_linearised(&powertrain, &linear, request)?;
     report.notes = notes(model);
     Ok(report)
 }
@@ -35,6 +43,18 @@ fn notes(model: &Model) -> Vec<String> {
              and do not enter (K* = c1 + iωk1)"
                 .to_string(),
         );
+    }
+    let kinds: Vec<String> = (0..model.mounts.len())
+        .filter(|&i| model.elements(i).kind != MountKind::Kelvin)
+        .map(|i| format!("mount {} {}", i + 1, model.elements(i).kind.name()))
+        .collect();
+    if !kinds.is_empty() {
+        notes.push(format!(
+            "{}: each axis by its exact linear K* (docs/physics.md §11), a hydraulic mount's \
+             decoupler locked (amplitudes beyond its gap) and its quadratic track loss left \
+             out; the natural frequencies marked are those of the mounts' c1 alone",
+            kinds.join(", ")
+        ));
     }
     if model.torque.is_some_and(|t| t.mean_nm != 0.0) {
         notes.push(
