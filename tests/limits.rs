@@ -55,6 +55,11 @@ fn every_count_a_plan_multiplies_is_refused_beyond_the_limit_naming_its_key() {
             "reps.toml:2: `replicates`",
         ),
         (
+            "single",
+            format!("replicates = 4294967295\n{SHORT}"),
+            "single.toml:2: `replicates`: 1 design × 4294967295 replicates",
+        ),
+        (
             "axes",
             format!(
                 "{SHORT}{}{}",
@@ -102,7 +107,7 @@ fn every_count_a_plan_multiplies_is_refused_beyond_the_limit_naming_its_key() {
         assert!(started.elapsed() < Duration::from_secs(20), "{name}");
     }
     // A design matrix beyond the limit is refused, not written without end.
-    let random = format!("{}.toml", cases[2].0);
+    let random = format!("{}.toml", cases[3].0);
     refused(
         &mountsweep(&["plan", "--matrix", "m.csv", &random], d),
         &["`design.n`"],

@@ -105,9 +105,9 @@ fn fingerprint_of(file: &SweepFile, base: &ModelSource) -> Result<(String, Strin
 }
 
 /// The most jobs one plan may hold (2²² = 4 194 304), and the most a search's budget ×
-/// replicates or its finalists × validation seeds may make. A run makes every job key of its
-/// share at once and holds them and every finished row in memory until the table is written
-/// (about 2.5 KB a job), so this keeps the largest plan within about 10 GB, what a
+/// replicates or its finalists × validation seeds may make. A run holds every job key of its
+/// share (packed, about 50 bytes a job) and every finished row in memory until the table is
+/// written (about 2.5 KB a job), so this keeps the largest plan within about 10 GB, what a
 /// workstation holds: a size beyond it is refused at plan time, before any job runs, naming
 /// the key that made it.
 pub const MAX_JOBS: u64 = 1 << 22;
@@ -168,7 +168,10 @@ fn count_designs(
         (None, None) => {
             let product = radix.iter().try_fold(1u64, |acc, &n| acc.checked_mul(n));
             let lengths: Vec<String> = radix.iter().map(|n| n.to_string()).collect();
-            let what = format!("{} designs × {r} replicates", lengths.join(" × "));
+            let what = match lengths.len() {
+                0 => format!("1 design × {r} replicates"),
+                _ => format!("{} designs × {r} replicates", lengths.join(" × ")),
+            };
             (product.unwrap_or(u64::MAX), "axis", what)
         }
     };
