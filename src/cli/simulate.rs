@@ -305,6 +305,9 @@ fn summary(name: &str, r: &JobResult) -> String {
         s.push_str(&input_table(r, t_total));
     }
     s.push_str(&modes_table(r));
+    if let Some(at) = &r.modes.statics {
+        s.push_str(&static_table(at));
+    }
     if r.is_ok() {
         s.push_str(&mounts_table(r));
         if let Some(ambient) = r.ambient_c {
@@ -387,6 +390,47 @@ fn modes_table(r: &JobResult) -> String {
             s,
             "\ntruck with the powertrain, linearised: f (Hz) (damping ratio)\n  {}",
             listed.join(", ")
+        );
+    }
+    s
+}
+
+/// The static position the run and the modes are about (`[statics]`): q_s and each mount's
+/// static force along its own axes.
+fn static_table(at: &mountsweep::physics::statics::StaticPosition) -> String {
+    let mut s = String::new();
+    let q = &at.q;
+    let _ = writeln!(
+        s,
+        "\nstatic position                x           y           z"
+    );
+    let _ = writeln!(
+        s,
+        "  displacement (mm)     {:>11.4}{:>12.4}{:>12.4}",
+        q[0] * 1e3,
+        q[1] * 1e3,
+        q[2] * 1e3
+    );
+    let _ = writeln!(
+        s,
+        "  rotation (mrad)       {:>11.4}{:>12.4}{:>12.4}",
+        q[3] * 1e3,
+        q[4] * 1e3,
+        q[5] * 1e3
+    );
+    let _ = writeln!(
+        s,
+        "  static forces along each mount's own axes, as the frame receives them"
+    );
+    for (i, m) in at.mounts.iter().enumerate() {
+        let f = m.force_n;
+        let _ = writeln!(
+            s,
+            "  mount {} force (N)     {:>11}{:>12}{:>12}",
+            i + 1,
+            sci(f[0]),
+            sci(f[1]),
+            sci(f[2])
         );
     }
     s

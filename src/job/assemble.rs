@@ -16,6 +16,8 @@ pub fn powertrain(model: &Model) -> Powertrain {
         engine: model.engine,
         torque: model.torque,
         crank_axis: model.crank_axis,
+        statics: model.statics,
+        held_torque_nm: model.held_torque_nm,
     }
 }
 

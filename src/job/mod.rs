@@ -24,7 +24,7 @@ use std::time::Instant;
 use observers::Observers;
 pub use result::{EnergyAudit, HotMounts, JobResult, TruckAudit, TruckModes};
 
-pub use crate::job::stats::{Curves, FluxStats, MotionStats};
+pub use crate::job::stats::{Curves, FluxStats, MotionStats, SnubStats};
 pub use crate::job::trace::{TRACE_COLUMNS, Trace};
 use crate::model::Model;
 use crate::physics::eom::Dynamics;
@@ -87,7 +87,8 @@ impl Workspace {
 
 /// What jobs must share to be advanced side by side: the step, the number of steps, the
 /// frame's shape, and whether the engine, the torque, the heat capacities, the temperature
-/// coupling and each mount's rotation are there — the branches of the step loop.
+/// coupling, each mount's rotation and stops, and the static position are there — the
+/// branches of the step loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shape {
     dt_bits: u64,
@@ -99,6 +100,12 @@ pub struct Shape {
     coupling: bool,
     /// Which mounts are inclined: an unrotated mount runs without any rotation arithmetic.
     oriented: [bool; 4],
+    /// Which mounts have stops: a mount without runs without any stop arithmetic.
+    stops: [bool; 4],
+    /// Whether the mounts are preloaded about a static position, and whether it holds the
+    /// mean torque.
+    statics: bool,
+    held_torque: bool,
 }
 
 impl Shape {
@@ -112,6 +119,9 @@ impl Shape {
             heating: assemble::heating(model).is_some(),
             coupling: assemble::coupling(model).is_some(),
             oriented: model.mounts.map(|m| m.rotation.is_some()),
+            stops: model.mounts.map(|m| m.stops.is_some()),
+            statics: model.statics.is_some(),
+            held_torque: model.held_torque_nm.is_some(),
         }
     }
 }
@@ -310,6 +320,7 @@ fn batch<V: Real>(
         .any(|(i, (_, s))| jobs[..i].iter().any(|(_, t)| t == s));
     let mut observers = Observers::new(
         V::LANES,
+        model0.mounts.map(|m| m.stops.is_some()),
         estimators,
         std::mem::take(&mut workspace.scratch),
         seeds_repeat,

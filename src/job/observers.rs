@@ -1,7 +1,7 @@
 //! The one observer set of a batch: the flux and motion statistics of every lane side by side,
 //! a spectral estimator per job, and — on the scalar path — the trace and the curves.
 
-use crate::job::stats::{Curves, FluxStats, MotionStats};
+use crate::job::stats::{Curves, FluxStats, MotionStats, SnubStats};
 use crate::job::trace::Trace;
 use crate::simd::{Real, dispatch};
 use crate::spectral::welch::{Common, WelchMatrix, enlist, flush_together, hold_chunk, hold_each};
@@ -17,6 +17,8 @@ use super::JobOptions;
 pub(super) struct Observers<V> {
     flux: FluxStats<V>,
     motion: MotionStats<V>,
+    /// With stops on some mount: how they were hit.
+    snub: Option<SnubStats<V>>,
     spectral: Vec<Option<HeatCoherence>>,
     /// When every job's analysis is decimated alike: one anti-alias filter for all lanes, fed
     /// whole vectors (channel c of lane i at `c * LANES + i`), so that a group of the filter's
@@ -35,7 +37,7 @@ pub(super) struct Observers<V> {
     /// The coherence summary of each lane with an estimator, made for all of them together
     /// when the first lane is read.
     summaries: Option<Vec<Option<CoherenceSummary>>>,
-    retired: Vec<Option<(FluxStats, MotionStats)>>,
+    retired: Vec<Option<(FluxStats, MotionStats, Option<SnubStats>)>>,
     /// Of lane 0, on the scalar path.
     trace: Option<Trace>,
     curves: Option<Curves>,
@@ -45,6 +47,8 @@ pub(super) struct Observers<V> {
 pub(super) struct Seen {
     pub flux: FluxStats,
     pub motion: MotionStats,
+    /// With stops: how they were hit.
+    pub snub: Option<SnubStats>,
     pub coherence: Option<CoherenceSummary>,
     /// γ²(f) and the bin frequencies (Hz), when curves were asked for.
     pub spectra: Option<(Vec<f64>, Conditioning)>,
@@ -55,9 +59,11 @@ pub(super) struct Seen {
 impl<V: Real> Observers<V> {
     /// Observers for `lanes` lanes, with one estimator (or none) per job, flushing in
     /// `scratch`; `together`: the jobs may share inputs, so their estimators are fed together
-    /// when they are alike.
+    /// when they are alike; `stops`: which mounts have stops, whose hits are counted.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         lanes: usize,
+        stops: [bool; 4],
         estimators: Vec<Option<HeatCoherence>>,
         scratch: Scratch,
         together: bool,
@@ -106,6 +112,7 @@ impl<V: Real> Observers<V> {
         Self {
             flux: FluxStats::default(),
             motion: MotionStats::default(),
+            snub: stops.contains(&true).then(|| SnubStats::new(stops)),
             spectral: estimators,
             shared,
             gathered,
@@ -141,8 +148,10 @@ impl<V: Real> Observers<V> {
         });
         let finished = outcome.status == Status::Ok;
         let coherence = summaries[i].take().filter(|_| finished);
-        let (flux, motion) =
-            self.retired[i].unwrap_or_else(|| (self.flux.lane(i), self.motion.lane(i)));
+        let (flux, motion, snub) = self.retired[i].clone().unwrap_or_else(|| {
+            let snub = self.snub.as_ref().map(|s| s.lane(i));
+            (self.flux.lane(i), self.motion.lane(i), snub)
+        });
         let estimator = self.spectral[i].as_mut().filter(|_| finished);
         let curves = if i == 0 { self.curves.take() } else { None };
         let scratch = &mut self.scratch;
@@ -154,6 +163,7 @@ impl<V: Real> Observers<V> {
         Seen {
             flux,
             motion,
+            snub,
             coherence,
             spectra,
             trace: if i == 0 { self.trace.take() } else { None },
@@ -173,6 +183,9 @@ impl<V: Real> Observer<V> for Observers<V> {
     fn observe(&mut self, s: &Sample<'_, V>) {
         self.flux.observe(s);
         self.motion.observe(s);
+        if let Some(snub) = &mut self.snub {
+            snub.observe(s);
+        }
         if let Some(gathered) = &mut self.gathered {
             let width = CHANNELS * V::LANES;
             let slot = &mut gathered.chunk[gathered.samples * width..][..width];
@@ -212,7 +225,8 @@ impl<V: Real> Observer<V> for Observers<V> {
     }
 
     fn retire(&mut self, lane: usize) {
-        self.retired[lane] = Some((self.flux.lane(lane), self.motion.lane(lane)));
+        let snub = self.snub.as_ref().map(|s| s.lane(lane));
+        self.retired[lane] = Some((self.flux.lane(lane), self.motion.lane(lane), snub));
         // A diverged job has no spectra; its estimator stops taking samples (those gathered
         // for it and not yet handed over are dropped with it). A lane that pads a partial
         // batch (a copy of its last job, diverging with it) has none.

@@ -7,7 +7,7 @@ use serde_json::Value;
 use super::observers::Seen;
 use crate::format::hundredths;
 use crate::job::assemble;
-use crate::job::stats::{Curves, FluxStats, MotionStats};
+use crate::job::stats::{Curves, FluxStats, MotionStats, SnubStats};
 use crate::job::trace::Trace;
 use crate::model::Model;
 use crate::physics::modal::{self, Modes};
@@ -20,7 +20,9 @@ use crate::step::{Divergence, HeatLedger, Outcome, Status};
 pub struct EnergyAudit {
     /// ½ q̇ᵀ M q̇ at T.
     pub kinetic_j: f64,
-    /// Σ ∫₀ᵈ f_el at T: the elastic energy stored in the mounts.
+    /// Σ ∫₀ᵈ f_el at T: the elastic energy stored in the mounts (and their stops); about a
+    /// static position, the energy above it, the static forces' work taken out
+    /// (docs/physics.md §11).
     pub elastic_j: f64,
     /// Work done by the inputs: the frame's channels (the road's contacts for kind
     /// `vehicle`) and the engine's loads.
@@ -86,6 +88,8 @@ pub struct JobResult {
     pub ledger: HeatLedger,
     pub flux: FluxStats,
     pub motion: MotionStats,
+    /// With stops on some mount: how often and how hard they were hit.
+    pub snub: Option<SnubStats>,
     pub modes: Modes,
     pub energy: EnergyAudit,
     /// Steady temperature rise per mount P_av,i/(αᵢSᵢ) (K), when the model has `[thermal]`.
@@ -124,6 +128,7 @@ pub(super) fn finish(
     let (energy, ledger) = energy_audit(model, outcome);
     let hot = hot_mounts(model, outcome, &mut warnings);
     warnings.extend(thermal_time_warning(model));
+    warnings.extend(stop_warnings(seen.snub.as_ref()));
     let t_total = model.steps as f64 * model.dt_s;
     let temperature_rise_k = model.thermal.as_ref().map(|th| {
         let by_mount = outcome.ledger.by_mount_j();
@@ -138,6 +143,7 @@ pub(super) fn finish(
         ledger,
         flux: seen.flux,
         motion: seen.motion,
+        snub: seen.snub,
         modes,
         energy,
         temperature_rise_k,
@@ -193,7 +199,7 @@ fn energy_audit(model: &Model, outcome: &Outcome) -> (EnergyAudit, HeatLedger) {
         .iter()
         .map(|m| {
             let d = m.local_deformation(&dq);
-            (0..3).map(|j| m.axes[j].elastic_energy(d[j])).sum::<f64>()
+            (0..3).map(|j| m.elastic_energy(j, d[j])).sum::<f64>()
         })
         .sum();
     let truck = match (&outcome.truck, model.frame.vehicle()) {
@@ -258,6 +264,27 @@ fn hot_mounts(model: &Model, outcome: &Outcome, warnings: &mut Vec<String>) -> O
         modes: assemble::modes(&hot_model),
         floored: outcome.floored,
     })
+}
+
+/// A warning for each mount whose stops were hit: how often and how hard.
+fn stop_warnings(snub: Option<&SnubStats>) -> Vec<String> {
+    let Some(snub) = snub else {
+        return Vec::new();
+    };
+    let peaks = snub.force_peak_n();
+    snub.time_frac()
+        .iter()
+        .enumerate()
+        .filter_map(|(i, frac)| {
+            let frac = frac.filter(|f| *f > 0.0)?;
+            Some(format!(
+                "mount {}: a stop was hit (travel limit, gap_m): in contact {} % of the time,                  peak stop force {} N",
+                i + 1,
+                hundredths(100.0 * frac),
+                crate::format::sci(peaks[i].unwrap_or(0.0), 3)
+            ))
+        })
+        .collect()
 }
 
 /// With heat capacities: a warning when the run is shorter than three of the mounts' longest

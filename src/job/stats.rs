@@ -158,6 +158,69 @@ impl<V: Real> Observer<V> for MotionStats<V> {
     }
 }
 
+/// How often and how hard each mount's stops were hit (docs/physics.md §11): the samples at
+/// which a stop pushed, and the largest stop force, per mount with stops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SnubStats<V = f64> {
+    /// Which mounts have stops.
+    mounts: [bool; 4],
+    /// Per lane, per mount: the samples in contact.
+    contacts: Vec<[u64; 4]>,
+    /// The largest stop force over the samples, per mount (N).
+    peak_n: [V; 4],
+    count: u64,
+}
+
+impl<V: Real> SnubStats<V> {
+    /// Statistics of the mounts marked in `mounts`, for `V::LANES` lanes.
+    pub fn new(mounts: [bool; 4]) -> Self {
+        Self {
+            mounts,
+            contacts: vec![[0; 4]; V::LANES],
+            peak_n: [V::splat(0.0); 4],
+            count: 0,
+        }
+    }
+
+    /// Lane `i`'s statistics.
+    pub fn lane(&self, i: usize) -> SnubStats {
+        SnubStats {
+            mounts: self.mounts,
+            contacts: vec![self.contacts[i]],
+            peak_n: self.peak_n.map(|x| x.lane(i)),
+            count: self.count,
+        }
+    }
+}
+
+impl SnubStats {
+    /// Per mount: the share of the samples in contact with a stop, `None` for a mount
+    /// without stops.
+    pub fn time_frac(&self) -> [Option<f64>; 4] {
+        let n = self.count as f64;
+        [0, 1, 2, 3].map(|i| self.mounts[i].then(|| self.contacts[0][i] as f64 / n))
+    }
+
+    /// Per mount: the largest stop force over the samples (N), `None` without stops.
+    pub fn force_peak_n(&self) -> [Option<f64>; 4] {
+        [0, 1, 2, 3].map(|i| self.mounts[i].then_some(self.peak_n[i]))
+    }
+}
+
+impl<V: Real> Observer<V> for SnubStats<V> {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_, V>) {
+        let f = &s.rates.stop_force_n;
+        for i in (0..4).filter(|&i| self.mounts[i]) {
+            self.peak_n[i] = self.peak_n[i].max(f[i]);
+            for (lane, c) in self.contacts.iter_mut().enumerate() {
+                c[i] += u64::from(f[i].lane(lane) > 0.0);
+            }
+        }
+        self.count += 1;
+    }
+}
+
 /// Thinned curves for pictures: time, the heat of each mount so far, and the heat flux, at
 /// about `points` instants spread over the run.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -21,6 +21,32 @@ pub struct ModelFile {
     /// Convection of each mount (docs/physics.md §5); absent: no temperature is reported.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub thermal: Option<ThermalFile>,
+    /// The static position (docs/physics.md §11); absent: no gravity, no held torque.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub statics: Option<StaticsFile>,
+}
+
+/// `[statics]`: what the static position carries (docs/physics.md §11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct StaticsFile {
+    /// Whether the powertrain's weight M g rests on the mounts (default: false; the paper's
+    /// model is written about its static position).
+    pub gravity: bool,
+    /// Whether the static position also holds the mean drive torque about the crank axis
+    /// (default: `none`).
+    pub torque: StaticTorque,
+}
+
+/// `statics.torque`: the torque the static position holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StaticTorque {
+    /// None: the drive torque winds the powertrain up in the run (default).
+    #[default]
+    None,
+    /// The mean drive torque Mₑ i₀ i_m about `engine.crank_axis`.
+    Mean,
 }
 
 /// The powertrain as a rigid body (docs/physics.md §1).
@@ -78,6 +104,16 @@ pub struct MountsFile {
     /// γ of every mount alone (°), over `angles_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gamma_deg: Option<f64>,
+    /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
+    /// stop; docs/physics.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap_m: Option<f64>,
+    /// Stop: its stiffness k_s beyond the gap (N/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_c1: Option<f64>,
+    /// Stop: its damping c_s while in contact (default: 0 N s/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_k1: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -112,6 +148,9 @@ impl Default for MountsFile {
             alpha_deg: None,
             beta_deg: None,
             gamma_deg: None,
+            gap_m: None,
+            stop_c1: None,
+            stop_k1: None,
             x: None,
             y: None,
             z: None,
@@ -144,6 +183,16 @@ pub struct Coefficients {
     pub k1: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k2: Option<f64>,
+    /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
+    /// stop; docs/physics.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap_m: Option<f64>,
+    /// Stop: its stiffness k_s beyond the gap (N/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_c1: Option<f64>,
+    /// Stop: its damping c_s while in contact (default: 0 N s/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_k1: Option<f64>,
 }
 
 /// One mount's overrides: for all its axes, or for one.
@@ -172,6 +221,16 @@ pub struct MountOverride {
     /// This mount's γ alone (°), over its `angles_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gamma_deg: Option<f64>,
+    /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
+    /// stop; docs/physics.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap_m: Option<f64>,
+    /// Stop: its stiffness k_s beyond the gap (N/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_c1: Option<f64>,
+    /// Stop: its damping c_s while in contact (default: 0 N s/m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_k1: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<Coefficients>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -62,6 +62,9 @@ fn full_example() -> ModelFile {
         c3: Some(0.0),
         k1: Some(0.0),
         k2: Some(0.0),
+        gap_m: Some(0.0),
+        stop_c1: Some(0.0),
+        stop_k1: Some(0.0),
     };
     let mount = MountOverride {
         c1: Some(0.0),
@@ -73,6 +76,9 @@ fn full_example() -> ModelFile {
         alpha_deg: Some(0.0),
         beta_deg: Some(0.0),
         gamma_deg: Some(0.0),
+        gap_m: Some(0.0),
+        stop_c1: Some(0.0),
+        stop_k1: Some(0.0),
         x: Some(all.clone()),
         y: Some(all.clone()),
         z: Some(all.clone()),
@@ -83,6 +89,9 @@ fn full_example() -> ModelFile {
             alpha_deg: Some(0.0),
             beta_deg: Some(0.0),
             gamma_deg: Some(0.0),
+            gap_m: Some(0.0),
+            stop_c1: Some(0.0),
+            stop_k1: Some(0.0),
             x: Some(all.clone()),
             y: Some(all.clone()),
             z: Some(all),
@@ -148,6 +157,7 @@ fn full_example() -> ModelFile {
             band_hz: Some(0.0),
             ..super::file::SpectralFile::default()
         },
+        statics: Some(super::file::StaticsFile::default()),
         ..ModelFile::default()
     }
 }
@@ -189,7 +199,9 @@ pub fn unit(key: &str) -> &'static str {
         "mass" | "reciprocating_mass" => "kg",
         "inertia" | "products" => "kg m²",
         "speed_rpm" => "rpm",
-        "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
+        "crank_radius" | "divergence_limit" | "positions" | "force_point" | "gap_m" => "m",
+        "stop_c1" => "N/m",
+        "stop_k1" => "N s/m",
         "mounting_angle_deg" | "angles_deg" | "alpha_deg" | "beta_deg" | "gamma_deg" => "°",
         "engine_torque" => "N m",
         "amplitude" | "amplitudes" => "m or rad",

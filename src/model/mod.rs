@@ -24,6 +24,7 @@ pub use presets::{PRESETS, preset};
 use crate::physics::engine::{DriveTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
 use crate::physics::mounts::Mount;
+use crate::physics::statics::StaticPosition;
 use crate::physics::thermal::Coupling;
 
 /// Where a key's value came from, for error messages.
@@ -98,6 +99,12 @@ pub struct Model {
     /// Inertia tensor about the centre of gravity (kg m²), products entered with a minus sign.
     pub(crate) inertia_kg_m2: [[f64; 3]; 3],
     pub(crate) mounts: [Mount; 4],
+    /// The static position, with `[statics]` (docs/physics.md §11); the mounts then carry its
+    /// preloads.
+    pub(crate) statics: Option<StaticPosition>,
+    /// The mean drive torque the static position holds (N m about x, y, z), with
+    /// `statics.torque = "mean"`.
+    pub(crate) held_torque_nm: Option<[f64; 3]>,
     /// The engine's inertial force, when enabled.
     pub(crate) engine: Option<InertialForce>,
     /// The drive-torque reaction, when enabled.
@@ -138,6 +145,12 @@ impl Model {
     /// The four mounts: positions from the centre of gravity (m) and each axis' Kelvin law.
     pub fn mounts(&self) -> &[Mount; 4] {
         &self.mounts
+    }
+
+    /// The static position, with `[statics]`: q_s and each mount's static deformation and
+    /// force.
+    pub fn statics(&self) -> Option<&StaticPosition> {
+        self.statics.as_ref()
     }
 
     /// The engine's inertial force, when enabled.

@@ -6,11 +6,18 @@
 //! **(decision, docs/physics.md §2)**, so the model conserves energy exactly when the damping is
 //! zero.
 //!
+//! About a static position (docs/physics.md §11) each law is evaluated at the static plus the
+//! dynamic deformation, less its static force: the weight and a held mean torque are carried
+//! by those static forces, so they leave the equations in δ = q − q_s, and the dynamics keep
+//! only the drive torque's departure from the held mean. A mount's stop adds its force along
+//! its axis, its damping counted as that mount's heat.
+//!
 //! Generic over [`Real`]: one job, or several of the same shape side by side.
 
 use super::engine::{DriveTorque, InertialForce};
 use super::frame::FrameState;
 use super::mounts::{Mount, generalised_force};
+use super::statics::StaticPosition;
 use crate::simd::{Real, gather};
 
 /// The powertrain as the equations of motion and the modal analysis take it: a rigid body on
@@ -30,6 +37,11 @@ pub struct Powertrain {
     /// Direction of the crankshaft, a unit vector (default: x): the torque-roll axis is
     /// computed for it.
     pub crank_axis: [f64; 3],
+    /// The static position the mounts' preloads hold, with `[statics]` (docs/physics.md §11).
+    pub statics: Option<StaticPosition>,
+    /// The mean drive torque the static position holds, about x, y, z (N m), with
+    /// `statics.torque = "mean"`: taken out of the dynamics' torque.
+    pub held_torque_nm: Option<[f64; 3]>,
 }
 
 /// The powertrain's dynamics, with everything that does not change during a job precomputed.
@@ -44,6 +56,9 @@ pub struct Dynamics<V = f64> {
     pub engine: Option<InertialForce<V>>,
     /// The drive torque, when it acts.
     pub torque: Option<DriveTorque<V>>,
+    /// The mean torque the static position holds (N m about x, y, z), taken out of the
+    /// dynamics' torque; `None` without `statics.torque = "mean"`.
+    pub held_torque_nm: Option<[V; 3]>,
 }
 
 /// The external loads at one stage: the engine's inertial force and the drive torque.
@@ -74,8 +89,12 @@ pub struct Rates<V = f64> {
     pub frame_power_w: [V; 6],
     /// Power of the engine's inertial force, P_E = Q_engine·q̇ (W).
     pub engine_power_w: V,
-    /// Power of the drive torque, P_M = Q_torque·q̇ (W).
+    /// Power of the drive torque, P_M = Q_torque·q̇ (W); with a held mean torque T̄, that of
+    /// its departure from it, (Q_torque − T̄)·q̇.
     pub torque_power_w: V,
+    /// The largest |stop force| over mount i's axes (N): > 0 while a stop is in contact; 0
+    /// for a mount without stops.
+    pub stop_force_n: [V; 4],
 }
 
 impl Dynamics {
@@ -91,6 +110,7 @@ impl Dynamics {
             inv_inertia: [0, 1, 2].map(|r| [inv[(r, 0)], inv[(r, 1)], inv[(r, 2)]]),
             engine: powertrain.engine,
             torque: powertrain.torque,
+            held_torque_nm: powertrain.held_torque_nm,
         }
     }
 }
@@ -102,7 +122,8 @@ impl<V: Real> Dynamics<V> {
         assert!(
             jobs.iter()
                 .all(|d| d.engine.is_some() == jobs[0].engine.is_some()
-                    && d.torque.is_some() == jobs[0].torque.is_some()),
+                    && d.torque.is_some() == jobs[0].torque.is_some()
+                    && d.held_torque_nm.is_some() == jobs[0].held_torque_nm.is_some()),
             "a batch's jobs share their shape"
         );
         let [inv_mass] = gather(jobs, |d: &Dynamics| [d.inv_mass]);
@@ -128,6 +149,11 @@ impl<V: Real> Dynamics<V> {
             torque: jobs[0].torque.map(|_| {
                 let torques: Vec<DriveTorque> = jobs.iter().filter_map(|d| d.torque).collect();
                 DriveTorque::side_by_side(&torques)
+            }),
+            held_torque_nm: jobs[0].held_torque_nm.map(|_| {
+                gather(jobs, |d: &Dynamics| {
+                    d.held_torque_nm.expect("checked above")
+                })
             }),
         }
     }
@@ -156,18 +182,35 @@ impl<V: Real> Dynamics<V> {
         let mut qf = [zero; 6];
         let mut power = zero;
         for (i, mount) in self.mounts.iter().enumerate() {
+            if mount.stops.is_some() {
+                out.stop_force_n[i] = zero;
+            }
             // Along the mount's own axes (docs/physics.md §2): its laws act there.
             let d = mount.local_deformation(&dq);
             let v = mount.local_deformation(&dv);
             let mut f = [zero; 3];
             for j in 0..3 {
                 let law = &mount.axes[j];
-                let mut elastic = law.elastic(d[j]);
+                let mut elastic = match &mount.preload {
+                    None => law.elastic(d[j]),
+                    Some(p) => law.elastic(d[j] + p.deformation_m[j]),
+                };
                 let mut damping = law.damping(v[j]);
                 if let Some(scale) = factors {
                     // c(T)·(d, d², d³) and k(T)·(v, v|v|): each law scaled as a whole.
                     elastic = elastic * scale[i][0];
                     damping = damping * scale[i][1];
+                }
+                if let Some(p) = &mount.preload {
+                    // The static force carries the weight, whatever the temperature: what is
+                    // left moves the powertrain about its static position.
+                    elastic -= p.force_n[j];
+                }
+                if let Some(stops) = &mount.stops {
+                    let (push, resist) = stops[j].force(d[j], v[j]);
+                    elastic += push;
+                    damping += resist;
+                    out.stop_force_n[i] = out.stop_force_n[i].max((push + resist).abs());
                 }
                 f[j] = elastic + damping;
                 out.dissipation_w[i][j] = damping * v[j];
@@ -198,6 +241,13 @@ impl<V: Real> Dynamics<V> {
             }
         }
         qf[3] += loads.torque_nm;
+        let mut torque_power = loads.torque_nm * qd[3];
+        if let Some(held) = &self.held_torque_nm {
+            for r in 0..3 {
+                qf[3 + r] -= held[r];
+                torque_power -= held[r] * qd[3 + r];
+            }
+        }
 
         for k in 0..3 {
             out.qdd[k] = qf[k] * self.inv_mass;
@@ -208,6 +258,6 @@ impl<V: Real> Dynamics<V> {
         }
         out.power_w = power;
         out.engine_power_w = engine_power;
-        out.torque_power_w = loads.torque_nm * qd[3];
+        out.torque_power_w = torque_power;
     }
 }

@@ -10,6 +10,7 @@ pub mod modal;
 pub mod mounts;
 pub mod random;
 pub mod road;
+pub mod statics;
 pub mod synthesis;
 pub mod thermal;
 pub mod vehicle;

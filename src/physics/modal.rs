@@ -2,7 +2,8 @@
 //! K = Σᵢ Jᵢᵀ Rᵢ diag(c₁ᵢ) Rᵢᵀ Jᵢ (Rᵢ an inclined mount's orientation), natural frequencies
 //! ascending, mode shapes, each mode's kinetic-energy distribution over the six coordinates,
 //! and what a mount engineer reads from them: the decoupling of each coordinate, the
-//! torque-roll axis and the elastic centre.
+//! torque-roll axis and the elastic centre. With a static position (docs/physics.md §11) the
+//! system is linearised there: each rate is c₁ + 2c₂d_s + 3c₃d_s² at the static deformation.
 //!
 //! nalgebra has no generalised eigensolver: with M = L Lᵀ (Cholesky), the problem becomes the
 //! symmetric (L⁻¹ K L⁻ᵀ) y = ω² y, and φ = L⁻ᵀ y.
@@ -10,6 +11,7 @@
 use nalgebra::{Matrix2, Matrix3, Matrix6, RowVector2, SymmetricEigen, Vector3, Vector6};
 
 use super::eom::Powertrain;
+use super::statics::StaticPosition;
 
 /// The modes of a powertrain, ascending in frequency.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +31,8 @@ pub struct Modes {
     /// through which a force in that plane moves the powertrain without rolling it
     /// ([`elastic_centre`]); `None` where the plane's stiffness is singular.
     pub elastic_centre_m: Option<[f64; 3]>,
+    /// The static position the modes are linearised about, with `[statics]`.
+    pub statics: Option<StaticPosition>,
 }
 
 impl Modes {
@@ -97,14 +101,15 @@ pub fn mass_matrix(powertrain: &Powertrain) -> Matrix6<f64> {
     m
 }
 
-/// K = Σᵢ Jᵢᵀ Rᵢ diag(c₁ᵢ) Rᵢᵀ Jᵢ: the stiffness at zero deformation, each mount's rates
-/// along its own axes (the rows of Rᵢᵀ Jᵢ).
+/// K = Σᵢ Jᵢᵀ Rᵢ diag(kᵢ) Rᵢᵀ Jᵢ: the stiffness about the mounts' static state, each mount's
+/// rates along its own axes (the rows of Rᵢᵀ Jᵢ): kᵢ = c₁ᵢ at zero deformation, or the
+/// operating-point rate about a static position ([`crate::physics::mounts::Mount::operating_stiffness`]).
 pub fn stiffness_matrix(powertrain: &Powertrain) -> Matrix6<f64> {
     let mut k = Matrix6::zeros();
     for mount in &powertrain.mounts {
         let j = mount.local_jacobian();
         for (axis, row) in j.iter().enumerate() {
-            let c1 = mount.axes[axis].c1;
+            let c1 = mount.operating_stiffness(axis);
             let r = Vector6::from_row_slice(row);
             k += c1 * r * r.transpose();
         }
@@ -204,5 +209,6 @@ pub fn modes(powertrain: &Powertrain) -> Modes {
         energy_pct,
         torque_roll_axis: torque_roll_axis(&powertrain.inertia_kg_m2, powertrain.crank_axis),
         elastic_centre_m: elastic_centre(&k, powertrain.crank_axis),
+        statics: powertrain.statics,
     }
 }

@@ -6,6 +6,11 @@
 //! parallel to the body axes carries no rotation at all, so its arithmetic is exactly that of
 //! the unrotated model (multiplying by an identity would not be: −0.0 and fused products).
 //!
+//! A mount may carry a static preload (docs/physics.md §11, the static position): its laws are
+//! then evaluated at the static deformation plus the dynamic one, less the static force, and a
+//! travel limit (a stop) on any of its axes. A mount without either carries neither, so its
+//! arithmetic is today's.
+//!
 //! Generic over [`Real`]: `Mount` is one job's mount, `Mount<Lanes<L>>` the same mount of L
 //! jobs side by side.
 
@@ -46,6 +51,116 @@ impl KelvinLaw {
     pub fn elastic_energy(&self, d: f64) -> f64 {
         d * d * (self.c1 / 2.0 + d * (self.c2 / 3.0 + d * self.c3 / 4.0))
     }
+
+    /// Elastic energy of a dynamic deformation `d` about the static deformation `ds` (m), the
+    /// static force's work taken out: ∫ from ds to ds + d of (f_el − f_el(ds)), expanded so
+    /// that a small `d` keeps its digits:
+    /// d² [c₁/2 + c₂(ds + d/3) + c₃(3ds²/2 + ds d + d²/4)] (J).
+    pub fn elastic_energy_about(&self, ds: f64, d: f64) -> f64 {
+        let c2 = self.c2 * (ds + d / 3.0);
+        let c3 = self.c3 * (1.5 * ds * ds + ds * d + d * d / 4.0);
+        d * d * (self.c1 / 2.0 + c2 + c3)
+    }
+
+    /// The stiffness df_el/dd = c₁ + 2c₂d + 3c₃d² at deformation `d` (N/m): the rate about
+    /// a static deformation.
+    pub fn stiffness_at(&self, d: f64) -> f64 {
+        self.c1 + d * (2.0 * self.c2 + 3.0 * self.c3 * d)
+    }
+}
+
+/// A travel limit along one local axis of a mount (docs/physics.md §11, stops): beyond the gap
+/// g the stop pushes back with k_s (|d| − g) sign d, and damps with c_s ḋ while in contact. The
+/// contact is smoothed over a width w = g/10 centred on the gap, so the force is exact outside
+/// g ± w/2 and three times continuously differentiable in d (RK4 keeps its order across a
+/// contact).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stop<V = f64> {
+    /// The gap g from the static position (m); > 0.
+    pub gap_m: V,
+    /// The stop's stiffness k_s beyond the gap (N/m); 0 on an axis without a stop.
+    pub c1: V,
+    /// The stop's damping c_s in contact (N s/m).
+    pub k1: V,
+    /// 1/w, the inverse of the smoothing width w = g/10 (1/m).
+    inv_width: V,
+    /// w (m).
+    width_m: V,
+    /// g/2: |d| is at least this wherever the stop's force is not zero (m).
+    half_gap_m: V,
+}
+
+/// The share of the smoothing width w a stop's contact starts before the gap: contact runs
+/// from g − w/2, fully engaged from g + w/2.
+const STOP_WIDTH_PER_GAP: f64 = 0.1;
+
+impl Stop {
+    /// A stop at gap `gap_m` (> 0) of stiffness `c1` and damping `k1`.
+    pub fn new(gap_m: f64, c1: f64, k1: f64) -> Self {
+        let width_m = STOP_WIDTH_PER_GAP * gap_m;
+        Self {
+            gap_m,
+            c1,
+            k1,
+            inv_width: 1.0 / width_m,
+            width_m,
+            half_gap_m: gap_m / 2.0,
+        }
+    }
+
+    /// No stop: the axis of a mount whose other axes have one (zero force everywhere).
+    pub fn none() -> Self {
+        Self::new(1.0, 0.0, 0.0)
+    }
+
+    /// The stop's elastic energy at deformation `d`: k_s ∫ p, the integral of its force (J).
+    pub fn energy(&self, d: f64) -> f64 {
+        let u = (d.abs() - self.gap_m) * self.inv_width + 0.5;
+        let t = u.clamp(0.0, 1.0);
+        let e = (u - 1.0).max(0.0);
+        // ∫ q = t⁷/7 − t⁶/2 + t⁵/2 (1/7 at t = 1), and past the window ∫ (1/2 + e) de.
+        let inside = t.powi(5) * (0.5 + t * (-0.5 + t / 7.0));
+        self.c1 * self.width_m * self.width_m * (inside + e * (0.5 + e / 2.0))
+    }
+
+    /// Whether the stop is there (a gap and a stiffness).
+    pub fn is_active(&self) -> bool {
+        self.c1 > 0.0
+    }
+}
+
+impl<V: Real> Stop<V> {
+    /// The stop's force along its axis at deformation `d` (m) and rate `v` (m/s), as
+    /// (elastic, damping) (N): k_s p(|d| − g) sign d and c_s S v, with p the smoothed
+    /// penetration and S ∈ [0, 1] its slope, the contact's engagement.
+    #[inline(always)]
+    pub fn force(&self, d: V, v: V) -> (V, V) {
+        let zero = V::splat(0.0);
+        let one = V::splat(1.0);
+        let a = d.abs();
+        // u runs from 0 to 1 over the window g ± w/2; t is u held to it, e the part past it.
+        let u = (a - self.gap_m).mul_add(self.inv_width, V::splat(0.5));
+        let t = u.max(zero).min(one);
+        let e = (u - one).max(zero);
+        let t2 = t * t;
+        // q(t) = t⁴(5/2 − 3t + t²), q(1) = 1/2, q' = S = t³(10 − 15t + 6t²): p = w (q + e).
+        let q = t2 * t2 * t.mul_add(t - V::splat(3.0), V::splat(2.5));
+        let s = t2 * t * t.mul_add(t.mul_add(V::splat(6.0), V::splat(-15.0)), V::splat(10.0));
+        let p = self.width_m * (q + e);
+        // d/|d| is exactly ±1 wherever p ≠ 0 (there |d| > g/2), and 0 at d = 0.
+        let sign = d / a.max(self.half_gap_m);
+        (self.c1 * p * sign, self.k1 * s * v)
+    }
+}
+
+/// A mount's static state about which its laws are evaluated (docs/physics.md §11): the static
+/// deformation d_s and the elastic force f_el(d_s) along each of its own axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preload<V = f64> {
+    /// d_s along u, v, w (m).
+    pub deformation_m: [V; 3],
+    /// f_el(d_s) along u, v, w (N): what the frame receives at rest.
+    pub force_n: [V; 3],
 }
 
 /// One mount: its point on the powertrain, its orientation and its law along each of its axes.
@@ -58,6 +173,12 @@ pub struct Mount<V = f64> {
     /// R = R_z(γ) R_y(β) R_x(α), `rotation[k][j]` the vehicle component k of local axis j
     /// (docs/physics.md §2); `None` for a mount whose axes are the body axes (default).
     pub rotation: Option<[[V; 3]; 3]>,
+    /// The travel limit on each of its axes u, v, w ([`Stop::none`] on an axis without), or
+    /// `None` for a mount without stops (default).
+    pub stops: Option<[Stop<V>; 3]>,
+    /// The static state its laws are evaluated about, with gravity or a held torque
+    /// (`[statics]`); `None`: deformations are measured from the unloaded mount (default).
+    pub preload: Option<Preload<V>>,
 }
 
 /// cos and sin of `deg` degrees, exact at multiples of 90° (where `to_radians` would leave
@@ -119,10 +240,45 @@ impl<V: Real> Mount<V> {
             });
             [0, 1, 2].map(|k| [r[3 * k], r[3 * k + 1], r[3 * k + 2]])
         });
+        assert!(
+            jobs.iter()
+                .all(|m| m.stops.is_some() == jobs[0].stops.is_some()
+                    && m.preload.is_some() == jobs[0].preload.is_some()),
+            "a batch's mounts all have stops and a preload, or all not"
+        );
+        let stops = jobs[0].stops.map(|_| {
+            [0, 1, 2].map(|j| {
+                let [gap_m, c1, k1, inv_width, width_m, half_gap_m] = gather(jobs, |m: &Mount| {
+                    let s = &m.stops.expect("checked above")[j];
+                    [s.gap_m, s.c1, s.k1, s.inv_width, s.width_m, s.half_gap_m]
+                });
+                Stop {
+                    gap_m,
+                    c1,
+                    k1,
+                    inv_width,
+                    width_m,
+                    half_gap_m,
+                }
+            })
+        });
+        let preload = jobs[0].preload.map(|_| {
+            let [d0, d1, d2, f0, f1, f2] = gather(jobs, |m: &Mount| {
+                let p = m.preload.expect("checked above");
+                let (d, f) = (p.deformation_m, p.force_n);
+                [d[0], d[1], d[2], f[0], f[1], f[2]]
+            });
+            Preload {
+                deformation_m: [d0, d1, d2],
+                force_n: [f0, f1, f2],
+            }
+        });
         Self {
             position_m: gather(jobs, |m: &Mount| m.position_m),
             axes: [law(0), law(1), law(2)],
             rotation,
+            stops,
+            preload,
         }
     }
 
@@ -176,6 +332,30 @@ impl<V: Real> Mount<V> {
 }
 
 impl Mount {
+    /// The linear rate of local axis `j` about the mount's static state (N/m): c₁ without a
+    /// preload, c₁ + 2c₂d_s + 3c₃d_s² with one.
+    pub fn operating_stiffness(&self, j: usize) -> f64 {
+        let law = &self.axes[j];
+        match &self.preload {
+            None => law.c1,
+            Some(p) => law.stiffness_at(p.deformation_m[j]),
+        }
+    }
+
+    /// The elastic energy along local axis `j` at dynamic deformation `d` (J): the law's, about
+    /// the static state when there is one, plus the stop's.
+    pub fn elastic_energy(&self, j: usize, d: f64) -> f64 {
+        let law = &self.axes[j];
+        let own = match &self.preload {
+            None => law.elastic_energy(d),
+            Some(p) => law.elastic_energy_about(p.deformation_m[j], d),
+        };
+        match &self.stops {
+            None => own,
+            Some(stops) => own + stops[j].energy(d),
+        }
+    }
+
     /// Jᵢ, the 3×6 matrix of [`Mount::deformation`].
     pub fn jacobian(&self) -> [[f64; 6]; 3] {
         jacobian(self.position_m)
@@ -245,6 +425,8 @@ mod tests {
                 k2: 0.0,
             }; 3],
             rotation: None,
+            stops: None,
+            preload: None,
         };
         let d = m.deformation(&dq);
         let w1: f64 = (0..3).map(|i| f[i] * d[i]).sum();
@@ -300,6 +482,8 @@ mod tests {
             position_m: [0.5, -0.4, 0.1],
             axes: [law; 3],
             rotation: rotation([10.0, 25.0, -40.0]),
+            stops: None,
+            preload: None,
         };
         let f = [3.0, -7.0, 11.0];
         let back = m.to_local(m.to_vehicle(f));
@@ -318,6 +502,94 @@ mod tests {
         let w1: f64 = (0..3).map(|a| f[a] * d[a]).sum();
         let w2: f64 = (0..6).map(|k| g[k] * dq[k]).sum();
         assert!((w1 - w2).abs() < 1e-12);
+    }
+
+    /// The stop's force is k_s(|d| − g) sign d outside the window g ± w/2 (w = g/10) and 0
+    /// inside the gap, continuous with three continuous derivatives across the window's edges
+    /// (finite differences from either side agree), its energy the integral of its force, and
+    /// its damping c_s ḋ once fully engaged.
+    #[test]
+    fn a_stop_is_the_travel_limit_law_smoothed_over_a_tenth_of_its_gap() {
+        let (g, ks, cs) = (0.004, 3e6, 500.0);
+        let stop = Stop::new(g, ks, cs);
+        let w = g / 10.0;
+        for d in [0.0, 0.001, -0.0035, 0.00379, -0.00379] {
+            assert_eq!(stop.force(d, 1.0), (0.0, 0.0), "{d}");
+        }
+        for d in [0.00421, 0.005, -0.0061, 0.02] {
+            let (push, resist) = stop.force(d, 0.3);
+            let exact = ks * (f64::abs(d) - g) * f64::signum(d);
+            assert!(
+                (push - exact).abs() < 1e-9 * exact.abs(),
+                "{d}: {push} vs {exact}"
+            );
+            assert!((resist - cs * 0.3).abs() < 1e-12, "{d}");
+        }
+        // The k-th one-sided differences at the edges agree from both sides for k ≤ 3.
+        let f = |d: f64| stop.force(d, 0.0).0;
+        let h = w * 1e-3;
+        for edge in [g - w / 2.0, g + w / 2.0] {
+            let left = |k: i32| (f(edge) - f(edge - f64::from(k) * h)) / (f64::from(k) * h);
+            let right = |k: i32| (f(edge + f64::from(k) * h) - f(edge)) / (f64::from(k) * h);
+            assert!((left(1) - right(1)).abs() < 1e-2 * ks, "slope at {edge}");
+            let curv = |s: &dyn Fn(i32) -> f64| (s(2) - s(1)) / h * 2.0;
+            assert!(
+                (curv(&left) + curv(&right)).abs() < 2e-2 * ks / w,
+                "curvature at {edge}"
+            );
+        }
+        // Energy: the midpoint rule of the force from 0.
+        for d in [0.0041, 0.0045, -0.007] {
+            let n = 200_000;
+            let step = d / n as f64;
+            let numeric: f64 = (0..n).map(|i| f((i as f64 + 0.5) * step) * step).sum();
+            let e = stop.energy(d);
+            assert!((numeric - e).abs() < 1e-7 * e, "{d}: {numeric} vs {e}");
+        }
+        // The same numbers in lanes.
+        let lanes: Stop<crate::simd::Lanes<2>> = Mount::side_by_side(&[Mount {
+            position_m: [0.0; 3],
+            axes: [KelvinLaw {
+                c1: 0.0,
+                c2: 0.0,
+                c3: 0.0,
+                k1: 0.0,
+                k2: 0.0,
+            }; 3],
+            rotation: None,
+            stops: Some([stop; 3]),
+            preload: None,
+        }])
+        .stops
+        .unwrap()[0];
+        let d = crate::simd::Lanes::<2>::from_fn(|i| [0.00401, -0.0051][i]);
+        let v = crate::simd::Lanes::<2>::from_fn(|i| [0.2, -0.1][i]);
+        let (push, resist) = lanes.force(d, v);
+        for i in 0..2 {
+            assert_eq!(
+                (push.lane(i), resist.lane(i)),
+                stop.force(d.lane(i), v.lane(i))
+            );
+        }
+    }
+
+    /// About a static deformation the energy is the law's integral less the static force's
+    /// work, and the rate there the law's slope.
+    #[test]
+    fn energy_and_stiffness_about_a_static_deformation() {
+        let law = KelvinLaw {
+            c1: 1.2e6,
+            c2: 2.5e5,
+            c3: 6.0e4,
+            k1: 0.0,
+            k2: 0.0,
+        };
+        let (ds, d) = (-0.0034, 0.0021);
+        let direct = law.elastic_energy(ds + d) - law.elastic_energy(ds) - law.elastic(ds) * d;
+        assert!((law.elastic_energy_about(ds, d) - direct).abs() < 1e-12 * direct);
+        let h = 1e-7;
+        let slope = (law.elastic(ds + h) - law.elastic(ds - h)) / (2.0 * h);
+        assert!((law.stiffness_at(ds) - slope).abs() < 1e-6 * slope);
     }
 
     #[test]

@@ -177,7 +177,7 @@ impl Vehicle {
                     b[6 + p] = -row[col];
                 }
                 let law = &mount.axes[axis];
-                k += &b * b.transpose() * law.c1;
+                k += &b * b.transpose() * mount.operating_stiffness(axis);
                 c += &b * b.transpose() * law.k1;
             }
         }

@@ -116,7 +116,7 @@ fn coherence(r: &JobResult, input: usize) -> Option<f64> {
 /// (the paper's 9–11 Hz vertical resonance) and `temp_rise_max_k` for the design limits of
 /// `rank`, then each mount's steady rise and, with heat capacities, its rise at the end, then
 /// the layout's modal measures (each coordinate's mode and decoupling, the torque-roll axis,
-/// the elastic centre), then `t_fail_s`, when a diverged job stopped (so `rank` can say when).
+/// the elastic centre), the static position and the stops' hits, then `t_fail_s`, when a diverged job stopped (so `rank` can say when).
 pub const COLUMNS: &[ResultColumn] = &[
     column(
         "work_total_j",
@@ -487,6 +487,132 @@ pub const COLUMNS: &[ResultColumn] = &[
     }),
     design("elastic_centre_z_m", "m", "likewise z", |m| {
         m.elastic_centre_m.map(|p| p[2])
+    }),
+    design(
+        "static_disp_x_m",
+        "m",
+        "the static position's displacement of C along x (docs/physics.md §11; null without [statics])",
+        |m| m.statics.map(|s| s.q[0]),
+    ),
+    design("static_disp_y_m", "m", "likewise along y", |m| {
+        m.statics.map(|s| s.q[1])
+    }),
+    design("static_disp_z_m", "m", "likewise along z", |m| {
+        m.statics.map(|s| s.q[2])
+    }),
+    design(
+        "static_rot_x_rad",
+        "rad",
+        "the static position's rotation about x (roll; null without [statics])",
+        |m| m.statics.map(|s| s.q[3]),
+    ),
+    design("static_rot_y_rad", "rad", "likewise about y", |m| {
+        m.statics.map(|s| s.q[4])
+    }),
+    design("static_rot_z_rad", "rad", "likewise about z", |m| {
+        m.statics.map(|s| s.q[5])
+    }),
+    design(
+        "static_force_1_x_n",
+        "N",
+        "mount 1's static elastic force along its own x (u) axis, as the frame receives it (null without [statics])",
+        |m| m.statics.map(|s| s.mounts[0].force_n[0]),
+    ),
+    design(
+        "static_force_1_y_n",
+        "N",
+        "likewise of mount 1 along its own y axis",
+        |m| m.statics.map(|s| s.mounts[0].force_n[1]),
+    ),
+    design(
+        "static_force_1_z_n",
+        "N",
+        "likewise of mount 1 along its own z axis",
+        |m| m.statics.map(|s| s.mounts[0].force_n[2]),
+    ),
+    design(
+        "static_force_2_x_n",
+        "N",
+        "likewise of mount 2 along its own x axis",
+        |m| m.statics.map(|s| s.mounts[1].force_n[0]),
+    ),
+    design(
+        "static_force_2_y_n",
+        "N",
+        "likewise of mount 2 along its own y axis",
+        |m| m.statics.map(|s| s.mounts[1].force_n[1]),
+    ),
+    design(
+        "static_force_2_z_n",
+        "N",
+        "likewise of mount 2 along its own z axis",
+        |m| m.statics.map(|s| s.mounts[1].force_n[2]),
+    ),
+    design(
+        "static_force_3_x_n",
+        "N",
+        "likewise of mount 3 along its own x axis",
+        |m| m.statics.map(|s| s.mounts[2].force_n[0]),
+    ),
+    design(
+        "static_force_3_y_n",
+        "N",
+        "likewise of mount 3 along its own y axis",
+        |m| m.statics.map(|s| s.mounts[2].force_n[1]),
+    ),
+    design(
+        "static_force_3_z_n",
+        "N",
+        "likewise of mount 3 along its own z axis",
+        |m| m.statics.map(|s| s.mounts[2].force_n[2]),
+    ),
+    design(
+        "static_force_4_x_n",
+        "N",
+        "likewise of mount 4 along its own x axis",
+        |m| m.statics.map(|s| s.mounts[3].force_n[0]),
+    ),
+    design(
+        "static_force_4_y_n",
+        "N",
+        "likewise of mount 4 along its own y axis",
+        |m| m.statics.map(|s| s.mounts[3].force_n[1]),
+    ),
+    design(
+        "static_force_4_z_n",
+        "N",
+        "likewise of mount 4 along its own z axis",
+        |m| m.statics.map(|s| s.mounts[3].force_n[2]),
+    ),
+    column(
+        "snub_time_frac_1",
+        "",
+        "share of the samples at which a stop of mount 1 was in contact (null for a mount without stops)",
+        |r| r.snub.as_ref()?.time_frac()[0],
+    ),
+    column("snub_time_frac_2", "", "likewise for mount 2", |r| {
+        r.snub.as_ref()?.time_frac()[1]
+    }),
+    column("snub_time_frac_3", "", "likewise for mount 3", |r| {
+        r.snub.as_ref()?.time_frac()[2]
+    }),
+    column("snub_time_frac_4", "", "likewise for mount 4", |r| {
+        r.snub.as_ref()?.time_frac()[3]
+    }),
+    column(
+        "snub_force_peak_1_n",
+        "N",
+        "largest force of a stop of mount 1 over the samples (null for a mount without stops)",
+        |r| r.snub.as_ref()?.force_peak_n()[0],
+    ),
+    column("snub_force_peak_2_n", "N", "likewise for mount 2", |r| {
+        r.snub.as_ref()?.force_peak_n()[1]
+    }),
+    column("snub_force_peak_3_n", "N", "likewise for mount 3", |r| {
+        r.snub.as_ref()?.force_peak_n()[2]
+    }),
+    column("snub_force_peak_4_n", "N", "likewise for mount 4", |r| {
+        r.snub.as_ref()?.force_peak_n()[3]
     }),
     ResultColumn {
         name: "t_fail_s",

@@ -14,6 +14,7 @@ mod road;
 mod signal;
 mod solver;
 mod spectral;
+mod statics;
 mod thermal;
 mod vehicle;
 
@@ -94,6 +95,27 @@ impl ModelFile {
                 &mut warnings,
             );
         }
+        // The static position needs every number it is solved from.
+        let mut mounts = mounts;
+        let mut held_torque_nm = None;
+        let mut position = None;
+        if c.problems.is_empty()
+            && let Some((at, held)) = statics::check_statics(
+                &mut c,
+                self.statics.as_ref(),
+                statics::Body {
+                    mass_kg,
+                    mounts: &mounts,
+                    torque: torque.as_ref(),
+                    crank_axis,
+                    travel_m: divergence_limit_m,
+                },
+            )
+        {
+            mounts = crate::physics::statics::preloaded(&mounts, &at);
+            held_torque_nm = held;
+            position = Some(at);
+        }
         if !c.problems.is_empty() {
             return Err(c.problems);
         }
@@ -101,6 +123,8 @@ impl ModelFile {
             mass_kg,
             inertia_kg_m2,
             mounts,
+            statics: position,
+            held_torque_nm,
             engine,
             torque,
             crank_axis,

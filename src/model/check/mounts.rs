@@ -1,10 +1,11 @@
 //! `[mounts]`: four positions, each mount's orientation (`mounts.1.angles_deg`, else
 //! `mounts.angles_deg`) and, for every mount and axis, the Kelvin coefficients of the most
-//! specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`).
+//! specific table that gives them (`mounts.1.z`, `mounts.1`, `mounts.z`, `mounts`); the travel
+//! limits (`gap_m`, `stop_c1`, `stop_k1`) are looked up the same way.
 
 use super::Checker;
 use crate::model::file::{Coefficients, MountOverride, MountsFile};
-use crate::physics::mounts::{KelvinLaw, Mount, rotation};
+use crate::physics::mounts::{KelvinLaw, Mount, Stop, rotation};
 
 /// The four mounts, each axis' law resolved and checked against the key that gave it.
 pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
@@ -19,6 +20,8 @@ pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
         position_m: [0.0; 3],
         axes: [law_default; 3],
         rotation: None,
+        stops: None,
+        preload: None,
     }; 4];
     check_positions(c, &m.positions, &mut mounts);
     let per_axis = [&m.x, &m.y, &m.z];
@@ -57,7 +60,83 @@ pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
             law.k2 = c.non_negative(&key, v);
         }
     }
+    let stops = check_stops(c, m);
+    for (mount, stops) in mounts.iter_mut().zip(stops) {
+        mount.stops = stops;
+    }
     mounts
+}
+
+/// The stop parameters, each resolved like a coefficient.
+const STOP_KEYS: [&str; 3] = ["gap_m", "stop_c1", "stop_k1"];
+
+/// `name` of the most specific table of mount `i`, axis `j` that gives it, with its key.
+fn pick_stop(m: &MountsFile, i: usize, j: usize, name: &str) -> Option<(f64, String)> {
+    let axis = ["x", "y", "z"][j];
+    let over = m.per_mount()[i].as_ref();
+    let mount_axis = over.and_then(|o| [&o.x, &o.y, &o.z][j].as_ref().and_then(|c| field(c, name)));
+    let mount_all = over.and_then(|o| field_mount(o, name));
+    let axis_all = [&m.x, &m.y, &m.z][j].as_ref().and_then(|c| field(c, name));
+    let top = match name {
+        "gap_m" => m.gap_m,
+        "stop_c1" => m.stop_c1,
+        _ => m.stop_k1,
+    };
+    [
+        (mount_axis, format!("mounts.{}.{axis}.{name}", i + 1)),
+        (mount_all, format!("mounts.{}.{name}", i + 1)),
+        (axis_all, format!("mounts.{axis}.{name}")),
+        (top, format!("mounts.{name}")),
+    ]
+    .into_iter()
+    .find_map(|(v, key)| v.map(|v| (v, key)))
+}
+
+/// Each mount's stops: a stop on an axis where a gap > 0 and a stiffness > 0 both reach it,
+/// `None` for a mount with none. A key that gives a gap, a stiffness or a damping and reaches
+/// no axis where the stop is complete is refused: a stop needs both.
+fn check_stops(c: &mut Checker, m: &MountsFile) -> [Option<[Stop; 3]>; 4] {
+    // Per key that gave a value > 0: whether some axis it reached has a complete stop.
+    let mut reached: Vec<(String, &str, bool)> = Vec::new();
+    let mut out = [None; 4];
+    for (i, slot) in out.iter_mut().enumerate() {
+        let mut stops = [Stop::none(); 3];
+        for (j, stop) in stops.iter_mut().enumerate() {
+            let [gap, c1, k1] = STOP_KEYS.map(|name| {
+                pick_stop(m, i, j, name).map(|(v, key)| (c.non_negative(&key, v), key))
+            });
+            let value = |p: &Option<(f64, String)>| p.as_ref().map_or(0.0, |(v, _)| *v);
+            let complete = value(&gap) > 0.0 && value(&c1) > 0.0;
+            for (p, name) in [(&gap, "gap_m"), (&c1, "stop_c1"), (&k1, "stop_k1")] {
+                if let Some((v, key)) = p
+                    && *v > 0.0
+                {
+                    match reached.iter_mut().find(|(k, _, _)| k == key) {
+                        Some(r) => r.2 |= complete,
+                        None => reached.push((key.clone(), name, complete)),
+                    }
+                }
+            }
+            if complete && value(&gap).is_finite() && value(&c1).is_finite() {
+                *stop = Stop::new(value(&gap), value(&c1), value(&k1));
+            }
+        }
+        if stops.iter().any(Stop::is_active) {
+            *slot = Some(stops);
+        }
+    }
+    for (key, name, _) in reached.into_iter().filter(|r| !r.2) {
+        let needs = match name {
+            "gap_m" => "a stop stiffness: give `stop_c1` (N/m) a value > 0 for it".to_string(),
+            "stop_c1" => "a gap: give `gap_m` (m) a value > 0 for it".to_string(),
+            _ => "a stop: give `gap_m` (m) and `stop_c1` (N/m) values > 0 for it".to_string(),
+        };
+        c.fail(
+            &key,
+            format!("a travel limit needs {needs}, on the same mount and axis"),
+        );
+    }
+    out
 }
 
 /// `mounts.positions`: four points of three finite numbers (m), into `mounts`.
@@ -155,7 +234,10 @@ fn field(c: &Coefficients, name: &str) -> Option<f64> {
         "c3" => c.c3,
         "k1" => c.k1,
         "k2" => c.k2,
-        _ => unreachable!("coefficient names are c1 c2 c3 k1 k2"),
+        "gap_m" => c.gap_m,
+        "stop_c1" => c.stop_c1,
+        "stop_k1" => c.stop_k1,
+        _ => unreachable!("coefficient names are c1 c2 c3 k1 k2 and the stop's"),
     }
 }
 
@@ -166,7 +248,10 @@ fn field_mount(o: &MountOverride, name: &str) -> Option<f64> {
         "c3" => o.c3,
         "k1" => o.k1,
         "k2" => o.k2,
-        _ => unreachable!("coefficient names are c1 c2 c3 k1 k2"),
+        "gap_m" => o.gap_m,
+        "stop_c1" => o.stop_c1,
+        "stop_k1" => o.stop_k1,
+        _ => unreachable!("coefficient names are c1 c2 c3 k1 k2 and the stop's"),
     }
 }
 
