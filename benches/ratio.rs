@@ -4,6 +4,9 @@
 //!   with spectral analysis on, over the same sweep with it off. Target: the median ≤ 1.4.
 //! - `paper_sweep_64_jobs_on_one_thread_over_two`: the same sweep with analysis on, its time
 //!   on one thread over its time on two. Target: the median ≥ 1.9.
+//! - `paper_sweep_64_jobs_layout_over_today`: the same 64 jobs on one thread, spectral analysis
+//!   off, with two mounts inclined, the static position (weight and mean torque) and vertical
+//!   stops that are hit, over today's jobs (issue 40, item 8). Target: the median ≤ 1.15.
 //!
 //! The two runs of a target are made in turn, a pair at a time (environment
 //! `MOUNTSWEEP_PAIRS` pairs, 7 unless it is a positive count): the denominator's run (off, two
@@ -23,6 +26,13 @@ use mountsweep::sweep::Plan;
 
 const ON_OVER_OFF: &str = "paper_sweep_64_jobs_on_over_off";
 const ONE_OVER_TWO: &str = "paper_sweep_64_jobs_on_one_thread_over_two";
+const LAYOUT_OVER_TODAY: &str = "paper_sweep_64_jobs_layout_over_today";
+
+/// What `LAYOUT_OVER_TODAY` adds to the paper's jobs: orientation, statics and stops.
+const LAYOUT: &str = "[set]\n\"mounts.1.angles_deg\" = [30.0, 0.0, 0.0]\n\
+    \"mounts.2.angles_deg\" = [-30.0, 0.0, 0.0]\n\"statics.gravity\" = true\n\
+    \"statics.torque\" = \"mean\"\n\"mounts.z.gap_m\" = 0.004\n\
+    \"mounts.z.stop_c1\" = 5e6\n\"mounts.z.stop_k1\" = 1000.0\n";
 
 fn main() {
     let pairs: usize = std::env::var("MOUNTSWEEP_PAIRS")
@@ -33,7 +43,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--list") {
         // `cargo bench -- --list`, as divan's benches answer it.
-        println!("{ON_OVER_OFF}: bench\n{ONE_OVER_TWO}: bench");
+        println!("{ON_OVER_OFF}: bench\n{ONE_OVER_TWO}: bench\n{LAYOUT_OVER_TODAY}: bench");
         return;
     }
     // `cargo bench -- FILTER` runs a bench only if a filter is part of its name, as divan's
@@ -48,6 +58,17 @@ fn main() {
         println!("{ON_OVER_OFF}, 1 thread, {pairs} pairs:");
         let ratios = paired(dir.path(), pairs, ("off", &off, 1), ("on", &on, 1));
         summarise("on/off", ratios);
+    }
+    if wanted(LAYOUT_OVER_TODAY) {
+        let layout = common::plan(&common::PAPER_64.replace("[set]\n", LAYOUT));
+        println!("{LAYOUT_OVER_TODAY}, 1 thread, {pairs} pairs:");
+        let ratios = paired(
+            dir.path(),
+            pairs,
+            ("today", &off, 1),
+            ("layout", &layout, 1),
+        );
+        summarise("layout/today", ratios);
     }
     if wanted(ONE_OVER_TWO) {
         println!("{ONE_OVER_TWO}, spectral on, {pairs} pairs:");

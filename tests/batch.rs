@@ -29,6 +29,13 @@ fn fingerprint(r: &JobResult) -> String {
         r.flux.rms_w().to_bits(),
         r.ledger.input_work_j().map(f64::to_bits),
     ));
+    if let Some(snub) = &r.snub {
+        text.push_str(&format!(
+            " snub={:x?} {:x?}",
+            snub.time_frac().map(|x| x.map(f64::to_bits)),
+            snub.force_peak_n().map(|x| x.map(f64::to_bits)),
+        ));
+    }
     text
 }
 
@@ -145,6 +152,68 @@ fn inclined_mounts_in_lanes_equal_the_scalar_job_bit_for_bit() {
             "excitation.frame.road.class=\"E\"",
         ],
     );
+}
+
+/// The static position and the stops (docs/physics.md §11) go into the lanes like every other
+/// coefficient, each lane its own sag, preload and gaps: the lanes still equal the scalar job,
+/// with a job diverging in the batch; jobs with and without them are grouped apart.
+#[test]
+fn statics_and_stops_in_lanes_equal_the_scalar_job_bit_for_bit() {
+    let jobs: Vec<(Model, u64)> = (0..9)
+        .map(|i| {
+            let c1 = format!("mounts.z.c1={}", 1.0e6 + 5.0e4 * i as f64);
+            let gap = format!("mounts.gap_m={}", 0.002 + 2e-4 * i as f64);
+            let mut sets = vec![
+                "statics.gravity=true",
+                "statics.torque=\"mean\"",
+                "mounts.1.angles_deg=[30, 0, 0]",
+                c1.as_str(),
+                gap.as_str(),
+                "mounts.stop_c1=4e6",
+                "mounts.z.stop_k1=2000",
+                "thermal.alpha=20",
+                "thermal.area=0.02",
+                "thermal.heat_capacity=50",
+                "thermal.coupling.stiffness_per_k=-0.004",
+            ];
+            // Past the dynamic deformation, not the static one (4.3 mm at mount 1).
+            if i == 2 {
+                sets.push("solver.divergence_limit=0.005");
+            }
+            (model("paper-classic", &sets), i as u64 + 1)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&jobs);
+    assert!(scalar.iter().any(|f| f.contains("\"diverged\"")));
+    assert!(scalar.iter().any(|f| f.contains("a stop was hit")));
+    assert_every_path_equals(&jobs, &scalar, "statics and stops");
+    check_every_path(
+        "paper-hydraulic",
+        &[
+            "mounts.2.x.gap_m=0.001",
+            "mounts.2.x.stop_c1=1e7",
+            "mounts.4.gap_m=0.003",
+            "mounts.4.stop_c1=2e6",
+            "mounts.4.stop_k1=500",
+        ],
+    );
+    // Mixed: some jobs with a stop on mount 3 or the weight, some without either.
+    let mixed: Vec<(Model, u64)> = (0..7)
+        .map(|i| {
+            let sets: &[&str] = match i % 3 {
+                0 => &[],
+                1 => &["mounts.3.gap_m=0.002", "mounts.3.stop_c1=5e6"],
+                _ => &["statics.gravity=true"],
+            };
+            (model("paper-classic", sets), i as u64)
+        })
+        .collect();
+    let scalar = scalar_fingerprints(&mixed);
+    let refs: Vec<(&Model, u64)> = mixed.iter().map(|(m, s)| (m, *s)).collect();
+    let together = job::run_jobs(&refs, JobOptions::default(), &mut job::Workspace::default());
+    for (i, r) in together.iter().enumerate() {
+        assert_eq!(fingerprint(r), scalar[i], "job {i}");
+    }
 }
 
 /// Jobs of different orientations (a mount inclined in some, none in others) are grouped by

@@ -206,6 +206,102 @@ fn model_file_errors_name_the_file_and_the_line() {
     );
 }
 
+/// The stops' and the static position's bad input (docs/physics.md §11): a negative gap, a
+/// stiffness or a gap without the other, a load the mounts cannot carry within the travel —
+/// exit 2, naming the file and line or the `--set`, and the key.
+#[test]
+fn bad_stops_and_statics_exit_2_naming_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, body: &str| std::fs::write(dir.path().join(name), body).unwrap();
+    write("gap.toml", "[mounts.2.z]\ngap_m = -0.002\nstop_c1 = 5e6\n");
+    write(
+        "alone.toml",
+        "[mounts]\nstop_c1 = 5e6\n\n[mounts.x]\nstop_k1 = 100.0\n",
+    );
+    write(
+        "heavy.toml",
+        "[statics]\ngravity = true\n\n[body]\nmass = 9000.0\n\n[mounts]\nc2 = 1e8\nc3 = 0.0\n",
+    );
+    assert_bad_input(
+        &simulate(&["--model", "gap.toml"], dir.path()),
+        &["gap.toml:2", "`mounts.2.z.gap_m`", "≥ 0", "got -0.002"],
+    );
+    assert_bad_input(
+        &simulate(&["--model", "alone.toml"], dir.path()),
+        &[
+            "alone.toml:2: `mounts.stop_c1`: a travel limit needs a gap",
+            "`gap_m`",
+            "alone.toml:5: `mounts.x.stop_k1`",
+        ],
+    );
+    assert_bad_input(
+        &simulate(&["--set", "mounts.y.gap_m=0.003"], dir.path()),
+        &[
+            "--set mounts.y.gap_m=0.003",
+            "`mounts.y.gap_m`",
+            "`stop_c1`",
+        ],
+    );
+    assert_bad_input(
+        &simulate(&["--model", "heavy.toml"], dir.path()),
+        &[
+            "heavy.toml:2: `statics.gravity`",
+            "no static equilibrium",
+            "body.mass",
+            "mounts.c1, mounts.c2, mounts.c3",
+        ],
+    );
+    // Within the travel: a soft mount's 16 mm sag past a 1 cm limit.
+    assert_bad_input(
+        &simulate(
+            &[
+                "--set",
+                "statics.gravity=true",
+                "--set",
+                "mounts.c1=2.5e5",
+                "--set",
+                "solver.divergence_limit=0.01",
+            ],
+            dir.path(),
+        ),
+        &[
+            "`statics.gravity`",
+            "beyond the travel",
+            "solver.divergence_limit = 0.01",
+        ],
+    );
+    assert_bad_input(
+        &simulate(&["--set", "statics.torque=\"most\""], dir.path()),
+        &["`statics.torque`", "most"],
+    );
+}
+
+/// A stop that is hit is said on stderr, and the static position is in the summary.
+#[test]
+fn a_stop_that_is_hit_warns_and_the_static_position_is_printed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = simulate(
+        &[
+            "--set",
+            "statics.gravity=true",
+            "--set",
+            "mounts.z.gap_m=0.002",
+            "--set",
+            "mounts.z.stop_c1=5e6",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.contains("warning: mount 1: a stop was hit"), "{err}");
+    let summary = text(&out.stdout);
+    assert!(summary.contains("static position"), "{summary}");
+    assert!(summary.contains("-3.4348"), "the sag in mm: {summary}");
+    let plain = simulate(&[], dir.path());
+    assert!(!text(&plain.stderr).contains("stop was hit"));
+    assert!(!text(&plain.stdout).contains("static position"));
+}
+
 const CONTRACT_KEYS: [&str; 25] = [
     "status",
     "t_fail_s",

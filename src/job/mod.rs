@@ -100,8 +100,9 @@ pub struct Shape {
     coupling: bool,
     /// Which mounts are inclined: an unrotated mount runs without any rotation arithmetic.
     oriented: [bool; 4],
-    /// Which mounts have stops: a mount without runs without any stop arithmetic.
-    stops: [bool; 4],
+    /// Which axes of which mounts have stops: an axis without runs without any stop
+    /// arithmetic.
+    stops: [[bool; 3]; 4],
     /// Whether the mounts are preloaded about a static position, and whether it holds the
     /// mean torque.
     statics: bool,
@@ -119,7 +120,7 @@ impl Shape {
             heating: assemble::heating(model).is_some(),
             coupling: assemble::coupling(model).is_some(),
             oriented: model.mounts.map(|m| m.rotation.is_some()),
-            stops: model.mounts.map(|m| m.stops.is_some()),
+            stops: model.mounts.map(|m| m.stops.map(|s| s.is_some())),
             statics: model.statics.is_some(),
             held_torque: model.held_torque_nm.is_some(),
         }
@@ -320,7 +321,7 @@ fn batch<V: Real>(
         .any(|(i, (_, s))| jobs[..i].iter().any(|(_, t)| t == s));
     let mut observers = Observers::new(
         V::LANES,
-        model0.mounts.map(|m| m.stops.is_some()),
+        model0.mounts.map(|m| m.has_stops()),
         estimators,
         std::mem::take(&mut workspace.scratch),
         seeds_repeat,

@@ -182,7 +182,7 @@ impl<V: Real> Dynamics<V> {
         let mut qf = [zero; 6];
         let mut power = zero;
         for (i, mount) in self.mounts.iter().enumerate() {
-            if mount.stops.is_some() {
+            if mount.has_stops() {
                 out.stop_force_n[i] = zero;
             }
             // Along the mount's own axes (docs/physics.md §2): its laws act there.
@@ -206,8 +206,8 @@ impl<V: Real> Dynamics<V> {
                     // left moves the powertrain about its static position.
                     elastic -= p.force_n[j];
                 }
-                if let Some(stops) = &mount.stops {
-                    let (push, resist) = stops[j].force(d[j], v[j]);
+                if let Some(stop) = &mount.stops[j] {
+                    let (push, resist) = stop.force(d[j], v[j]);
                     elastic += push;
                     damping += resist;
                     out.stop_force_n[i] = out.stop_force_n[i].max((push + resist).abs());

@@ -108,11 +108,6 @@ impl Stop {
         }
     }
 
-    /// No stop: the axis of a mount whose other axes have one (zero force everywhere).
-    pub fn none() -> Self {
-        Self::new(1.0, 0.0, 0.0)
-    }
-
     /// The stop's elastic energy at deformation `d`: k_s ∫ p, the integral of its force (J).
     pub fn energy(&self, d: f64) -> f64 {
         let u = (d.abs() - self.gap_m) * self.inv_width + 0.5;
@@ -121,11 +116,6 @@ impl Stop {
         // ∫ q = t⁷/7 − t⁶/2 + t⁵/2 (1/7 at t = 1), and past the window ∫ (1/2 + e) de.
         let inside = t.powi(5) * (0.5 + t * (-0.5 + t / 7.0));
         self.c1 * self.width_m * self.width_m * (inside + e * (0.5 + e / 2.0))
-    }
-
-    /// Whether the stop is there (a gap and a stiffness).
-    pub fn is_active(&self) -> bool {
-        self.c1 > 0.0
     }
 }
 
@@ -173,9 +163,9 @@ pub struct Mount<V = f64> {
     /// R = R_z(γ) R_y(β) R_x(α), `rotation[k][j]` the vehicle component k of local axis j
     /// (docs/physics.md §2); `None` for a mount whose axes are the body axes (default).
     pub rotation: Option<[[V; 3]; 3]>,
-    /// The travel limit on each of its axes u, v, w ([`Stop::none`] on an axis without), or
-    /// `None` for a mount without stops (default).
-    pub stops: Option<[Stop<V>; 3]>,
+    /// The travel limit on each of its axes u, v, w, `None` on an axis without one (default):
+    /// such an axis runs without any stop arithmetic.
+    pub stops: [Option<Stop<V>>; 3],
     /// The static state its laws are evaluated about, with gravity or a held torque
     /// (`[statics]`); `None`: deformations are measured from the unloaded mount (default).
     pub preload: Option<Preload<V>>,
@@ -241,15 +231,16 @@ impl<V: Real> Mount<V> {
             [0, 1, 2].map(|k| [r[3 * k], r[3 * k + 1], r[3 * k + 2]])
         });
         assert!(
-            jobs.iter()
-                .all(|m| m.stops.is_some() == jobs[0].stops.is_some()
-                    && m.preload.is_some() == jobs[0].preload.is_some()),
-            "a batch's mounts all have stops and a preload, or all not"
+            jobs.iter().all(
+                |m| m.stops.map(|s| s.is_some()) == jobs[0].stops.map(|s| s.is_some())
+                    && m.preload.is_some() == jobs[0].preload.is_some()
+            ),
+            "a batch's mounts have stops on the same axes and a preload, or all not"
         );
-        let stops = jobs[0].stops.map(|_| {
-            [0, 1, 2].map(|j| {
+        let stops = [0, 1, 2].map(|j| {
+            jobs[0].stops[j].map(|_| {
                 let [gap_m, c1, k1, inv_width, width_m, half_gap_m] = gather(jobs, |m: &Mount| {
-                    let s = &m.stops.expect("checked above")[j];
+                    let s = &m.stops[j].expect("checked above");
                     [s.gap_m, s.c1, s.k1, s.inv_width, s.width_m, s.half_gap_m]
                 });
                 Stop {
@@ -280,6 +271,12 @@ impl<V: Real> Mount<V> {
             stops,
             preload,
         }
+    }
+
+    /// Whether a stop limits any of its axes.
+    #[inline(always)]
+    pub fn has_stops(&self) -> bool {
+        self.stops.iter().any(Option::is_some)
     }
 
     /// Rᵀ d: a vector `d` in vehicle axes along the mount's axes u, v, w; `d` itself for a
@@ -350,9 +347,9 @@ impl Mount {
             None => law.elastic_energy(d),
             Some(p) => law.elastic_energy_about(p.deformation_m[j], d),
         };
-        match &self.stops {
+        match &self.stops[j] {
             None => own,
-            Some(stops) => own + stops[j].energy(d),
+            Some(stop) => own + stop.energy(d),
         }
     }
 
@@ -425,7 +422,7 @@ mod tests {
                 k2: 0.0,
             }; 3],
             rotation: None,
-            stops: None,
+            stops: [None; 3],
             preload: None,
         };
         let d = m.deformation(&dq);
@@ -482,7 +479,7 @@ mod tests {
             position_m: [0.5, -0.4, 0.1],
             axes: [law; 3],
             rotation: rotation([10.0, 25.0, -40.0]),
-            stops: None,
+            stops: [None; 3],
             preload: None,
         };
         let f = [3.0, -7.0, 11.0];
@@ -557,11 +554,11 @@ mod tests {
                 k2: 0.0,
             }; 3],
             rotation: None,
-            stops: Some([stop; 3]),
+            stops: [Some(stop); 3],
             preload: None,
         }])
-        .stops
-        .unwrap()[0];
+        .stops[0]
+            .unwrap();
         let d = crate::simd::Lanes::<2>::from_fn(|i| [0.00401, -0.0051][i]);
         let v = crate::simd::Lanes::<2>::from_fn(|i| [0.2, -0.1][i]);
         let (push, resist) = lanes.force(d, v);

@@ -183,7 +183,7 @@ mod tests {
             position_m: p,
             axes: [law; 3],
             rotation: rotation(angles),
-            stops: None,
+            stops: [None; 3],
             preload: None,
         })
     }

@@ -20,7 +20,7 @@ pub(super) fn check_mounts(c: &mut Checker, m: &MountsFile) -> [Mount; 4] {
         position_m: [0.0; 3],
         axes: [law_default; 3],
         rotation: None,
-        stops: None,
+        stops: [None; 3],
         preload: None,
     }; 4];
     check_positions(c, &m.positions, &mut mounts);
@@ -95,18 +95,18 @@ fn pick_stop(m: &MountsFile, i: usize, j: usize, name: &str) -> Option<(f64, Str
 /// Each mount's stops: a stop on an axis where a gap > 0 and a stiffness > 0 both reach it,
 /// `None` for a mount with none. A key that gives a gap, a stiffness or a damping and reaches
 /// no axis where the stop is complete is refused: a stop needs both.
-fn check_stops(c: &mut Checker, m: &MountsFile) -> [Option<[Stop; 3]>; 4] {
+fn check_stops(c: &mut Checker, m: &MountsFile) -> [[Option<Stop>; 3]; 4] {
     // Per key that gave a value > 0: whether some axis it reached has a complete stop.
     let mut reached: Vec<(String, &str, bool)> = Vec::new();
-    let mut out = [None; 4];
-    for (i, slot) in out.iter_mut().enumerate() {
-        let mut stops = [Stop::none(); 3];
+    let mut out = [[None; 3]; 4];
+    for (i, stops) in out.iter_mut().enumerate() {
         for (j, stop) in stops.iter_mut().enumerate() {
             let [gap, c1, k1] = STOP_KEYS.map(|name| {
                 pick_stop(m, i, j, name).map(|(v, key)| (c.non_negative(&key, v), key))
             });
             let value = |p: &Option<(f64, String)>| p.as_ref().map_or(0.0, |(v, _)| *v);
-            let complete = value(&gap) > 0.0 && value(&c1) > 0.0;
+            // A value refused on its own (negative, not finite) is not also missing.
+            let complete = value(&gap) != 0.0 && value(&c1) != 0.0;
             for (p, name) in [(&gap, "gap_m"), (&c1, "stop_c1"), (&k1, "stop_k1")] {
                 if let Some((v, key)) = p
                     && *v > 0.0
@@ -117,12 +117,10 @@ fn check_stops(c: &mut Checker, m: &MountsFile) -> [Option<[Stop; 3]>; 4] {
                     }
                 }
             }
-            if complete && value(&gap).is_finite() && value(&c1).is_finite() {
-                *stop = Stop::new(value(&gap), value(&c1), value(&k1));
+            let valid = |x: f64| x > 0.0 && x.is_finite();
+            if valid(value(&gap)) && valid(value(&c1)) && value(&k1) >= 0.0 {
+                *stop = Some(Stop::new(value(&gap), value(&c1), value(&k1)));
             }
-        }
-        if stops.iter().any(Stop::is_active) {
-            *slot = Some(stops);
         }
     }
     for (key, name, _) in reached.into_iter().filter(|r| !r.2) {
@@ -340,6 +338,45 @@ mod tests {
         fails_only(
             "[mounts.4]\nalpha_deg = inf",
             "model.toml:2: `mounts.4.alpha_deg`: expected a finite number, got inf",
+        );
+    }
+
+    #[test]
+    fn a_stop_needs_a_gap_and_a_stiffness_on_the_same_axis() {
+        use crate::physics::mounts::Stop;
+        assert!(passes("").mounts.iter().all(|m| !m.has_stops()));
+        // Everyone's stiffness, gaps on z only and on mount 2's x: stops exactly there.
+        let m = passes(
+            "[mounts]\nstop_c1 = 5e6\n[mounts.z]\ngap_m = 0.002\nstop_k1 = 300.0\n\
+             [mounts.2.x]\ngap_m = 0.004",
+        );
+        let z = Some(Stop::new(0.002, 5e6, 300.0));
+        assert_eq!(m.mounts[0].stops, [None, None, z]);
+        assert_eq!(
+            m.mounts[1].stops,
+            [Some(Stop::new(0.004, 5e6, 0.0)), None, z]
+        );
+        // A gap of 0 is no stop: mount 3's own zero wins over everyone's gap.
+        let m = passes("[mounts]\ngap_m = 0.002\nstop_c1 = 5e6\n[mounts.3]\ngap_m = 0.0");
+        assert!(!m.mounts[2].has_stops() && m.mounts[3].has_stops());
+        fails_only(
+            "[mounts.1.y]\ngap_m = -0.001\nstop_c1 = 5e6",
+            "model.toml:2: `mounts.1.y.gap_m`: expected a finite number ≥ 0, got -0.001",
+        );
+        fails_only(
+            "[mounts.4]\nstop_c1 = 5e6",
+            "model.toml:2: `mounts.4.stop_c1`: a travel limit needs a gap: give `gap_m` (m) a \
+             value > 0 for it, on the same mount and axis",
+        );
+        fails_only(
+            "[mounts.z]\ngap_m = 0.002",
+            "model.toml:2: `mounts.z.gap_m`: a travel limit needs a stop stiffness: give \
+             `stop_c1` (N/m) a value > 0 for it, on the same mount and axis",
+        );
+        fails_only(
+            "[mounts]\nstop_k1 = 10.0",
+            "model.toml:2: `mounts.stop_k1`: a travel limit needs a stop: give `gap_m` (m) and \
+             `stop_c1` (N/m) values > 0 for it, on the same mount and axis",
         );
     }
 
