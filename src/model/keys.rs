@@ -54,9 +54,9 @@ pub fn unknown_key_problem(key: &str) -> String {
     )
 }
 
-/// A model tree with every optional part present, so that its leaves are all the valid keys.
-fn full_example() -> ModelFile {
-    let all = Coefficients {
+/// A coefficient table with every coefficient and stop key present.
+fn every_coefficient() -> Coefficients {
+    Coefficients {
         c1: Some(0.0),
         c2: Some(0.0),
         c3: Some(0.0),
@@ -65,7 +65,12 @@ fn full_example() -> ModelFile {
         gap_m: Some(0.0),
         stop_c1: Some(0.0),
         stop_k1: Some(0.0),
-    };
+    }
+}
+
+/// A model tree with every optional part present, so that its leaves are all the valid keys.
+fn full_example() -> ModelFile {
+    let all = every_coefficient();
     let mount = MountOverride {
         c1: Some(0.0),
         c2: Some(0.0),

@@ -207,10 +207,17 @@ impl<V: Real> Dynamics<V> {
                     elastic -= p.force_n[j];
                 }
                 if let Some(stop) = &mount.stops[j] {
-                    let (push, resist) = stop.force(d[j], v[j]);
-                    elastic += push;
-                    damping += resist;
-                    out.stop_force_n[i] = out.stop_force_n[i].max((push + resist).abs());
+                    if stop.touched(d[j]) {
+                        let (push, resist) = stop.force(d[j], v[j]);
+                        elastic += push;
+                        damping += resist;
+                        out.stop_force_n[i] = out.stop_force_n[i].max((push + resist).abs());
+                    } else {
+                        // What the force is out of contact, +0 (it turns a −0 into +0), so
+                        // that a lane is the same whether its batch's others touched or not.
+                        elastic += zero;
+                        damping += zero;
+                    }
                 }
                 f[j] = elastic + damping;
                 out.dissipation_w[i][j] = damping * v[j];

@@ -86,8 +86,12 @@ pub struct Stop<V = f64> {
     inv_width: V,
     /// w (m).
     width_m: V,
-    /// g/2: |d| is at least this wherever the stop's force is not zero (m).
-    half_gap_m: V,
+    /// g − w/2, where contact starts (m).
+    contact_m: V,
+    /// g + w/2, where it is full (m).
+    reach_m: V,
+    /// 1/2 − g/w: u = d/w + this for d > 0.
+    offset: V,
 }
 
 /// The share of the smoothing width w a stop's contact starts before the gap: contact runs
@@ -104,7 +108,9 @@ impl Stop {
             k1,
             inv_width: 1.0 / width_m,
             width_m,
-            half_gap_m: gap_m / 2.0,
+            contact_m: gap_m - width_m / 2.0,
+            reach_m: gap_m + width_m / 2.0,
+            offset: 0.5 - gap_m / width_m,
         }
     }
 
@@ -120,27 +126,42 @@ impl Stop {
 }
 
 impl<V: Real> Stop<V> {
+    /// Whether some lane's deformation `d` (m) has reached the stop's contact, |d| > g − w/2.
+    #[inline(always)]
+    pub fn touched(&self, d: V) -> bool {
+        d.abs().any_greater(self.contact_m)
+    }
+
     /// The stop's force along its axis at deformation `d` (m) and rate `v` (m/s), as
     /// (elastic, damping) (N): k_s p(|d| − g) sign d and c_s S v, with p the smoothed
-    /// penetration and S ∈ [0, 1] its slope, the contact's engagement.
+    /// penetration and S ∈ [0, 1] its slope, the contact's engagement. Out of contact both are
+    /// +0 exactly, what adding nothing adds (so a lane is the same computed or passed over).
     #[inline(always)]
     pub fn force(&self, d: V, v: V) -> (V, V) {
         let zero = V::splat(0.0);
         let one = V::splat(1.0);
-        let a = d.abs();
-        // u runs from 0 to 1 over the window g ± w/2; t is u held to it, e the part past it.
-        let u = (a - self.gap_m).mul_add(self.inv_width, V::splat(0.5));
-        let t = u.max(zero).min(one);
-        let e = (u - one).max(zero);
+        // u runs from 0 to 1 over the window g ± w/2 of d > 0 (t_plus, held to it) and of
+        // d < 0 (t_minus); one of them is 0, as the window is clear of d = 0. No |d|, no
+        // sign d: the two sides' polynomials cost less than the division sign d would.
+        let t_plus = d.mul_add(self.inv_width, self.offset).max(zero).min(one);
+        let t_minus = (-d).mul_add(self.inv_width, self.offset).max(zero).min(one);
+        // Past the window: sign d (|d| − g − w/2), which is d less d held to ± (g + w/2).
+        let past = d - d.max(-self.reach_m).min(self.reach_m);
+        let p = self.width_m.mul_add(ramp(t_plus) - ramp(t_minus), past);
+        let t = t_plus + t_minus;
         let t2 = t * t;
-        // q(t) = t⁴(5/2 − 3t + t²), q(1) = 1/2, q' = S = t³(10 − 15t + 6t²): p = w (q + e).
-        let q = t2 * t2 * t.mul_add(t - V::splat(3.0), V::splat(2.5));
         let s = t2 * t * t.mul_add(t.mul_add(V::splat(6.0), V::splat(-15.0)), V::splat(10.0));
-        let p = self.width_m * (q + e);
-        // d/|d| is exactly ±1 wherever p ≠ 0 (there |d| > g/2), and 0 at d = 0.
-        let sign = d / a.max(self.half_gap_m);
-        (self.c1 * p * sign, self.k1 * s * v)
+        (self.c1 * p, s.mul_add(self.k1 * v, zero))
     }
+}
+
+/// q(t) = t⁴(5/2 − 3t + t²) on [0, 1]: the stop's smoothed penetration over its width, q(0) = 0,
+/// q(1) = 1/2, q' = S = t³(10 − 15t + 6t²) (the quintic smoothstep), q'' = S' and q''' = S''
+/// vanishing at both ends. A function, not a closure: the step's kernels inline what they call.
+#[inline(always)]
+fn ramp<V: Real>(t: V) -> V {
+    let t2 = t * t;
+    t2 * t2 * t.mul_add(t - V::splat(3.0), V::splat(2.5))
 }
 
 /// A mount's static state about which its laws are evaluated (docs/physics.md §11): the static
@@ -239,9 +260,27 @@ impl<V: Real> Mount<V> {
         );
         let stops = [0, 1, 2].map(|j| {
             jobs[0].stops[j].map(|_| {
-                let [gap_m, c1, k1, inv_width, width_m, half_gap_m] = gather(jobs, |m: &Mount| {
+                let [
+                    gap_m,
+                    c1,
+                    k1,
+                    inv_width,
+                    width_m,
+                    contact_m,
+                    reach_m,
+                    offset,
+                ] = gather(jobs, |m: &Mount| {
                     let s = &m.stops[j].expect("checked above");
-                    [s.gap_m, s.c1, s.k1, s.inv_width, s.width_m, s.half_gap_m]
+                    [
+                        s.gap_m,
+                        s.c1,
+                        s.k1,
+                        s.inv_width,
+                        s.width_m,
+                        s.contact_m,
+                        s.reach_m,
+                        s.offset,
+                    ]
                 });
                 Stop {
                     gap_m,
@@ -249,7 +288,9 @@ impl<V: Real> Mount<V> {
                     k1,
                     inv_width,
                     width_m,
-                    half_gap_m,
+                    contact_m,
+                    reach_m,
+                    offset,
                 }
             })
         });

@@ -137,7 +137,8 @@ pub fn solve(
         iterations += 1;
     }
     let residual = if scale > 0.0 { r.norm() / scale } else { 0.0 };
-    if residual > ACCEPTED {
+    // Not `>`: a load too large for a number leaves a residual that is not one.
+    if !(residual <= ACCEPTED) {
         return Err(NoEquilibrium::NotFound {
             residual,
             iterations,

@@ -96,26 +96,18 @@ impl ModelFile {
             );
         }
         // The static position needs every number it is solved from.
-        let mut mounts = mounts;
-        let mut held_torque_nm = None;
-        let mut position = None;
-        if c.problems.is_empty()
-            && let Some((at, held)) = statics::check_statics(
-                &mut c,
-                self.statics.as_ref(),
-                statics::Body {
-                    mass_kg,
-                    mounts: &mounts,
-                    torque: torque.as_ref(),
-                    crank_axis,
-                    travel_m: divergence_limit_m,
-                },
-            )
-        {
-            mounts = crate::physics::statics::preloaded(&mounts, &at);
-            held_torque_nm = held;
-            position = Some(at);
-        }
+        let (mounts, position, held_torque_nm) = if c.problems.is_empty() {
+            let body = statics::Body {
+                mass_kg,
+                mounts: &mounts,
+                torque: torque.as_ref(),
+                crank_axis,
+                travel_m: divergence_limit_m,
+            };
+            statics::resting(&mut c, self.statics.as_ref(), body)
+        } else {
+            (mounts, None, None)
+        };
         if !c.problems.is_empty() {
             return Err(c.problems);
         }

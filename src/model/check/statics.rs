@@ -18,9 +18,23 @@ pub(super) struct Body<'a> {
     pub travel_m: f64,
 }
 
+/// The mounts preloaded at the static position, the position and the mean torque it holds,
+/// when `[statics]` asks for one; the mounts as they are otherwise.
+pub(super) fn resting(
+    c: &mut Checker,
+    s: Option<&StaticsFile>,
+    body: Body<'_>,
+) -> ([Mount; 4], Option<StaticPosition>, Option<[f64; 3]>) {
+    let mounts = *body.mounts;
+    match check_statics(c, s, body) {
+        Some((at, held)) => (statics::preloaded(&mounts, &at), Some(at), held),
+        None => (mounts, None, None),
+    }
+}
+
 /// The static position and the mean torque it holds (N m about x, y, z), when `[statics]`
 /// asks for gravity or the torque; `None` (today's model, about its static position) otherwise.
-pub(super) fn check_statics(
+fn check_statics(
     c: &mut Checker,
     s: Option<&StaticsFile>,
     body: Body<'_>,
