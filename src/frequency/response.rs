@@ -156,6 +156,8 @@ mod tests {
             position_m: p,
             axes: [law; 3],
             rotation: rotation(angles),
+            stops: [None; 3],
+            preload: None,
         };
         Powertrain {
             mass_kg: 1680.0,
@@ -170,6 +172,8 @@ mod tests {
             torque: None,
             firing: None,
             crank_axis: [1.0, 0.0, 0.0],
+            statics: None,
+            held_torque_nm: None,
         }
     }
 

@@ -49,9 +49,22 @@ impl AxisStiffness {
     }
 }
 
-/// K*(ω) of `mount` along its local axes u, v, w, a Kelvin mount's.
+/// K*(ω) of `mount` along its local axes u, v, w, a Kelvin mount's, linearised about its
+/// static deformation d_s where it has one (docs/physics.md §13): c₁ + 2c₂d_s + 3c₃d_s².
 pub fn of_mount(mount: &Mount) -> [AxisStiffness; 3] {
-    mount.axes.each_ref().map(AxisStiffness::kelvin)
+    std::array::from_fn(|j| {
+        let law = &mount.axes[j];
+        match &mount.preload {
+            None => AxisStiffness::kelvin(law),
+            Some(p) => {
+                let d = p.deformation_m[j];
+                AxisStiffness::Kelvin {
+                    c1_n_m: law.c1 + 2.0 * law.c2 * d + 3.0 * law.c3 * d * d,
+                    k1_n_s_m: law.k1,
+                }
+            }
+        }
+    })
 }
 
 /// K*(ω) of an axis element of any kind: a Kelvin element as [`AxisStiffness::Kelvin`], so

@@ -17,6 +17,8 @@ pub fn powertrain(model: &Model) -> Powertrain {
         torque: model.torque,
         firing: model.firing.clone(),
         crank_axis: model.crank_axis,
+        statics: model.statics,
+        held_torque_nm: model.held_torque_nm,
     }
 }
 

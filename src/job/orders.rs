@@ -13,8 +13,15 @@ use crate::physics::kinds::MountKind;
 /// The order sweep of `model` over `request` (docs/physics.md §12).
 pub fn orders(model: &Model, request: &OrderRequest) -> Result<OrderReport, OrdersError> {
     let powertrain = assemble::powertrain(model);
-    let axes: Vec<[AxisStiffness; 3]> = (0..powertrain.mounts.len())
-        .map(|i| model.elements(i).axes.each_ref().map(stiffness::of_element))
+    // A Kelvin mount by its laws about the static position; another kind by its element.
+    let axes: Vec<[AxisStiffness; 3]> = powertrain
+        .mounts
+        .iter()
+        .enumerate()
+        .map(|(i, mount)| match model.elements(i).kind {
+            MountKind::Kelvin => stiffness::of_mount(mount),
+            _ => model.elements(i).axes.each_ref().map(stiffness::of_element),
+        })
         .collect();
     let linear = Linearised::with_axes(&powertrain, &axes);
     let mut report = orders::sweep_linearised(&powertrain, &linear, request)?;

@@ -55,9 +55,9 @@ pub fn unknown_key_problem(key: &str) -> String {
     )
 }
 
-/// A model tree with every optional part present, so that its leaves are all the valid keys.
-fn full_example() -> ModelFile {
-    let all = Coefficients {
+/// A coefficient table with every coefficient, Maxwell and stop key present.
+fn every_coefficient() -> Coefficients {
+    Coefficients {
         c1: Some(0.0),
         c2: Some(0.0),
         c3: Some(0.0),
@@ -66,8 +66,15 @@ fn full_example() -> ModelFile {
         branches: Some(vec![]),
         loss_factor: Some(0.0),
         band_hz: Some(vec![]),
-    };
-    let fluid = HydraulicFile {
+        gap_m: Some(0.0),
+        stop_c1: Some(0.0),
+        stop_k1: Some(0.0),
+    }
+}
+
+/// A hydraulic table with every key present.
+fn every_fluid_key() -> HydraulicFile {
+    HydraulicFile {
         piston_area_m2: Some(0.0),
         upper_compliance_m5_n: Some(0.0),
         lower_compliance_m5_n: Some(0.0),
@@ -79,7 +86,13 @@ fn full_example() -> ModelFile {
         decoupler_inertia_kg_m4: Some(0.0),
         decoupler_resistance_n_s_m5: Some(0.0),
         decoupler_stop_stiffness_n_m5: Some(0.0),
-    };
+    }
+}
+
+/// A model tree with every optional part present, so that its leaves are all the valid keys.
+fn full_example() -> ModelFile {
+    let all = every_coefficient();
+    let fluid = every_fluid_key();
     let mount = MountOverride {
         c1: Some(0.0),
         c2: Some(0.0),
@@ -95,6 +108,9 @@ fn full_example() -> ModelFile {
         branches: Some(vec![]),
         loss_factor: Some(0.0),
         band_hz: Some(vec![]),
+        gap_m: Some(0.0),
+        stop_c1: Some(0.0),
+        stop_k1: Some(0.0),
         x: Some(all.clone()),
         y: Some(all.clone()),
         z: Some(all.clone()),
@@ -111,6 +127,9 @@ fn full_example() -> ModelFile {
             branches: Some(vec![]),
             loss_factor: Some(0.0),
             band_hz: Some(vec![]),
+            gap_m: Some(0.0),
+            stop_c1: Some(0.0),
+            stop_k1: Some(0.0),
             x: Some(all.clone()),
             y: Some(all.clone()),
             z: Some(all),
@@ -174,6 +193,7 @@ fn full_example() -> ModelFile {
             band_hz: Some(0.0),
             ..super::file::SpectralFile::default()
         },
+        statics: Some(super::file::StaticsFile::default()),
         ..ModelFile::default()
     }
 }
@@ -232,7 +252,9 @@ pub fn unit(key: &str) -> &'static str {
         "mass" | "reciprocating_mass" => "kg",
         "inertia" | "products" => "kg m²",
         "speed_rpm" => "rpm",
-        "crank_radius" | "divergence_limit" | "positions" | "force_point" => "m",
+        "crank_radius" | "divergence_limit" | "positions" | "force_point" | "gap_m" => "m",
+        "stop_c1" => "N/m",
+        "stop_k1" => "N s/m",
         "mounting_angle_deg" | "angles_deg" | "alpha_deg" | "beta_deg" | "gamma_deg" => "°",
         "engine_torque" | "firing_amplitude_nm" => "N m",
         "firing_phase_rad" => "rad",

@@ -25,6 +25,7 @@ use crate::physics::engine::{DriveTorque, FiringTorque, InertialForce};
 use crate::physics::excitation::FrameMotion;
 use crate::physics::kinds::{AxisElement, MountKind};
 use crate::physics::mounts::Mount;
+use crate::physics::statics::StaticPosition;
 use crate::physics::thermal::Coupling;
 
 /// Where a key's value came from, for error messages.
@@ -101,6 +102,12 @@ pub struct Model {
     pub(crate) mounts: [Mount; 4],
     /// Each mount's kind and its elements along its axes (docs/physics.md §11).
     pub(crate) elements: [MountElements; 4],
+    /// The static position, with `[statics]` (docs/physics.md §11); the mounts then carry its
+    /// preloads.
+    pub(crate) statics: Option<StaticPosition>,
+    /// The mean drive torque the static position holds (N m about x, y, z), with
+    /// `statics.torque = "mean"`.
+    pub(crate) held_torque_nm: Option<[f64; 3]>,
     /// The engine's inertial force, when enabled.
     pub(crate) engine: Option<InertialForce>,
     /// The drive-torque reaction, when enabled.
@@ -161,6 +168,12 @@ impl Model {
                 e.kind.name()
             ),
         ))
+    }
+
+    /// The static position, with `[statics]`: q_s and each mount's static deformation and
+    /// force.
+    pub fn statics(&self) -> Option<&StaticPosition> {
+        self.statics.as_ref()
     }
 
     /// The engine's inertial force, when enabled.

@@ -15,6 +15,7 @@ mod road;
 mod signal;
 mod solver;
 mod spectral;
+mod statics;
 mod thermal;
 mod vehicle;
 
@@ -97,6 +98,19 @@ impl ModelFile {
                 &mut warnings,
             );
         }
+        // The static position needs every number it is solved from.
+        let (mounts, position, held_torque_nm) = if c.problems.is_empty() {
+            let body = statics::Body {
+                mass_kg,
+                mounts: &mounts,
+                torque: torque.as_ref(),
+                crank_axis,
+                travel_m: divergence_limit_m,
+            };
+            statics::resting(&mut c, self.statics.as_ref(), body)
+        } else {
+            (mounts, None, None)
+        };
         if !c.problems.is_empty() {
             return Err(c.problems);
         }
@@ -105,6 +119,8 @@ impl ModelFile {
             inertia_kg_m2,
             mounts,
             elements,
+            statics: position,
+            held_torque_nm,
             engine,
             torque,
             firing,
