@@ -154,7 +154,7 @@ fn inclined_mounts_in_lanes_equal_the_scalar_job_bit_for_bit() {
     );
 }
 
-/// The static position and the stops (docs/physics.md §11) go into the lanes like every other
+/// The static position and the stops (docs/physics.md §13) go into the lanes like every other
 /// coefficient, each lane its own sag, preload and gaps: the lanes still equal the scalar job,
 /// with a job diverging in the batch; jobs with and without them are grouped apart.
 #[test]

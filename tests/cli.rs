@@ -206,7 +206,7 @@ fn model_file_errors_name_the_file_and_the_line() {
     );
 }
 
-/// The stops' and the static position's bad input (docs/physics.md §11): a negative gap, a
+/// The stops' and the static position's bad input (docs/physics.md §13): a negative gap, a
 /// stiffness or a gap without the other, a load the mounts cannot carry within the travel —
 /// exit 2, naming the file and line or the `--set`, and the key.
 #[test]

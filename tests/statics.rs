@@ -1,4 +1,4 @@
-//! The static position and the stops (docs/physics.md §11) against closed forms written here:
+//! The static position and the stops (docs/physics.md §13) against closed forms written here:
 //! the sag under the weight (linear, and the exact root of the nonlinear law), the roll under
 //! the mean drive torque, the bounce frequency at the operating point; and the energy balance
 //! with statics and stops, at the integrator's order.

@@ -158,7 +158,7 @@ impl<V: Real> Observer<V> for MotionStats<V> {
     }
 }
 
-/// How often and how hard each mount's stops were hit (docs/physics.md §11): the samples at
+/// How often and how hard each mount's stops were hit (docs/physics.md §13): the samples at
 /// which a stop pushed, and the largest stop force, per mount with stops.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SnubStats<V = f64> {

@@ -21,12 +21,12 @@ pub struct ModelFile {
     /// Convection of each mount (docs/physics.md §5); absent: no temperature is reported.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub thermal: Option<ThermalFile>,
-    /// The static position (docs/physics.md §11); absent: no gravity, no held torque.
+    /// The static position (docs/physics.md §13); absent: no gravity, no held torque.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub statics: Option<StaticsFile>,
 }
 
-/// `[statics]`: what the static position carries (docs/physics.md §11).
+/// `[statics]`: what the static position carries (docs/physics.md §13).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct StaticsFile {
@@ -121,7 +121,7 @@ pub struct MountsFile {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub band_hz: Option<Vec<f64>>,
     /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
-    /// stop; docs/physics.md §11).
+    /// stop; docs/physics.md §13).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gap_m: Option<f64>,
     /// Stop: its stiffness k_s beyond the gap (N/m).
@@ -215,7 +215,7 @@ pub struct Coefficients {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub band_hz: Option<Vec<f64>>,
     /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
-    /// stop; docs/physics.md §11).
+    /// stop; docs/physics.md §13).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gap_m: Option<f64>,
     /// Stop: its stiffness k_s beyond the gap (N/m).
@@ -346,7 +346,7 @@ pub struct MountOverride {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub band_hz: Option<Vec<f64>>,
     /// Stop: the gap g from the static position beyond which the stop acts (m; default: 0, no
-    /// stop; docs/physics.md §11).
+    /// stop; docs/physics.md §13).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gap_m: Option<f64>,
     /// Stop: its stiffness k_s beyond the gap (N/m).

@@ -102,7 +102,7 @@ pub struct Model {
     pub(crate) mounts: [Mount; 4],
     /// Each mount's kind and its elements along its axes (docs/physics.md §11).
     pub(crate) elements: [MountElements; 4],
-    /// The static position, with `[statics]` (docs/physics.md §11); the mounts then carry its
+    /// The static position, with `[statics]` (docs/physics.md §13); the mounts then carry its
     /// preloads.
     pub(crate) statics: Option<StaticPosition>,
     /// The mean drive torque the static position holds (N m about x, y, z), with

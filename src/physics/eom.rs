@@ -6,7 +6,7 @@
 //! **(decision, docs/physics.md §2)**, so the model conserves energy exactly when the damping is
 //! zero.
 //!
-//! About a static position (docs/physics.md §11) each law is evaluated at the static plus the
+//! About a static position (docs/physics.md §13) each law is evaluated at the static plus the
 //! dynamic deformation, less its static force: the weight and a held mean torque are carried
 //! by those static forces, so they leave the equations in δ = q − q_s, and the dynamics keep
 //! only the drive torque's departure from the held mean. A mount's stop adds its force along
@@ -39,7 +39,7 @@ pub struct Powertrain {
     /// Direction of the crankshaft, a unit vector (default: x): the torque-roll axis is
     /// computed for it.
     pub crank_axis: [f64; 3],
-    /// The static position the mounts' preloads hold, with `[statics]` (docs/physics.md §11).
+    /// The static position the mounts' preloads hold, with `[statics]` (docs/physics.md §13).
     pub statics: Option<StaticPosition>,
     /// The mean drive torque the static position holds, about x, y, z (N m), with
     /// `statics.torque = "mean"`: taken out of the dynamics' torque.

@@ -2,7 +2,7 @@
 //! K = Σᵢ Jᵢᵀ Rᵢ diag(c₁ᵢ) Rᵢᵀ Jᵢ (Rᵢ an inclined mount's orientation), natural frequencies
 //! ascending, mode shapes, each mode's kinetic-energy distribution over the six coordinates,
 //! and what a mount engineer reads from them: the decoupling of each coordinate, the
-//! torque-roll axis and the elastic centre. With a static position (docs/physics.md §11) the
+//! torque-roll axis and the elastic centre. With a static position (docs/physics.md §13) the
 //! system is linearised there: each rate is c₁ + 2c₂d_s + 3c₃d_s² at the static deformation.
 //!
 //! nalgebra has no generalised eigensolver: with M = L Lᵀ (Cholesky), the problem becomes the

@@ -6,7 +6,7 @@
 //! parallel to the body axes carries no rotation at all, so its arithmetic is exactly that of
 //! the unrotated model (multiplying by an identity would not be: −0.0 and fused products).
 //!
-//! A mount may carry a static preload (docs/physics.md §11, the static position): its laws are
+//! A mount may carry a static preload (docs/physics.md §13, the static position): its laws are
 //! then evaluated at the static deformation plus the dynamic one, less the static force, and a
 //! travel limit (a stop) on any of its axes. A mount without either carries neither, so its
 //! arithmetic is today's.
@@ -69,7 +69,7 @@ impl KelvinLaw {
     }
 }
 
-/// A travel limit along one local axis of a mount (docs/physics.md §11, stops): beyond the gap
+/// A travel limit along one local axis of a mount (docs/physics.md §13, stops): beyond the gap
 /// g the stop pushes back with k_s (|d| − g) sign d, and damps with c_s ḋ while in contact. The
 /// contact is smoothed over a width w = g/10 centred on the gap, so the force is exact outside
 /// g ± w/2 and three times continuously differentiable in d (RK4 keeps its order across a
@@ -164,7 +164,7 @@ fn ramp<V: Real>(t: V) -> V {
     t2 * t2 * t.mul_add(t - V::splat(3.0), V::splat(2.5))
 }
 
-/// A mount's static state about which its laws are evaluated (docs/physics.md §11): the static
+/// A mount's static state about which its laws are evaluated (docs/physics.md §13): the static
 /// deformation d_s and the elastic force f_el(d_s) along each of its own axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Preload<V = f64> {

@@ -1,4 +1,4 @@
-//! The static position (docs/physics.md §11): where the powertrain rests on its mounts under its
+//! The static position (docs/physics.md §13): where the powertrain rests on its mounts under its
 //! weight and, when asked, the mean drive torque — the q_s that solves
 //! Σᵢ Jᵢᵀ Rᵢ f_el(Rᵢᵀ Jᵢ q_s) = W with the nonlinear elastic laws, by Newton's method.
 //!

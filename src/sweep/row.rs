@@ -491,7 +491,7 @@ pub const COLUMNS: &[ResultColumn] = &[
     design(
         "static_disp_x_m",
         "m",
-        "the static position's displacement of C along x (docs/physics.md §11; null without [statics])",
+        "the static position's displacement of C along x (docs/physics.md §13; null without [statics])",
         |m| m.statics.map(|s| s.q[0]),
     ),
     design("static_disp_y_m", "m", "likewise along y", |m| {

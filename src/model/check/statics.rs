@@ -1,4 +1,4 @@
-//! `[statics]`: the static position (docs/physics.md §11), solved once the mounts, the body and
+//! `[statics]`: the static position (docs/physics.md §13), solved once the mounts, the body and
 //! the torque are checked, and refused naming the keys when the mounts cannot carry the load
 //! within the travel.
 
