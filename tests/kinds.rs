@@ -512,3 +512,53 @@ fn a_printed_truck_preset_reads_back_to_the_same_mount() {
         assert_eq!(numbers(&from_file), numbers(&from_preset), "{preset}");
     }
 }
+
+/// With `[statics]` the rig drives a mount about its static deformation: a small amplitude
+/// measures the tangent stiffness c₁ + 2c₂d_s + 3c₃d_s² there, d_s solving the symmetric
+/// layout's c₁d + c₂d² + c₃d³ = −M g/4 (found here by bisection).
+#[test]
+fn characterize_with_gravity_measures_the_tangent_stiffness_at_the_sag() {
+    let dir = tempfile::tempdir().unwrap();
+    let (c1, c2, c3) = (1.2e6, 5e7, 6.0e4);
+    let weight_per_mount = 1680.0 * 9.80665 / 4.0;
+    let f = |d: f64| c1 * d + c2 * d * d + c3 * d * d * d + weight_per_mount;
+    let (mut lo, mut hi) = (-0.01, 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    let d_s = 0.5 * (lo + hi);
+    let tangent = c1 + 2.0 * c2 * d_s + 3.0 * c3 * d_s * d_s;
+    let out = common::mountsweep(
+        &[
+            "characterize",
+            "--set",
+            "statics.gravity=true",
+            "--set",
+            &format!("mounts.c2={c2}"),
+            "--set",
+            "mounts.k1=0",
+            "--set",
+            "mounts.k2=0",
+            "--mount",
+            "1",
+            "--freq-hz",
+            "2",
+            "--amplitude-m",
+            "1e-5",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let got_d = j["static_deformation_m"].as_f64().unwrap();
+    assert!((got_d - d_s).abs() < 1e-9, "{got_d} vs {d_s}");
+    let k = j["points"][0]["stiffness_n_m"].as_f64().unwrap();
+    assert!(
+        (k / tangent - 1.0).abs() < 1e-3,
+        "{k} vs the tangent {tangent}"
+    );
+    // The sag matters: the tangent is well below c₁.
+    assert!(tangent < 0.8 * c1);
+}

@@ -128,6 +128,9 @@ struct Report {
     kind: &'static str,
     /// Whether the element is linear, so that the exact K* is its answer.
     linear: bool,
+    /// The static deformation d_s the test drives about (m): the mount's with `[statics]`,
+    /// else 0.
+    static_deformation_m: f64,
     points: Vec<Row>,
 }
 
@@ -166,6 +169,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let axis = args.axis as usize;
     let elements = model.elements(mount);
     let element = &elements.axes[axis];
+    // With [statics] the rig drives the mount about its static deformation, as a rig preloads
+    // a mount to its share of the weight.
+    let static_m = model
+        .statics()
+        .map_or(0.0, |s| s.mounts[mount].deformation_m[axis]);
     // Amplitude by amplitude, each over the frequencies: the plot's lines.
     let points: Vec<Point> = args
         .amplitude_m
@@ -175,7 +183,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             args.freq_hz
                 .0
                 .iter()
-                .map(move |&f| rig::test_point(element, 0.0, f, x))
+                .map(move |&f| rig::test_point(element, static_m, f, x))
         })
         .collect();
     let report = Report {
@@ -183,6 +191,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         axis: AXES[axis],
         kind: element.kind().name(),
         linear: element.is_linear(),
+        static_deformation_m: static_m,
         points: points.iter().map(|p| Row::of(p, element)).collect(),
     };
     if let Some(dir) = &args.plot {
@@ -241,7 +250,7 @@ fn print_csv(r: &Report) -> Result<(), Failure> {
 
 fn print_table(name: &str, r: &Report) -> Result<(), Failure> {
     outln!(
-        "{name}: mount {} axis {}, {}{}",
+        "{name}: mount {} axis {}, {}{}{}",
         r.mount,
         r.axis,
         r.kind,
@@ -249,6 +258,14 @@ fn print_table(name: &str, r: &Report) -> Result<(), Failure> {
             " (linear: exact K* beside)"
         } else {
             ""
+        },
+        if r.static_deformation_m != 0.0 {
+            format!(
+                "; about its static deformation {:.4} mm",
+                r.static_deformation_m * 1e3
+            )
+        } else {
+            String::new()
         }
     );
     outln!(
