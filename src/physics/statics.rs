@@ -137,8 +137,8 @@ pub fn solve(
         iterations += 1;
     }
     let residual = if scale > 0.0 { r.norm() / scale } else { 0.0 };
-    // Not `>`: a load too large for a number leaves a residual that is not one.
-    if !(residual <= ACCEPTED) {
+    // A load too large for a number leaves a residual that is not one.
+    if residual.is_nan() || residual > ACCEPTED {
         return Err(NoEquilibrium::NotFound {
             residual,
             iterations,
