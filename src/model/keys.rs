@@ -139,37 +139,7 @@ fn full_example() -> ModelFile {
             m4: Some(mount),
             ..MountsFile::default()
         },
-        excitation: super::file::ExcitationFile {
-            frame: FrameFile {
-                amplitudes: Some(vec![0.0; 6]),
-                sample_interval: Some(0.0),
-                frequencies_hz: Some(vec![0.0; 6]),
-                phases_rad: Some(vec![0.0; 6]),
-                psd: Some(super::file::PsdFile {
-                    x0: Some(vec![]),
-                    y0: Some(vec![]),
-                    z0: Some(vec![]),
-                    roll0: Some(vec![]),
-                    pitch0: Some(vec![]),
-                    yaw0: Some(vec![]),
-                    band_hz: Some(vec![]),
-                }),
-                road: Some(super::file::RoadFile {
-                    class: Some(String::new()),
-                    gd_n0: Some(0.0),
-                    band_hz: Some(vec![]),
-                    frame_mass_kg: Some(0.0),
-                    frame_inertia: Some(vec![]),
-                    frame_position_m: Some(0.0),
-                    ..super::file::RoadFile::default()
-                }),
-                file: Some(super::file::SignalFile {
-                    path: Some(String::new()),
-                    ..super::file::SignalFile::default()
-                }),
-                ..FrameFile::default()
-            },
-        },
+        excitation: full_excitation(),
         engine,
         torque,
         thermal: Some(ThermalFile {
@@ -195,6 +165,41 @@ fn full_example() -> ModelFile {
         },
         statics: Some(super::file::StaticsFile::default()),
         ..ModelFile::default()
+    }
+}
+
+/// The `[excitation]` table with every optional key of every frame motion present.
+fn full_excitation() -> super::file::ExcitationFile {
+    super::file::ExcitationFile {
+        frame: FrameFile {
+            amplitudes: Some(vec![0.0; 6]),
+            sample_interval: Some(0.0),
+            frequencies_hz: Some(vec![0.0; 6]),
+            phases_rad: Some(vec![0.0; 6]),
+            psd: Some(super::file::PsdFile {
+                x0: Some(vec![]),
+                y0: Some(vec![]),
+                z0: Some(vec![]),
+                roll0: Some(vec![]),
+                pitch0: Some(vec![]),
+                yaw0: Some(vec![]),
+                band_hz: Some(vec![]),
+            }),
+            road: Some(super::file::RoadFile {
+                class: Some(String::new()),
+                gd_n0: Some(0.0),
+                band_hz: Some(vec![]),
+                frame_mass_kg: Some(0.0),
+                frame_inertia: Some(vec![]),
+                frame_position_m: Some(0.0),
+                ..super::file::RoadFile::default()
+            }),
+            file: Some(super::file::SignalFile {
+                path: Some(String::new()),
+                ..super::file::SignalFile::default()
+            }),
+            ..FrameFile::default()
+        },
     }
 }
 
