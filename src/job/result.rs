@@ -278,7 +278,8 @@ fn stop_warnings(snub: Option<&SnubStats>) -> Vec<String> {
         .filter_map(|(i, frac)| {
             let frac = frac.filter(|f| *f > 0.0)?;
             Some(format!(
-                "mount {}: a stop was hit (travel limit, gap_m): in contact {} % of the time,                  peak stop force {} N",
+                "mount {}: a stop was hit (travel limit, gap_m): in contact {} % of the time, \
+                 peak stop force {} N",
                 i + 1,
                 hundredths(100.0 * frac),
                 crate::format::sci(peaks[i].unwrap_or(0.0), 3)
