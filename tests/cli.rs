@@ -294,7 +294,10 @@ fn a_stop_that_is_hit_warns_and_the_static_position_is_printed() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let err = text(&out.stderr);
     assert!(err.contains("warning: mount 1: a stop was hit"), "{err}");
-    assert!(err.contains("% of the time, peak stop force"), "one line: {err}");
+    assert!(
+        err.contains("% of the time, peak stop force"),
+        "one line: {err}"
+    );
     let summary = text(&out.stdout);
     assert!(summary.contains("static position"), "{summary}");
     assert!(summary.contains("-3.4348"), "the sag in mm: {summary}");

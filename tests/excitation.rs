@@ -455,5 +455,12 @@ fn the_firing_torque_follows_the_crank_through_a_run_up() {
             "t = {t}: {got} vs {want}"
         );
         assert_eq!(cols[13][s], 0.0, "an inline six has no free force");
+        // The speed the run is at, linear from 800 to 2000 rpm over the run.
+        let rpm = 800.0 + 1200.0 * t / duration;
+        assert!(
+            (cols[16][s] - rpm).abs() < 1e-9,
+            "t = {t}: {} rpm",
+            cols[16][s]
+        );
     }
 }

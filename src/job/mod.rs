@@ -248,6 +248,16 @@ pub fn run_batch_on(
 
 /// The scalar job, with fused multiply-adds as one instruction where the CPU has them (the
 /// same numbers either way: [`Real::mul_add`]).
+/// The engine speed of `model` over its run, for the trace: its inertial force's crank, else
+/// its firing torque's; None with neither.
+fn engine_speed(model: &Model) -> Option<trace::EngineSpeed> {
+    match (model.engine(), model.firing()) {
+        (Some(e), _) => Some(trace::EngineSpeed::of_crank(e.crank_rad_s, e.accel_rad_s2)),
+        (None, Some(f)) => Some(trace::EngineSpeed::of_crank(f.crank_rad_s, f.accel_rad_s2)),
+        (None, None) => None,
+    }
+}
+
 fn run_scalar(run: Run<f64>, obs: &mut Observers<f64>) -> Vec<Outcome> {
     dispatch!(fma: Run::integrate,
         (run: Run<f64>, obs: &mut Observers<f64>) -> Vec<Outcome>)
@@ -333,6 +343,7 @@ fn batch<V: Real>(
         model0.steps,
         options,
         stream,
+        engine_speed(model0),
     );
     let outcomes = kernel(run, &mut observers);
     let per_job_s = started.elapsed().as_secs_f64() / jobs.len() as f64;

@@ -70,6 +70,7 @@ impl<V: Real> Observers<V> {
         steps: u64,
         options: JobOptions,
         stream: Option<crate::job::trace::Stream>,
+        speed: Option<crate::job::trace::EngineSpeed>,
     ) -> Self {
         let scalar = lanes == 1;
         let first = estimators.first().and_then(Option::as_ref);
@@ -123,7 +124,7 @@ impl<V: Real> Observers<V> {
             trace: options
                 .trace_every
                 .filter(|_| scalar)
-                .map(|k| Trace::new(k, steps, stream)),
+                .map(|k| Trace::new(k, steps, stream, speed)),
             curves: (options.curves && scalar).then(|| Curves::new(steps, 4000)),
         }
     }

@@ -16,11 +16,11 @@ use polars_io::parquet::write::{BatchedWriter, ParquetWriter};
 use crate::simd::Real;
 use crate::step::Sample;
 
-/// Rows per row group of a streamed trace (16 columns of f64: 8 MiB).
+/// Rows per row group of a streamed trace (17 columns of f64: 8.5 MiB).
 pub const ROW_GROUP: usize = 65_536;
 
-/// The columns of a trace, in order: time, q, q₀, F_in, M and P.
-pub const TRACE_COLUMNS: [&str; 16] = [
+/// The columns of a trace, in order: time, q, q₀, F_in, M, P and the engine speed.
+pub const TRACE_COLUMNS: [&str; 17] = [
     "t_s",
     "x_m",
     "y_m",
@@ -37,7 +37,33 @@ pub const TRACE_COLUMNS: [&str; 16] = [
     "f_in_n",
     "torque_nm",
     "flux_w",
+    "rpm",
 ];
+
+/// The engine's speed over a run, n(t) = n₀ + a t (rpm, rpm/s; a = 0 at a constant speed),
+/// for the trace's `rpm` column: the crank speed the engine's force and the firing torque
+/// are evaluated at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineSpeed {
+    pub start_rpm: f64,
+    pub rpm_per_s: f64,
+}
+
+impl EngineSpeed {
+    /// From a crank speed ω₀ (rad/s) and its acceleration (rad/s²).
+    pub fn of_crank(crank_rad_s: f64, accel_rad_s2: f64) -> Self {
+        let to_rpm = 60.0 / (2.0 * std::f64::consts::PI);
+        Self {
+            start_rpm: crank_rad_s * to_rpm,
+            rpm_per_s: accel_rad_s2 * to_rpm,
+        }
+    }
+
+    /// n(t) (rpm) at `t_s` (s).
+    pub fn at(&self, t_s: f64) -> f64 {
+        self.rpm_per_s.mul_add(t_s, self.start_rpm)
+    }
+}
 
 /// Every `every`-th sample of the time series, column by column, for plotting elsewhere.
 ///
@@ -50,12 +76,15 @@ pub struct Trace {
     /// The rows not yet written (all of them without a stream).
     pub columns: Vec<Vec<f64>>,
     pub(crate) stream: Option<Stream>,
+    /// The engine's speed, None when the model has no engine nor firing torque (the column
+    /// is then NaN).
+    speed: Option<EngineSpeed>,
 }
 
 impl Trace {
     /// Keeps samples n = 0, every, 2·every, …; `steps` is the number of steps expected; the rows
-    /// go to `stream` as they come, when one is given.
-    pub fn new(every: u64, steps: u64, stream: Option<Stream>) -> Self {
+    /// go to `stream` as they come, when one is given; `speed` fills the `rpm` column.
+    pub fn new(every: u64, steps: u64, stream: Option<Stream>, speed: Option<EngineSpeed>) -> Self {
         let rows = steps.div_ceil(every.max(1)) as usize;
         let capacity = if stream.is_some() {
             rows.min(ROW_GROUP)
@@ -70,6 +99,7 @@ impl Trace {
                 .map(|_| Vec::with_capacity(capacity))
                 .collect(),
             stream,
+            speed,
         }
     }
 }
@@ -90,6 +120,7 @@ impl Trace {
                 s.loads.f_in_n.lane(lane),
                 s.loads.torque_nm.lane(lane),
                 s.rates.power_w.lane(lane),
+                self.speed.map_or(f64::NAN, |n| n.at(s.t_s)),
             ]);
         for (col, v) in self.columns.iter_mut().zip(row) {
             col.push(v);
