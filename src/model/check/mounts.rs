@@ -82,14 +82,17 @@ fn pick_stop(m: &MountsFile, i: usize, j: usize, name: &str) -> Option<(f64, Str
         "stop_c1" => m.stop_c1,
         _ => m.stop_k1,
     };
-    [
-        (mount_axis, format!("mounts.{}.{axis}.{name}", i + 1)),
-        (mount_all, format!("mounts.{}.{name}", i + 1)),
-        (axis_all, format!("mounts.{axis}.{name}")),
-        (top, format!("mounts.{name}")),
-    ]
-    .into_iter()
-    .find_map(|(v, key)| v.map(|v| (v, key)))
+    // The key is written only for the table that gives the value: this runs for every axis
+    // of every mount of every design a plan checks.
+    if let Some(v) = mount_axis {
+        Some((v, format!("mounts.{}.{axis}.{name}", i + 1)))
+    } else if let Some(v) = mount_all {
+        Some((v, format!("mounts.{}.{name}", i + 1)))
+    } else if let Some(v) = axis_all {
+        Some((v, format!("mounts.{axis}.{name}")))
+    } else {
+        top.map(|v| (v, format!("mounts.{name}")))
+    }
 }
 
 /// Each mount's stops: a stop on an axis where a gap > 0 and a stiffness > 0 both reach it,
