@@ -12,16 +12,8 @@ use super::Failure;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in model: paper-classic (default), paper-hydraulic, truck-rubber, truck-hydraulic.
-    #[arg(long, value_name = "NAME", conflicts_with = "model")]
-    preset: Option<String>,
-    /// Model file (TOML); keys it leaves out keep their paper-classic values.
-    #[arg(long, value_name = "FILE")]
-    model: Option<PathBuf>,
-    /// Override one model key, e.g. --set mounts.1.hydraulic.decoupler_gap_m=0
-    /// (TOML values; repeatable, later ones win).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    #[command(flatten)]
+    model: super::simulate::ModelArgs,
     /// The mount to test, 1–4.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=4))]
     mount: u8,
@@ -159,8 +151,7 @@ impl Row {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let (source, name) =
-        super::simulate::load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
+    let (source, name) = args.model.load()?;
     let model = source.build()?;
     if let Some(dir) = &args.plot {
         super::plot_folder(dir)?;
@@ -195,7 +186,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         points: points.iter().map(|p| Row::of(p, element)).collect(),
     };
     if let Some(dir) = &args.plot {
-        let title = match args.sets.len() {
+        let title = match args.model.sets.len() {
             0 => name.clone(),
             n => format!("{name} with {n} --set"),
         };

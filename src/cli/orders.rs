@@ -10,16 +10,8 @@ use super::Failure;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in model: paper-classic (default) or paper-hydraulic.
-    #[arg(long, value_name = "NAME", conflicts_with = "model")]
-    preset: Option<String>,
-    /// Model file (TOML); keys it leaves out keep their paper-classic values.
-    #[arg(long, value_name = "FILE")]
-    model: Option<PathBuf>,
-    /// Override one model key, e.g. --set torque.firing_amplitude_nm=400 (TOML values;
-    /// repeatable, later ones win).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    #[command(flatten)]
+    model: super::simulate::ModelArgs,
     /// Engine speeds: N speeds evenly from LO to HI rpm, both included.
     #[arg(long, value_name = "LO:HI:N")]
     rpm: String,
@@ -38,8 +30,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let (source, name) =
-        super::simulate::load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
+    let (source, name) = args.model.load()?;
     let model = source.build()?;
     let request = OrderRequest {
         rpm: RpmGrid::parse(&args.rpm).map_err(|e| Failure::BadInput(e.into()))?,
@@ -54,9 +45,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
-        let about = match args.sets.len() {
+        let about = match args.model.sets.len() {
             0 => String::new(),
-            _ => format!("with --set {}; ", args.sets.join(", ")),
+            _ => format!("with --set {}; ", args.model.sets.join(", ")),
         };
         pictures = mountsweep::plot::order_pictures(dir, &name, &about, &report)
             .map_err(|e| Failure::Failed(e.into()))?;

@@ -13,16 +13,8 @@ use super::Failure;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in model: paper-classic (default) or paper-hydraulic.
-    #[arg(long, value_name = "NAME", conflicts_with = "model")]
-    preset: Option<String>,
-    /// Model file (TOML); keys it leaves out keep their paper-classic values.
-    #[arg(long, value_name = "FILE")]
-    model: Option<PathBuf>,
-    /// Override one model key, e.g. --set mounts.k1=620 --set mounts.1.z.c1=1.5e6
-    /// (TOML values; repeatable, later ones win).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Seed of the job's random stream.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -48,8 +40,32 @@ pub struct Args {
     trace_every: u64,
 }
 
+/// The model a command runs: a preset or a file, and `--set`s over it (`simulate`,
+/// `characterize`, `orders`).
+#[derive(Debug, clap::Args)]
+pub struct ModelArgs {
+    /// Built-in model: paper-classic (default), paper-hydraulic, truck-rubber,
+    /// truck-hydraulic.
+    #[arg(long, value_name = "NAME", conflicts_with = "model")]
+    pub preset: Option<String>,
+    /// Model file (TOML); keys it leaves out keep their paper-classic values.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Override one model key, e.g. --set mounts.k1=620 --set mounts.1.z.c1=1.5e6
+    /// (TOML values; repeatable, later ones win).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ModelArgs {
+    /// The model source these arguments name, and its name for titles.
+    pub fn load(&self) -> Result<(ModelSource, String), Failure> {
+        load(self.preset.as_deref(), self.model.as_ref(), &self.sets)
+    }
+}
+
 /// Loads the model the arguments name: a preset or a file, then the `--set`s in order.
-pub fn load(
+fn load(
     preset: Option<&str>,
     model: Option<&PathBuf>,
     sets: &[String],
@@ -84,7 +100,7 @@ fn refuse_other_kinds(source: &ModelSource, model: &mountsweep::Model) -> Result
 }
 
 pub fn run(args: Args) -> Result<(), Failure> {
-    let (source, name) = load(args.preset.as_deref(), args.model.as_ref(), &args.sets)?;
+    let (source, name) = args.model.load()?;
     let model = source.build()?;
     if args.print_model {
         let file = source.model_file()?;
@@ -139,7 +155,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let mut pictures = Vec::new();
     if let Some(dir) = &args.plot {
         // A model changed by --set is not the preset or file its name says.
-        let title = match args.sets.len() {
+        let title = match args.model.sets.len() {
             0 => name.clone(),
             1 => format!("{name} with 1 --set"),
             n => format!("{name} with {n} --set"),
@@ -193,11 +209,12 @@ fn about(args: &Args, r: &JobResult) -> String {
             mountsweep::format::short(r.steps as f64 * r.dt_s, 4)
         ),
     };
-    if args.sets.is_empty() {
+    if args.model.sets.is_empty() {
         return run;
     }
     // Long values (PSD tables) are cut: the subtitle is one line.
     let sets: Vec<String> = args
+        .model
         .sets
         .iter()
         .map(|s| {
